@@ -1,0 +1,251 @@
+"""Plant + controller closed loop as CasADi Functions, in both time semantics (SPEC §7).
+
+The closed-loop state is one column X = [t, q, q̇, φ̂_J, vec(Ŵ1), vec(V̂1)] (vec is
+column-major, as CasADi stores matrices). The runtime parameter vector P stacks the
+controller's :data:`annsym.layout.PARAM_INPUTS` in order, then a disturbance gain
+(1 = the paper's τ_ed, 0 = none).
+
+- continuous: controller states integrated with the plant by classical RK4 of fixed step
+  ``dt`` [s] **(choice)**; the projection branches of (25)–(27) act inside the RHS.
+- sampled: every Ts the controller step (τ held, zero-order hold) and the exact projection;
+  the plant in between by RK4 with ``n_sub`` sub-steps of Ts / n_sub.
+
+:meth:`ClosedLoop.interval` advances X over one logging interval and returns the log row at
+its start; :data:`LOG_COLUMNS` names that row.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from annsym.controller import ControllerBuilder
+from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, STATE_PORTS
+from annsym.robot import RobotModel
+
+
+def log_columns(n: int, m: int, p: int) -> list[str]:
+    """Names of the logged signals, in order (the CSV header of ``trajectory.csv``)."""
+
+    def vec(name: str, k: int) -> list[str]:
+        return [f"{name}_{i + 1}" for i in range(k)]
+
+    return (
+        ["t"]
+        + vec("x", m)
+        + vec("xd", m)
+        + vec("e1", m)
+        + vec("q", n)
+        + vec("qd", n)
+        + vec("tau", n)
+        + vec("e2", n)
+        + vec("phi_hat", p)
+        + ["e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V"]
+    )
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Time discretisation of one simulation.
+
+    ``mode``: "continuous" or "sampled"; ``dt`` [s]: the RK4 step (continuous) or the
+    controller sample period Ts (sampled); ``n_sub``: plant RK4 sub-steps per sample
+    (sampled only); ``steps_per_log``: steps (continuous) or samples (sampled) per log row.
+    """
+
+    mode: str
+    dt: float
+    n_sub: int = 1
+    steps_per_log: int = 1
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("continuous", "sampled"):
+            raise ValueError(f"mode must be 'continuous' or 'sampled', got {self.mode!r}")
+        if not (self.dt > 0 and np.isfinite(self.dt)):
+            raise ValueError(f"time step must be > 0 s, got {self.dt}")
+        if self.n_sub < 1 or self.steps_per_log < 1:
+            raise ValueError("n_sub and steps_per_log must be >= 1")
+
+    @property
+    def log_period(self) -> float:
+        return self.dt * self.steps_per_log
+
+
+class ClosedLoop:
+    """Closed-loop Functions for ``robot`` under ``builder``'s controller.
+
+    ``trajectory(t) -> xd, xd_dot, xd_ddot``; ``disturbance(t) -> tau_ed``.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        builder: ControllerBuilder,
+        trajectory: ca.Function,
+        disturbance: ca.Function,
+        timing: Timing,
+    ):
+        self.robot, self.builder, self.timing = robot, builder, timing
+        self.trajectory, self.disturbance = trajectory, disturbance
+        sz = builder.sizes
+        self.sizes = sz
+        self.state_shapes = {port.name: port.shape(sz) for port in STATE_PORTS}
+        self.param_sizes = {port.name: port.numel(sz) for port in PARAM_INPUTS}
+        n = sz["n"]
+        self.nx = 1 + 2 * n + sum(r * c for r, c in self.state_shapes.values())
+        self.np = sum(self.param_sizes.values()) + 1
+        self.columns = log_columns(n, sz["m"], sz["p"])
+
+    # --- packing ------------------------------------------------------------------------
+    def pack_state(self, t: float, q: np.ndarray, qd: np.ndarray, adaptive: dict[str, np.ndarray]) -> np.ndarray:
+        """X from time [s], joints [rad], rates [rad/s] and the adaptive state matrices."""
+        parts = [np.array([t]), np.ravel(q), np.ravel(qd)]
+        parts += [np.ravel(np.asarray(adaptive[k]), order="F") for k in self.state_shapes]
+        return np.concatenate(parts)
+
+    def unpack_state(self, X: np.ndarray | ca.SX) -> dict:
+        """Inverse of :meth:`pack_state` (numeric arrays or symbols)."""
+        n = self.sizes["n"]
+        out = {"t": X[0], "q": X[1 : 1 + n], "qd": X[1 + n : 1 + 2 * n]}
+        k = 1 + 2 * n
+        for name, (r, c) in self.state_shapes.items():
+            block = X[k : k + r * c]
+            out[name] = ca.reshape(block, r, c) if isinstance(X, ca.SX | ca.MX) else np.reshape(block, (r, c), order="F")
+            k += r * c
+        return out
+
+    def pack_params(self, vectors: dict[str, np.ndarray], disturbance_gain: float = 1.0) -> np.ndarray:
+        """P from the runtime parameter vectors (``ControllerParams.runtime_vectors``)."""
+        return np.concatenate([np.ravel(vectors[k]) for k in self.param_sizes] + [[disturbance_gain]])
+
+    def _unpack_params(self, P: ca.SX) -> tuple[dict[str, ca.SX], ca.SX]:
+        out, k = {}, 0
+        for name, size in self.param_sizes.items():
+            out[name] = P[k : k + size]
+            k += size
+        return out, P[k]
+
+    # --- building blocks ----------------------------------------------------------------
+    def _measure(self, t: ca.SX, q: ca.SX, qd: ca.SX) -> dict[str, ca.SX]:
+        xd, xd_dot, xd_ddot = self.trajectory(t)
+        x = self.robot.fk(q, self.robot.phi_true)  # ideal camera: true kinematics
+        values = {"q": q, "qd": qd, "x": x, "xd": xd, "xd_dot": xd_dot, "xd_ddot": xd_ddot}
+        return {port.name: values[port.name] for port in MEASUREMENT_INPUTS}
+
+    def _plant_rate(self, t: ca.SX, q: ca.SX, qd: ca.SX, tau: ca.SX, dist_gain: ca.SX) -> ca.SX:
+        tau_ed = dist_gain * self.disturbance(t)
+        return ca.vertcat(qd, self.robot.forward_dynamics(q, qd, tau, tau_ed))
+
+    @cached_property
+    def continuous_rhs(self) -> ca.Function:
+        """``closed_loop_rhs(X, P) -> Xdot, tau, e2``: plant (4) with τ of (18) and laws (25)–(27)."""
+        X, P = ca.SX.sym("X", self.nx), ca.SX.sym("P", self.np)
+        s = self.unpack_state(X)
+        par, dist_gain = self._unpack_params(P)
+        meas = self._measure(s["t"], s["q"], s["qd"])
+        state = {k: s[k] for k in self.state_shapes}
+        r = self.builder.adaptation_rhs(**meas, **state, **par)
+        plant = self._plant_rate(s["t"], s["q"], s["qd"], r["tau"], dist_gain)
+        Xdot = ca.vertcat(1, plant, r["phi_hat_dot"], ca.vec(r["W_dot"]), ca.vec(r["V_dot"]))
+        return ca.Function("closed_loop_rhs", [X, P], [Xdot, r["tau"], r["e2"]], ["X", "P"], ["Xdot", "tau", "e2"])
+
+    @cached_property
+    def plant_step(self) -> ca.Function:
+        """``plant_step(t, q, qd, tau, gain, h) -> q_next, qd_next``: one RK4 step of h [s]
+        of the plant (4) with τ held and τ_ed(t) scaled by ``gain``."""
+        n = self.sizes["n"]
+        t, h, g = ca.SX.sym("t"), ca.SX.sym("h"), ca.SX.sym("gain")
+        q, qd, tau = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("tau", n)
+        y = ca.vertcat(q, qd)
+
+        def f(tt: ca.SX, yy: ca.SX) -> ca.SX:
+            return self._plant_rate(tt, yy[:n], yy[n:], tau, g)
+
+        y_next = rk4(f, t, y, h)
+        return ca.Function(
+            "plant_step", [t, q, qd, tau, g, h], [y_next[:n], y_next[n:]], ["t", "q", "qd", "tau", "gain", "h"], ["q_next", "qd_next"]
+        )
+
+    def _step_continuous(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
+        h = self.timing.dt
+        rhs = self.continuous_rhs
+        k1, tau, e2 = rhs(X, P)
+        k2 = rhs(X + h / 2 * k1, P)[0]
+        k3 = rhs(X + h / 2 * k2, P)[0]
+        k4 = rhs(X + h * k3, P)[0]
+        return X + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), tau, e2
+
+    def _step_sampled(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
+        Ts, n_sub = self.timing.dt, self.timing.n_sub
+        s = self.unpack_state(X)
+        par, dist_gain = self._unpack_params(P)
+        meas = self._measure(s["t"], s["q"], s["qd"])
+        state = {k: s[k] for k in self.state_shapes}
+        out = self.builder.controller_step(**meas, **state, **par, Ts=Ts)
+        tau = out["tau"]
+        h = Ts / n_sub
+        q, qd = s["q"], s["qd"]
+        for k in range(n_sub):
+            q, qd = self.plant_step(s["t"] + k * h, q, qd, tau, dist_gain, h)
+        X_next = ca.vertcat(s["t"] + Ts, q, qd, out["phi_hat_next"], ca.vec(out["W_next"]), ca.vec(out["V_next"]))
+        return X_next, tau, out["e2"]
+
+    @cached_property
+    def step(self) -> ca.Function:
+        """``closed_loop_step(X, P) -> X_next, tau, e2``: one RK4 step (continuous) or one
+        sample (sampled); τ and e2 at its start (τ is held over a sample)."""
+        X, P = ca.MX.sym("X", self.nx), ca.MX.sym("P", self.np)
+        stepper = self._step_continuous if self.timing.mode == "continuous" else self._step_sampled
+        X_next, tau, e2 = stepper(X, P)
+        return ca.Function("closed_loop_step", [X, P], [X_next, tau, e2], ["X", "P"], ["X_next", "tau", "e2"])
+
+    @cached_property
+    def log_row(self) -> ca.Function:
+        """``log_row(X, P, tau, e2) -> row``: the signals of :func:`log_columns` at X, with
+        the weighted traces Tr(Ŵ1Γ_w1⁻¹Ŵ1ᵀ), Tr(V̂1Γ_v1⁻¹V̂1ᵀ) of (29)."""
+        n = self.sizes["n"]
+        X, P = ca.SX.sym("X", self.nx), ca.SX.sym("P", self.np)
+        tau, e2 = ca.SX.sym("tau", n), ca.SX.sym("e2", n)
+        s = self.unpack_state(X)
+        par, _ = self._unpack_params(P)
+        meas = self._measure(s["t"], s["q"], s["qd"])
+        e1 = meas["x"] - meas["xd"]
+        W, V = s["W"], s["V"]
+        trace = ControllerBuilder.weighted_trace
+        row = ca.vertcat(
+            s["t"], meas["x"], meas["xd"], e1, s["q"], s["qd"], tau, e2, s["phi_hat"],
+            ca.norm_2(e1), ca.norm_2(e2), ca.norm_fro(W), ca.norm_fro(V),
+            trace(W, par["gamma_w"]), trace(V, par["gamma_v"]),
+        )
+        return ca.Function("log_row", [X, P, tau, e2], [row], ["X", "P", "tau", "e2"], ["row"])
+
+    @cached_property
+    def interval(self) -> ca.Function:
+        """``closed_loop_interval(X, P) -> X_next, row``: ``steps_per_log`` steps, and the
+        log row at the interval's start."""
+        X, P = ca.MX.sym("X", self.nx), ca.MX.sym("P", self.np)
+        out = self.step(X, P)
+        row = self.log_row(X, P, out[1], out[2])
+        X_next = out[0]
+        k = self.timing.steps_per_log
+        if k > 1:
+            advance = ca.Function("advance", [X, P], [self.step(X, P)[0]]).mapaccum("advance_n", k - 1, [0], [0])
+            X_next = advance(X_next, P)
+        return ca.Function("closed_loop_interval", [X, P], [X_next, row], ["X", "P"], ["X_next", "row"])
+
+    def rollout(self, n_intervals: int) -> ca.Function:
+        """``closed_loop_rollout(X0, P) -> X_end, rows``: ``n_intervals`` logging intervals
+        in one Function (``mapaccum``), rows one column per interval."""
+        return self.interval.mapaccum("closed_loop_rollout", n_intervals, [0], [0])
+
+
+def rk4(f, t, y, h):  # noqa: ANN001, ANN201 (casadi expressions)
+    """One classical Runge–Kutta step of ẏ = f(t, y) with step h."""
+    k1 = f(t, y)
+    k2 = f(t + h / 2, y + h / 2 * k1)
+    k3 = f(t + h / 2, y + h / 2 * k2)
+    k4 = f(t + h, y + h * k3)
+    return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)

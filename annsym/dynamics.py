@@ -1,0 +1,111 @@
+"""Rigid-body dynamics of the actuated joints (eq. 4), used by the plant model only.
+
+M(q) q̈ + V(q, q̇) q̇ + F(q̇) + G(q) + τ_ed = τ.
+
+M is assembled from each link's translational and rotational Jacobians (locked joints at
+q = 0, their links riding rigidly on the last actuated link), plus the reflected motor
+inertias Jm G² on the diagonal. V comes from the Christoffel symbols of M, so that
+Ṁ − 2V is skew-symmetric (Property 3, eq. 5). G is the gradient of the potential energy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from annsym.kinematics import link_frames
+from annsym.robots.description import RobotDescription
+
+
+@dataclass(frozen=True)
+class FrictionModel:
+    """Which friction terms the plant has (SPEC §2).
+
+    ``viscous``: B G² q̇; ``coulomb``: |G| Tc(q̇), switch smoothed by tanh(q̇ / v_s) with
+    ``v_s`` [rad/s] **(choice, default 0.01 rad/s)**.
+    """
+
+    viscous: bool = True
+    coulomb: bool = True
+    v_s: float = 0.01
+
+    def __post_init__(self) -> None:
+        if not self.v_s > 0:
+            raise ValueError(f"friction v_s must be > 0 rad/s, got {self.v_s}")
+
+
+def _principal_inertia(principal: tuple[float, float, float]) -> ca.DM:
+    return ca.DM(np.diag(principal))
+
+
+def mass_matrix_expr(desc: RobotDescription, q: ca.SX, phi: ca.SX | ca.DM) -> ca.SX:
+    """Joint-space inertia matrix M(q) (n×n) [kg m²] at kinematic parameters phi."""
+    n = desc.n
+    frames = link_frames(desc, q, phi)
+    z_axes = [ca.DM([0, 0, 1])] + [T[0:3, 2] for T in frames[: n - 1]]
+    M = ca.SX.zeros(n, n)
+    for i, (T, link) in enumerate(zip(frames, desc.links, strict=True)):
+        R, o = T[0:3, 0:3], T[0:3, 3]
+        com = o + ca.mtimes(R, ca.DM(link.com))
+        Jv = ca.jacobian(com, q)
+        # Angular velocity of link i: joints j <= i (all of them past the actuated ones).
+        n_moving = min(i + 1, n)
+        Jw = ca.horzcat(*z_axes[:n_moving], ca.SX.zeros(3, n - n_moving))
+        I_base = ca.mtimes([R, _principal_inertia(link.inertia), R.T])
+        M += link.mass * ca.mtimes(Jv.T, Jv) + ca.mtimes([Jw.T, I_base, Jw])
+    reflected = [d.motor_inertia * d.gear_ratio**2 for d in desc.drives]
+    return M + ca.diag(ca.DM(reflected))
+
+
+def potential_energy_expr(desc: RobotDescription, q: ca.SX, phi: ca.SX | ca.DM) -> ca.SX:
+    """Gravitational potential energy P(q) [J] = −Σ m_i gᵀ p_ci."""
+    g = ca.DM(desc.gravity)
+    P = 0
+    for T, link in zip(link_frames(desc, q, phi), desc.links, strict=True):
+        com = T[0:3, 3] + ca.mtimes(T[0:3, 0:3], ca.DM(link.com))
+        P -= link.mass * ca.dot(g, com)
+    return P
+
+
+def coriolis_expr(M: ca.SX, q: ca.SX, qd: ca.SX) -> ca.SX:
+    """Centripetal–Coriolis matrix V(q, q̇) (n×n) from Christoffel symbols of the first kind.
+
+    V_kj = Σ_i ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇_i.
+    """
+    n = M.shape[0]
+    dM = [ca.jacobian(M[:, j], q) for j in range(n)]  # dM[j][k, i] = ∂M_kj/∂q_i
+    V = ca.SX.zeros(n, n)
+    for k in range(n):
+        for j in range(n):
+            acc = 0
+            for i in range(n):
+                acc += 0.5 * (dM[j][k, i] + dM[i][k, j] - dM[j][i, k]) * qd[i]
+            V[k, j] = acc
+    return V
+
+
+def friction_expr(desc: RobotDescription, qd: ca.SX, model: FrictionModel) -> ca.SX:
+    """Link-side friction F(q̇) (n) [N m]: B G² q̇ + |G| Tc(q̇), smoothed switch (SPEC §2)."""
+    terms = []
+    for i, drive in enumerate(desc.drives):
+        f = 0
+        if model.viscous:
+            f += drive.viscous * drive.gear_ratio**2 * qd[i]
+        if model.coulomb:
+            s = ca.tanh(qd[i] / model.v_s)
+            tc = 0.5 * (drive.coulomb_pos - drive.coulomb_neg) * s
+            tc += 0.5 * (drive.coulomb_pos + drive.coulomb_neg) * s**2
+            f += abs(drive.gear_ratio) * tc
+        terms.append(f)
+    return ca.vertcat(*terms)
+
+
+def paper_disturbance_expr(t: ca.SX) -> ca.SX:
+    """External disturbance of Section 5, τ_ed(t) (3) [N m], t [s]."""
+    return ca.vertcat(
+        5 * ca.cos(ca.pi * t / 2),
+        4 * ca.sin(ca.pi * t / 2) + ca.exp(-t),
+        2 * ca.cos(t) + 3 * ca.sin(ca.pi * t / 3),
+    )

@@ -1,0 +1,66 @@
+"""The ordered inputs and outputs shared by the controller Functions, the simulation and the
+generated C: one list, read by everyone, so that nothing is written down twice.
+
+Sizes are given as expressions of the structural sizes n, m, p, N_h, N_z (= N_i + 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Port:
+    """One named input/output: ``rows``×``cols`` given as size names or integers."""
+
+    name: str
+    rows: str | int
+    cols: str | int = 1
+    doc: str = ""
+
+    def shape(self, sizes: dict[str, int]) -> tuple[int, int]:
+        def ev(v: str | int) -> int:
+            return v if isinstance(v, int) else eval(v, {}, dict(sizes))  # noqa: S307 (sizes only)
+
+        return ev(self.rows), ev(self.cols)
+
+    def numel(self, sizes: dict[str, int]) -> int:
+        r, c = self.shape(sizes)
+        return r * c
+
+
+#: Measurements and desired trajectory at one instant (SPEC §4).
+MEASUREMENT_INPUTS: tuple[Port, ...] = (
+    Port("q", "n", doc="joint angles [rad]"),
+    Port("qd", "n", doc="joint velocities [rad/s]"),
+    Port("x", "m", doc="measured end-effector position [m]"),
+    Port("xd", "m", doc="desired position x_d [m]"),
+    Port("xd_dot", "m", doc="desired velocity [m/s]"),
+    Port("xd_ddot", "m", doc="desired acceleration [m/s^2]"),
+)
+
+#: Adaptive state (φ̂_J, Ŵ1, V̂1); matrices column-major as CasADi stores them.
+STATE_PORTS: tuple[Port, ...] = (
+    Port("phi_hat", "p", doc="kinematic parameter estimate [m] (25)"),
+    Port("W", "n", "N_h+1", doc="output-layer weights W1 (26)"),
+    Port("V", "N_h", "N_z", doc="hidden-layer weights V1 (27)"),
+)
+
+#: Runtime parameters (gains, bounds); diagonal matrices as their diagonals.
+PARAM_INPUTS: tuple[Port, ...] = (
+    Port("K1", "m", doc="diag K1 [1/s] (15)"),
+    Port("K2", "n", doc="diag K2 [N m s/rad] (18)"),
+    Port("lambda", "n", doc="null-space term [rad/s] (15)"),
+    Port("gamma_beta", "p", doc="diag Gamma_beta (25)"),
+    Port("gamma_w", "N_h+1", doc="diag Gamma_w1 (26)"),
+    Port("gamma_v", "N_z", doc="diag Gamma_v1 (27)"),
+    Port("W_m", 1, doc="bound of Tr(W Gw^-1 W^T) (29a)"),
+    Port("V_m", 1, doc="bound of Tr(V Gv^-1 V^T) (29b)"),
+    Port("delta_M", 1, doc="delta_M1 [N m] (23)"),
+    Port("epsilon", 1, doc="epsilon_1 (23)"),
+    Port("k_u", 1, doc="k_u (23)"),
+    Port("phi_lo", "p", doc="lower bound of phi_hat [m] (25)"),
+    Port("phi_hi", "p", doc="upper bound of phi_hat [m] (25)"),
+)
+
+SAMPLE_PERIOD = Port("Ts", 1, doc="sample period [s]")

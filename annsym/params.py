@@ -1,0 +1,272 @@
+"""Controller parameters (Section 5 of the paper, SPEC §6) as a frozen, validated object.
+
+Keys are named after the paper's symbols. Vectors that are diagonals of gain matrices are
+given as their diagonals; a scalar is accepted for any of them and broadcast. Defaults are
+the paper's Section 5 values and, where the paper is silent, SPEC §6's documented choices
+(Γ_w1 = Γ_v1 = 10·I, and the sampled controller's rate ``sample_rate``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from annsym.robots.description import RobotDescription
+
+
+class ParameterError(ValueError):
+    """An invalid parameter value: the message names the parameter and the rule."""
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Parameters of the controller (eqs. 15, 18, 23) and update laws (eqs. 25–29).
+
+    Gains: ``K1`` (m) diag of K1 [1/s]; ``K2`` (n) diag of K2 [N m s/rad]; ``lambda_``
+    (n) the null-space term λ [rad/s] (TOML key ``lambda``); ``gamma_beta`` (p) diag of
+    Γ_β; ``gamma_w`` (N_h+1) diag of Γ_w1; ``gamma_v`` (N_i+1) diag of Γ_v1.
+    Bounds: ``W_m``, ``V_m`` (29); ``phi_lo``, ``phi_hi`` (p) [m] the box of (25), (28).
+    Robust term (23): ``delta_M`` δ_M1 [N m], ``epsilon`` ε1, ``k_u``.
+    ``N_h`` hidden neurons; ``phi0`` (p) [m] φ̂_J(0).
+    Initial weights: ``init`` "zero" (paper) or "random" (V̂1(0) uniform in
+    ±``init_scale``, seeded by ``seed``; Ŵ1(0) = 0). ``sample_rate`` [Hz] of the sampled
+    controller **(choice)**.
+    """
+
+    K1: tuple[float, ...] = (5.0, 5.0, 5.0)
+    K2: tuple[float, ...] = (50.0, 50.0, 50.0)
+    lambda_: tuple[float, ...] = (0.0, 0.0, 0.0)
+    gamma_beta: tuple[float, ...] = (2.0, 2.0, 2.0, 2.0)
+    gamma_w: float | tuple[float, ...] = 10.0
+    gamma_v: float | tuple[float, ...] = 10.0
+    N_h: int = 60
+    W_m: float = 1000.0
+    V_m: float = 1000.0
+    delta_M: float = 20.0
+    epsilon: float = 0.1
+    k_u: float = 0.2785
+    phi_lo: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    phi_hi: tuple[float, ...] = (0.5, 0.5, 0.5, 0.5)
+    phi0: tuple[float, ...] = (0.1, 0.1, 0.1, 0.1)
+    init: str = "zero"
+    init_scale: float = 0.5
+    seed: int = 0
+    sample_rate: float = 5000.0
+    extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in ("K1", "K2", "lambda_", "gamma_beta", "phi_lo", "phi_hi", "phi0"):
+            object.__setattr__(self, name, _as_tuple(name, getattr(self, name)))
+        for name in ("gamma_w", "gamma_v"):
+            v = getattr(self, name)
+            if not np.isscalar(v):
+                object.__setattr__(self, name, _as_tuple(name, v))
+        _positive_int("N_h", self.N_h)
+        for name in ("K1", "K2", "gamma_beta", "gamma_w", "gamma_v"):
+            _all_positive(name, getattr(self, name), "positive definite (every entry > 0)")
+        for name in ("W_m", "V_m", "delta_M", "epsilon", "k_u", "init_scale", "sample_rate"):
+            _all_positive(name, getattr(self, name), "> 0")
+        _all_finite("lambda", self.lambda_)
+        lo, hi, phi0 = (np.array(getattr(self, k)) for k in ("phi_lo", "phi_hi", "phi0"))
+        _all_finite("phi_lo", lo)
+        _all_finite("phi_hi", hi)
+        if not (len(lo) == len(hi) == len(phi0)):
+            raise ParameterError("phi_lo, phi_hi, phi0: must have the same length p")
+        if np.any(lo > hi):
+            raise ParameterError("phi_lo: must be <= phi_hi entry by entry")
+        if np.any(phi0 < lo) or np.any(phi0 > hi) or not np.all(np.isfinite(phi0)):
+            raise ParameterError(f"phi0: must lie in [phi_lo, phi_hi] (eq. 28), got {phi0}")
+        if self.init not in ("zero", "random"):
+            raise ParameterError(f"init: must be 'zero' or 'random', got {self.init!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError(f"seed: must be an integer >= 0, got {self.seed!r}")
+
+    # --- sizes -------------------------------------------------------------------------
+    def sizes(self, desc: RobotDescription) -> dict[str, int]:
+        """Structural sizes for robot ``desc``: n, m, p, N_h, N_i (= 4m + n), N_z = N_i + 1."""
+        n, m, p = desc.n, desc.m, desc.p
+        return {"n": n, "m": m, "p": p, "N_h": self.N_h, "N_i": 4 * m + n, "N_z": 4 * m + n + 1}
+
+    def check_for(self, desc: RobotDescription) -> None:
+        """Raise :class:`ParameterError` unless every vector has the size ``desc`` needs."""
+        sz = self.sizes(desc)
+        want = {
+            "K1": sz["m"],
+            "K2": sz["n"],
+            "lambda": sz["n"],
+            "gamma_beta": sz["p"],
+            "phi_lo": sz["p"],
+            "phi_hi": sz["p"],
+            "phi0": sz["p"],
+            "gamma_w": sz["N_h"] + 1,
+            "gamma_v": sz["N_z"],
+        }
+        for key, size in want.items():
+            value = getattr(self, _attr(key))
+            if np.isscalar(value):
+                continue
+            if len(value) != size:
+                raise ParameterError(
+                    f"{key}: needs {size} entries for {desc.name} with N_h = {self.N_h},"
+                    f" got {len(value)}"
+                )
+
+    def runtime_vectors(self, desc: RobotDescription) -> dict[str, np.ndarray]:
+        """The runtime parameter inputs of the controller Functions, by name (see
+        :data:`annsym.layout.PARAM_INPUTS`), scalars broadcast to full diagonals."""
+        self.check_for(desc)
+        sz = self.sizes(desc)
+
+        def diag(value: float | tuple[float, ...], size: int) -> np.ndarray:
+            return np.full(size, float(value)) if np.isscalar(value) else np.array(value)
+
+        return {
+            "K1": np.array(self.K1),
+            "K2": np.array(self.K2),
+            "lambda": np.array(self.lambda_),
+            "gamma_beta": np.array(self.gamma_beta),
+            "gamma_w": diag(self.gamma_w, sz["N_h"] + 1),
+            "gamma_v": diag(self.gamma_v, sz["N_z"]),
+            "W_m": np.array([self.W_m]),
+            "V_m": np.array([self.V_m]),
+            "delta_M": np.array([self.delta_M]),
+            "epsilon": np.array([self.epsilon]),
+            "k_u": np.array([self.k_u]),
+            "phi_lo": np.array(self.phi_lo),
+            "phi_hi": np.array(self.phi_hi),
+        }
+
+    def initial_state(self, desc: RobotDescription) -> dict[str, np.ndarray]:
+        """φ̂_J(0) (p), Ŵ1(0) (n×(N_h+1)), V̂1(0) (N_h×N_z), checked against (28)–(29)."""
+        sz = self.sizes(desc)
+        W0 = np.zeros((sz["n"], sz["N_h"] + 1))
+        V0 = np.zeros((sz["N_h"], sz["N_z"]))
+        if self.init == "random":
+            rng = np.random.default_rng(self.seed)
+            V0 = rng.uniform(-self.init_scale, self.init_scale, V0.shape)
+        state = {"phi_hat": np.array(self.phi0), "W": W0, "V": V0}
+        self.check_initial_state(desc, state)
+        return state
+
+    def check_initial_state(self, desc: RobotDescription, state: dict[str, np.ndarray]) -> None:
+        """Raise :class:`ParameterError` unless (28), (29a) and (29b) hold for ``state``."""
+        vec = self.runtime_vectors(desc)
+        phi = np.asarray(state["phi_hat"], dtype=float)
+        if np.any(phi < vec["phi_lo"]) or np.any(phi > vec["phi_hi"]):
+            raise ParameterError("phi0: initial estimate violates (28) phi_lo <= phi0 <= phi_hi")
+        for key, gamma, bound, eq in (("W", "gamma_w", "W_m", "29a"), ("V", "gamma_v", "V_m", "29b")):
+            M = np.asarray(state[key], dtype=float)
+            if not np.all(np.isfinite(M)):
+                raise ParameterError(f"{key}0: initial weights must be finite")
+            tr = weighted_trace(M, vec[gamma])
+            if tr > vec[bound][0]:
+                raise ParameterError(
+                    f"{key}0: Tr({key}0 Γ⁻¹ {key}0ᵀ) = {tr:.6g} exceeds {bound} = "
+                    f"{vec[bound][0]:.6g} (eq. {eq}); lower init_scale or raise {bound}"
+                )
+
+    # --- serialisation -----------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict with the paper's key names (``lambda`` rather than ``lambda_``)."""
+        d = asdict(self)
+        d.pop("extra")
+        d["lambda"] = d.pop("lambda_")
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+
+    def with_values(self, **changes: Any) -> ControllerParams:
+        """A copy with ``changes`` applied (paper key names accepted)."""
+        if "lambda" in changes:
+            changes["lambda_"] = changes.pop("lambda")
+        return replace(self, **changes)
+
+    @classmethod
+    def for_robot(cls, desc: RobotDescription, **overrides: Any) -> ControllerParams:
+        """The paper's gains sized for robot ``desc`` (φ box and φ̂(0) from its data)."""
+        n, m, p = desc.n, desc.m, desc.p
+        base = {
+            "K1": (5.0,) * m,
+            "K2": (50.0,) * n,
+            "lambda": (0.0,) * n,
+            "gamma_beta": (2.0,) * p,
+            "phi_lo": desc.phi_lo,
+            "phi_hi": desc.phi_hi,
+            "phi0": desc.phi0,
+        }
+        base.update(overrides)
+        return cls().with_values(**base)
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, Any], base: ControllerParams | None = None) -> ControllerParams:
+        """Parameters from a mapping of paper key names; unknown keys are an error with a
+        suggestion of the nearest known key."""
+        known = parameter_keys()
+        for key in values:
+            if key not in known:
+                hint = difflib.get_close_matches(key, known, n=1)
+                extra = f"; did you mean {hint[0]!r}?" if hint else ""
+                raise ParameterError(f"{key}: unknown parameter{extra}")
+        return (base or cls()).with_values(**values)
+
+    @classmethod
+    def from_toml(cls, path: str | Path, base: ControllerParams | None = None) -> ControllerParams:
+        """Parameters from a TOML file whose top-level keys are paper key names (or whose
+        ``[controller]`` table holds them)."""
+        try:
+            with open(path, "rb") as fh:
+                data = tomllib.load(fh)
+        except OSError as exc:
+            raise ParameterError(f"config: cannot read {path}: {exc.strerror}") from exc
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"config: {path} is not valid TOML: {exc}") from exc
+        if "controller" in data and isinstance(data["controller"], dict):
+            data = data["controller"]
+        return cls.from_mapping(data, base)
+
+
+def parameter_keys() -> list[str]:
+    """All accepted parameter names (paper spelling)."""
+    return ["lambda" if f.name == "lambda_" else f.name for f in fields(ControllerParams) if f.name != "extra"]
+
+
+def weighted_trace(M: np.ndarray, gamma_diag: np.ndarray) -> float:
+    """Tr(M Γ⁻¹ Mᵀ) for diagonal Γ = diag(gamma_diag) (eqs. 26–29)."""
+    return float(np.sum(M**2 / np.asarray(gamma_diag)[None, :]))
+
+
+def _attr(key: str) -> str:
+    return "lambda_" if key == "lambda" else key
+
+
+def _as_tuple(name: str, value: Any) -> tuple[float, ...]:
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.ndim != 1:
+        raise ParameterError(f"{_key(name)}: must be a scalar or a vector, got shape {arr.shape}")
+    return tuple(float(v) for v in arr)
+
+
+def _key(name: str) -> str:
+    return "lambda" if name == "lambda_" else name
+
+
+def _all_positive(name: str, value: Any, rule: str) -> None:
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ParameterError(f"{_key(name)}: must be {rule}, got {value}")
+
+
+def _all_finite(name: str, value: Any) -> None:
+    if not np.all(np.isfinite(np.asarray(value, dtype=float))):
+        raise ParameterError(f"{name}: must be finite, got {value}")
+
+
+def _positive_int(name: str, value: Any) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ParameterError(f"{name}: must be an integer >= 1, got {value!r}")
+
+
+__all__ = ["ControllerParams", "ParameterError", "parameter_keys", "weighted_trace"]
