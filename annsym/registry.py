@@ -1,0 +1,70 @@
+"""The one list of exported Functions: codegen, the simulation and the tests read it here.
+
+``registry(variant)`` returns, for the PUMA 560 with N_h hidden neurons, every Function by
+name, grouped:
+
+- ``controller`` — what runs on the microcontroller: ``controller_step`` (SPEC §7);
+- ``plant`` — host-side testing only: ``plant_step`` (RK4 of eq. 4) and ``disturbance``;
+- ``model`` — the symbolic robot and controller pieces, exported for checking.
+
+``variant`` "speed" builds scalar SX graphs (unrolled C); "size" builds the controller as a
+matrix MX graph whose network products are ``mtimes`` (C with loops). Both come from the
+same code in :mod:`annsym.controller`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+
+from annsym.closed_loop import ClosedLoop, Timing
+from annsym.controller import ControllerBuilder
+from annsym.robot import Puma560, RobotModel
+from annsym.trajectory import paper_disturbance, straight_line
+
+VARIANTS = ("speed", "size")
+
+
+@dataclass(frozen=True)
+class Registry:
+    """Exported Functions by group; ``sizes`` are the structural sizes they were built with."""
+
+    controller: dict[str, ca.Function]
+    plant: dict[str, ca.Function]
+    model: dict[str, ca.Function]
+    sizes: dict[str, int]
+    robot: RobotModel
+
+    def all(self) -> dict[str, ca.Function]:
+        return self.controller | self.plant | self.model
+
+
+@cache
+def registry(variant: str = "speed", n_hidden: int = 60) -> Registry:
+    """The registry for ``variant`` ("speed" or "size") and ``n_hidden`` neurons."""
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+    robot = Puma560()
+    sym = ca.SX if variant == "speed" else ca.MX
+    builder = ControllerBuilder(robot, n_hidden, sym=sym)
+    scalar = builder if variant == "speed" else ControllerBuilder(robot, n_hidden)
+    loop = ClosedLoop(robot, scalar, straight_line(), paper_disturbance(), Timing("sampled", 1e-3))
+    return Registry(
+        controller={"controller_step": builder.controller_step},
+        plant={"plant_step": loop.plant_step, "disturbance": paper_disturbance()},
+        model={
+            "fk": robot.fk,
+            "jacobian": robot.jacobian,
+            "regressor": robot.regressor,
+            "forward_dynamics": robot.forward_dynamics,
+            "qd_desired": scalar.qd_desired,
+            "robust_term": scalar.robust_term,
+            "nn_forward": scalar.nn_forward,
+            "control_torque": scalar.control_torque,
+            "adaptation_rhs": scalar.adaptation_rhs,
+        },
+        sizes=dict(builder.sizes),
+        robot=robot,
+    )
