@@ -25,6 +25,7 @@ import numpy as np
 from annsym.controller import ControllerBuilder
 from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, STATE_PORTS
 from annsym.robot import RobotModel
+from annsym.robots.description import RobotDescription
 
 
 def log_columns(n: int, m: int, p: int) -> list[str]:
@@ -33,18 +34,9 @@ def log_columns(n: int, m: int, p: int) -> list[str]:
     def vec(name: str, k: int) -> list[str]:
         return [f"{name}_{i + 1}" for i in range(k)]
 
-    return (
-        ["t"]
-        + vec("x", m)
-        + vec("xd", m)
-        + vec("e1", m)
-        + vec("q", n)
-        + vec("qd", n)
-        + vec("tau", n)
-        + vec("e2", n)
-        + vec("phi_hat", p)
-        + ["e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V"]
-    )
+    signals = [("x", m), ("xd", m), ("e1", m), ("q", n), ("qd", n), ("tau", n), ("e2", n), ("phi_hat", p)]
+    norms = ["e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V"]
+    return ["t"] + [c for name, k in signals for c in vec(name, k)] + norms
 
 
 @dataclass(frozen=True)
@@ -87,7 +79,7 @@ class ClosedLoop:
         trajectory: ca.Function,
         disturbance: ca.Function,
         timing: Timing,
-    ):
+    ) -> None:
         self.robot, self.builder, self.timing = robot, builder, timing
         self.trajectory, self.disturbance = trajectory, disturbance
         sz = builder.sizes
@@ -98,6 +90,12 @@ class ClosedLoop:
         self.nx = 1 + 2 * n + sum(r * c for r, c in self.state_shapes.values())
         self.np = sum(self.param_sizes.values()) + 1
         self.columns = log_columns(n, sz["m"], sz["p"])
+
+    @classmethod
+    def layout_only(cls, desc: RobotDescription, n_hidden: int) -> ClosedLoop:
+        """A ClosedLoop good for packing and unpacking only (builds no Function)."""
+        robot = RobotModel(desc)
+        return cls(robot, ControllerBuilder(robot, n_hidden), None, None, Timing("sampled", 1.0))  # type: ignore[arg-type]
 
     # --- packing ------------------------------------------------------------------------
     def pack_state(self, t: float, q: np.ndarray, qd: np.ndarray, adaptive: dict[str, np.ndarray]) -> np.ndarray:
@@ -113,7 +111,9 @@ class ClosedLoop:
         k = 1 + 2 * n
         for name, (r, c) in self.state_shapes.items():
             block = X[k : k + r * c]
-            out[name] = ca.reshape(block, r, c) if isinstance(X, ca.SX | ca.MX) else np.reshape(block, (r, c), order="F")
+            out[name] = (
+                ca.reshape(block, r, c) if isinstance(X, ca.SX | ca.MX) else np.reshape(block, (r, c), order="F")
+            )
             k += r * c
         return out
 
@@ -166,7 +166,11 @@ class ClosedLoop:
 
         y_next = rk4(f, t, y, h)
         return ca.Function(
-            "plant_step", [t, q, qd, tau, g, h], [y_next[:n], y_next[n:]], ["t", "q", "qd", "tau", "gain", "h"], ["q_next", "qd_next"]
+            "plant_step",
+            [t, q, qd, tau, g, h],
+            [y_next[:n], y_next[n:]],
+            ["t", "q", "qd", "tau", "gain", "h"],
+            ["q_next", "qd_next"],
         )
 
     def _step_continuous(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
@@ -216,9 +220,21 @@ class ClosedLoop:
         W, V = s["W"], s["V"]
         trace = ControllerBuilder.weighted_trace
         row = ca.vertcat(
-            s["t"], meas["x"], meas["xd"], e1, s["q"], s["qd"], tau, e2, s["phi_hat"],
-            ca.norm_2(e1), ca.norm_2(e2), ca.norm_fro(W), ca.norm_fro(V),
-            trace(W, par["gamma_w"]), trace(V, par["gamma_v"]),
+            s["t"],
+            meas["x"],
+            meas["xd"],
+            e1,
+            s["q"],
+            s["qd"],
+            tau,
+            e2,
+            s["phi_hat"],
+            ca.norm_2(e1),
+            ca.norm_2(e2),
+            ca.norm_fro(W),
+            ca.norm_fro(V),
+            trace(W, par["gamma_w"]),
+            trace(V, par["gamma_v"]),
         )
         return ca.Function("log_row", [X, P, tau, e2], [row], ["X", "P", "tau", "e2"], ["row"])
 
@@ -232,14 +248,17 @@ class ClosedLoop:
         X_next = out[0]
         k = self.timing.steps_per_log
         if k > 1:
-            advance = ca.Function("advance", [X, P], [self.step(X, P)[0]]).mapaccum("advance_n", k - 1, [0], [0])
-            X_next = advance(X_next, P)
+            # mapaccum returns every intermediate state; the interval ends at the last one.
+            advance = ca.Function("advance", [X, P], [self.step(X, P)[0]]).mapaccum(k - 1)
+            X_next = advance(X_next, P)[:, -1]
         return ca.Function("closed_loop_interval", [X, P], [X_next, row], ["X", "P"], ["X_next", "row"])
 
     def rollout(self, n_intervals: int) -> ca.Function:
         """``closed_loop_rollout(X0, P) -> X_end, rows``: ``n_intervals`` logging intervals
-        in one Function (``mapaccum``), rows one column per interval."""
-        return self.interval.mapaccum("closed_loop_rollout", n_intervals, [0], [0])
+        in one Function (``mapaccum``); ``rows`` has one column per interval."""
+        X, P = ca.MX.sym("X", self.nx), ca.MX.sym("P", self.np)
+        states, rows = self.interval.mapaccum(n_intervals)(X, P)
+        return ca.Function("closed_loop_rollout", [X, P], [states[:, -1], rows], ["X", "P"], ["X_end", "rows"])
 
 
 def rk4(f, t, y, h):  # noqa: ANN001, ANN201 (casadi expressions)

@@ -43,7 +43,7 @@ class TorqueTerms(NamedTuple):
 class ControllerBuilder:
     """Builds the controller Functions for ``robot`` with ``n_hidden`` hidden neurons."""
 
-    def __init__(self, robot: RobotModel, n_hidden: int = 60, sym: type = ca.SX):
+    def __init__(self, robot: RobotModel, n_hidden: int = 60, sym: type = ca.SX) -> None:
         if n_hidden < 1:
             raise ValueError(f"N_h must be >= 1, got {n_hidden}")
         self.robot = robot
@@ -188,7 +188,9 @@ class ControllerBuilder:
         outs = {"phi_hat_dot": phi_dot, "W_dot": W_dot, "V_dot": V_dot, "tau": t.tau, "e1": t.e1, "e2": t.e2}
         return self._function("adaptation_rhs", meas | state | par, outs)
 
-    def sampled_update(self, meas: dict[str, Sym], state: dict[str, Sym], par: dict[str, Sym], Ts: Sym) -> dict[str, Sym]:
+    def sampled_update(
+        self, meas: dict[str, Sym], state: dict[str, Sym], par: dict[str, Sym], Ts: Sym
+    ) -> dict[str, Sym]:
         """τ and the next adaptive state of SPEC §7 as expressions.
 
         One explicit-Euler step of (25)–(27), then the exact projection onto the constraint

@@ -112,8 +112,7 @@ class ControllerParams:
                 continue
             if len(value) != size:
                 raise ParameterError(
-                    f"{key}: needs {size} entries for {desc.name} with N_h = {self.N_h},"
-                    f" got {len(value)}"
+                    f"{key}: needs {size} entries for {desc.name} with N_h = {self.N_h}, got {len(value)}"
                 )
 
     def runtime_vectors(self, desc: RobotDescription) -> dict[str, np.ndarray]:

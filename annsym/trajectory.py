@@ -34,7 +34,9 @@ def back_and_forth_line(period: float = 20.0) -> ca.Function:
     return _from_position("line_back_and_forth", t, xd)
 
 
-def circle(radius: float = 0.05, period: float = 10.0, centre: tuple[float, float, float] = (0.4521, -0.15005, 0.3818)) -> ca.Function:
+def circle(
+    radius: float = 0.05, period: float = 10.0, centre: tuple[float, float, float] = (0.4521, -0.15005, 0.3818)
+) -> ca.Function:
     """A horizontal circle of ``radius`` [m] and ``period`` [s] around ``centre`` [m],
     starting at the point nearest +x."""
     t = ca.SX.sym("t")

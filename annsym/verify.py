@@ -1,0 +1,630 @@
+"""``annsym verify``: the symbolic robot model checked against independent computations.
+
+Every symbolic quantity of :class:`annsym.robot.RobotModel` is compared with something
+computed another way — finite differences, a plain numpy Denavit–Hartenberg product, a
+physics identity, a closed form derived by hand, a literature value. Each check is a plain
+function returning a :class:`CheckResult`; :func:`run_checks` runs all of them for one
+robot, and :func:`run` prints them as a table (the ``annsym verify`` subcommand).
+
+The checks are generic over the robot (the paper's PUMA 560 and the planar two-link arm run
+the same code); only the hand-derived closed forms and the reference values are per robot,
+listed in :data:`CLOSED_FORMS` and :data:`REFERENCE_VALUES`. A robot without an entry gets
+those rows marked "skip".
+
+Equation numbers are the paper's (SPEC §1–2): h and J (1)–(2), Property 1 (3), the
+dynamics (4), Property 2 (bounds m1, m2 of M), Property 3 (5).
+
+All random samples are drawn from generators seeded by ``seed`` (one stream per check),
+so a run is reproducible. Tolerances are the named constants below; ``tests/tolerances.py``
+holds the same values for the test suite.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from annsym.dynamics import FrictionModel
+from annsym.robot import Planar2Link, Puma560, RobotModel
+from annsym.robots.description import RobotDescription
+
+# --- tolerances (each with the reason for its size) --------------------------------------
+#: x(0) against its closed form: rounding of a few products of lengths [m].
+FK_ZERO_ABS = 1e-12
+#: h against a plain numpy DH product: the same products, another evaluation order [m].
+FK_DH_ABS = 1e-12
+#: J against central finite differences of h (step FD_STEP): truncation O(step²) ~ 1e-12
+#: plus rounding O(eps |h| / step) ~ 1e-10, relative to the largest |J| entry.
+JACOBIAN_FD_REL = 1e-8
+#: Property 1 residual |J v − Y_J φ| [m/s]: the same polynomial evaluated two ways.
+REGRESSOR_ABS = 1e-12
+#: |M − Mᵀ| relative to |M|: both triangles are sums of the same rounded products.
+MASS_SYMMETRY_REL = 1e-14
+#: M − M(Jm = 0) − diag(Jm G²) [kg m²]: one rounding of an O(10) kg m² sum.
+MOTOR_INERTIA_ABS = 1e-12
+#: Ṁ by jtimes against central differences of M along q̇, relative to the largest |Ṁ|.
+MDOT_FD_REL = 1e-8
+#: skew-symmetry of Ṁ − 2V (Property 3): |S + Sᵀ| relative to |M| |q̇| (dimensionless).
+SKEW_ABS = 1e-10
+#: V q̇ against the Lagrangian Coriolis vector Ṁ q̇ − ½ ∂(q̇ᵀMq̇)/∂q, relative to |M| |q̇|².
+CORIOLIS_REL = 1e-10
+#: G against central differences of the potential energy, relative to the largest |G|.
+GRAVITY_FD_REL = 1e-8
+#: model against a closed form derived by hand, relative to the largest |entry|.
+CLOSED_FORM_REL = 1e-12
+#: a literature value printed to 4 decimals: half a unit of the last printed digit [N m].
+LITERATURE_ABS = 5e-5
+#: energy drift of a frictionless free swing (RK4, ENERGY_STEP, ENERGY_DURATION),
+#: relative to the peak kinetic energy (the zero of the potential energy is arbitrary).
+ENERGY_REL = 1e-6
+#: largest energy *increase* of one RK4 step with friction on, relative to the peak
+#: kinetic energy: the per-step integration error, orders of magnitude below any physics.
+ENERGY_MONOTONE_REL = 1e-12
+
+# --- numerical settings (choices) ------------------------------------------------------
+#: central finite-difference step [rad] for J, G and Ṁ.
+FD_STEP = 1e-6
+#: RK4 step [s] and length [s] of the free-swing energy tests.
+ENERGY_STEP = 1e-4
+ENERGY_DURATION = 2.0
+#: joint velocities of random samples and of the free swing's start [rad/s]: uniform in ±.
+VELOCITY_RANGE = 1.0
+#: default number of random samples and default seed (the test suite's seed).
+DEFAULT_SAMPLES = 1000
+DEFAULT_SEED = 20261212
+
+#: robots known to the command line
+ROBOTS: dict[str, Callable[[], RobotModel]] = {"puma560": Puma560, "planar2": Planar2Link}
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Outcome of one check.
+
+    ``max_error`` is the worst value over all samples of the checked quantity (its meaning
+    and units are in ``check``), ``passed`` says whether it met ``tolerance``; a
+    ``skipped`` check had nothing to compare with (``note`` says why).
+    """
+
+    check: str
+    equation: str
+    max_error: float
+    tolerance: float
+    passed: bool
+    samples: int = 1
+    note: str = ""
+    skipped: bool = False
+
+    @property
+    def status(self) -> str:
+        """"pass", "FAIL" or "skip"."""
+        if self.skipped:
+            return "skip"
+        return "pass" if self.passed else "FAIL"
+
+
+def _result(check: str, equation: str, error: float, tol: float, samples: int = 1, note: str = "") -> CheckResult:
+    """A result that passes when ``error <= tol`` (NaN never passes)."""
+    error = float(error)
+    return CheckResult(check, equation, error, tol, bool(error <= tol), samples, note)
+
+
+def _skip(check: str, equation: str, note: str) -> CheckResult:
+    return CheckResult(check, equation, math.nan, math.nan, True, 0, note, skipped=True)
+
+
+# --- sampling and batched evaluation ---------------------------------------------------
+def sample_velocities(robot: RobotModel, rng: np.random.Generator, count: int) -> np.ndarray:
+    """``count`` joint velocity vectors (count×n) [rad/s], uniform in ±VELOCITY_RANGE."""
+    return rng.uniform(-VELOCITY_RANGE, VELOCITY_RANGE, (count, robot.n))
+
+
+def sample_phi(robot: RobotModel, rng: np.random.Generator, count: int) -> np.ndarray:
+    """``count`` kinematic parameter vectors (count×p) [m], uniform in [φ⁻, φ⁺]."""
+    return robot.phi_lo + (robot.phi_hi - robot.phi_lo) * rng.random((count, robot.p))
+
+
+def evaluate(f: ca.Function, *args: np.ndarray) -> list[np.ndarray]:
+    """Evaluate ``f`` at N points at once (``f.map``).
+
+    Each argument is N×(input size) (one row per point, vector inputs only); each output
+    is returned as an array N×rows×cols.
+    """
+    count = args[0].shape[0]
+    outs = f.map(count)(*[np.asarray(a, dtype=float).T for a in args])
+    outs = outs if isinstance(outs, tuple) else (outs,)
+    result = []
+    for k, out in enumerate(outs):
+        rows, cols = f.size_out(k)
+        result.append(np.array(out).reshape(rows, count, cols).transpose(1, 0, 2))
+    return result
+
+
+def _rel(err: np.ndarray, scale: np.ndarray) -> float:
+    """max |err| / max |scale| over all samples and entries."""
+    return float(np.max(np.abs(err)) / np.max(np.abs(scale)))
+
+
+# --- kinematics: h, J, Y_J (eqs. 1–3) --------------------------------------------------
+def dh_position_numpy(desc: RobotDescription, q: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """End-effector position (m) [m] by a plain numpy product of the standard DH matrices.
+
+    Independent of :mod:`annsym.kinematics`: A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i), locked
+    joints at 0. q: (n,) [rad]; phi: (p,) [m].
+    """
+    values = dict(zip(desc.phi_names, phi, strict=True))
+    T = np.eye(4)
+    for i, row in enumerate(desc.dh):
+        theta = (q[i] if i < desc.n else 0.0) + row.theta_offset
+        d = values[row.d] if isinstance(row.d, str) else row.d
+        a = values[row.a] if isinstance(row.a, str) else row.a
+        ct, st, cal, sal = np.cos(theta), np.sin(theta), np.cos(row.alpha), np.sin(row.alpha)
+        A = np.array(
+            [
+                [ct, -st * cal, st * sal, a * ct],
+                [st, ct * cal, -ct * sal, a * st],
+                [0.0, sal, cal, d],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
+        T = T @ A
+    return T[list(desc.task_axes), 3]
+
+
+def check_fk_zero(robot: RobotModel) -> CheckResult:
+    """x(0) = h(0, φ_true) against the reference position of :data:`REFERENCE_VALUES`."""
+    name, eq = "x(0) = reference [m]", "x(0), Sec. 5"
+    ref = REFERENCE_VALUES.get(robot.name, {}).get("x0")
+    if ref is None:
+        return _skip(name, eq, f"no reference x(0) for {robot.name}")
+    x0 = np.array(robot.fk(np.zeros(robot.n), robot.phi_true)).ravel()
+    return _result(name, eq, np.max(np.abs(x0 - np.asarray(ref))), FK_ZERO_ABS)
+
+
+def check_fk_dh(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
+    """h(q, φ) against :func:`dh_position_numpy` at random (q, φ) [m]."""
+    q, phi = robot.sample_joints(rng, count), sample_phi(robot, rng, count)
+    (x,) = evaluate(robot.fk, q, phi)
+    ref = np.array([dh_position_numpy(robot.description, qk, pk) for qk, pk in zip(q, phi, strict=True)])
+    return _result("h vs numpy DH product [m]", "x = h(q, φ) (1)", np.max(np.abs(x[:, :, 0] - ref)), FK_DH_ABS, count)
+
+
+def check_jacobian_fd(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
+    """J(q, φ) against central differences of h, relative to the largest |J| entry."""
+    n = robot.n
+    q, phi = robot.sample_joints(rng, count), sample_phi(robot, rng, count)
+    (J,) = evaluate(robot.jacobian, q, phi)
+    J_fd = np.empty_like(J)
+    for j in range(n):
+        step = np.zeros(n)
+        step[j] = FD_STEP
+        (xp,) = evaluate(robot.fk, q + step, phi)
+        (xm,) = evaluate(robot.fk, q - step, phi)
+        J_fd[:, :, j] = (xp[:, :, 0] - xm[:, :, 0]) / (2 * FD_STEP)
+    return _result("J vs FD of h (rel.)", "J = ∂h/∂q (2)", _rel(J - J_fd, J), JACOBIAN_FD_REL, count)
+
+
+def check_regressor(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
+    """Property 1 (eq. 3): |J(q, φ) v − Y_J(q, v) φ| [m/s] at random (q, v, φ)."""
+    q, v, phi = robot.sample_joints(rng, count), sample_velocities(robot, rng, count), sample_phi(robot, rng, count)
+    (J,) = evaluate(robot.jacobian, q, phi)
+    (Y,) = evaluate(robot.regressor, q, v)
+    resid = np.einsum("kij,kj->ki", J, v) - np.einsum("kij,kj->ki", Y, phi)
+    return _result("J v − Y_J φ [m/s]", "Prop. 1 (3)", np.max(np.abs(resid)), REGRESSOR_ABS, count)
+
+
+def check_regressor_structure(robot: RobotModel) -> CheckResult:
+    """Y_J = ∂(J v)/∂φ is structurally independent of φ (``casadi.depends_on``).
+
+    Derived from the ``jacobian`` Function with φ symbolic, so it checks that J v is linear
+    in φ, which is what lets ``regressor`` take no φ input. Error: 1 if dependent, else 0.
+    """
+    q, v, phi = ca.SX.sym("q", robot.n), ca.SX.sym("v", robot.n), ca.SX.sym("phi", robot.p)
+    Y = ca.jacobian(ca.mtimes(robot.jacobian(q, phi), v), phi)
+    dependent = float(ca.depends_on(Y, phi))
+    return _result("Y_J depends on φ (0/1)", "Prop. 1 (3)", dependent, 0.0)
+
+
+def check_fk_linear(robot: RobotModel) -> CheckResult:
+    """h is linear in φ: the SX Hessian ∂²h_i/∂φ² of every component is structurally zero.
+
+    Error: total number of structural non-zeros over the m Hessians.
+    """
+    q, phi = ca.SX.sym("q", robot.n), ca.SX.sym("phi", robot.p)
+    x = robot.fk(q, phi)
+    nnz = sum(ca.hessian(x[i], phi)[0].nnz() for i in range(robot.m))
+    return _result("nnz ∂²h/∂φ²", "Prop. 1 (3)", float(nnz), 0.0)
+
+
+# --- inertia matrix (Property 2) -------------------------------------------------------
+def mass_matrices(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """M(q) at the rows of q (N×n) [rad] -> N×n×n [kg m²]."""
+    return evaluate(robot.mass_matrix, q)[0]
+
+
+def inertia_bounds(robot: RobotModel, q: np.ndarray) -> tuple[float, float]:
+    """(m1, m2) of Property 2 over the samples q (N×n): min λ_min(M), max λ_max(M) [kg m²].
+
+    Sampled estimates of the bounds over the workspace, not guaranteed bounds.
+    """
+    eig = np.linalg.eigvalsh(mass_matrices(robot, q))
+    return float(eig.min()), float(eig.max())
+
+
+def check_mass_symmetric(robot: RobotModel, q: np.ndarray) -> CheckResult:
+    """M(q) = M(q)ᵀ (Property 2), |M − Mᵀ| relative to |M|."""
+    M = mass_matrices(robot, q)
+    return _result("M − Mᵀ (rel.)", "Prop. 2", _rel(M - M.transpose(0, 2, 1), M), MASS_SYMMETRY_REL, len(q))
+
+
+def check_mass_positive_definite(robot: RobotModel, q: np.ndarray) -> CheckResult:
+    """M(q) positive definite (Property 2): error −m1 = −min λ_min(M) [kg m²], must be < 0."""
+    m1, m2 = inertia_bounds(robot, q)
+    note = f"m1 = {m1:.6g}, m2 = {m2:.6g} kg m²"
+    return CheckResult("−λ_min(M) < 0 [kg m²]", "Prop. 2", -m1, 0.0, m1 > 0, len(q), note)
+
+
+def without_motor_inertia(desc: RobotDescription) -> RobotDescription:
+    """The same robot with Jm = 0 on every drive."""
+    drives = tuple(dataclasses.replace(d, motor_inertia=0.0) for d in desc.drives)
+    return dataclasses.replace(desc, drives=drives)
+
+
+def check_motor_inertia(robot: RobotModel, q: np.ndarray) -> CheckResult:
+    """M − M(Jm = 0) = diag(Jm G²) (SPEC §2) [kg m²] at the samples q."""
+    bare = RobotModel(without_motor_inertia(robot.description), robot.friction_model)
+    diff = mass_matrices(robot, q) - mass_matrices(bare, q)
+    reflected = np.diag([d.motor_inertia * d.gear_ratio**2 for d in robot.description.drives])
+    return _result("M − M(Jm=0) − diag(Jm G²)", "(4), SPEC §2", np.max(np.abs(diff - reflected)), MOTOR_INERTIA_ABS, len(q))
+
+
+# --- Coriolis matrix (Property 3) -------------------------------------------------------
+def mdot_function(robot: RobotModel) -> ca.Function:
+    """``mdot(q, qd) -> Mdot``: Ṁ = Σ_i ∂M/∂q_i q̇_i by forward AD of M along q̇ (jtimes)."""
+    q, qd = ca.SX.sym("q", robot.n), ca.SX.sym("qd", robot.n)
+    Mdot = ca.jtimes(robot.mass_matrix(q), q, qd)
+    return ca.Function("mdot", [q, qd], [Mdot], ["q", "qd"], ["Mdot"])
+
+
+def check_mdot_fd(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
+    """Ṁ (jtimes) against (M(q + s q̇) − M(q − s q̇)) / 2s, relative to the largest |Ṁ|."""
+    q, qd = robot.sample_joints(rng, count), sample_velocities(robot, rng, count)
+    (Mdot,) = evaluate(mdot_function(robot), q, qd)
+    fd = (mass_matrices(robot, q + FD_STEP * qd) - mass_matrices(robot, q - FD_STEP * qd)) / (2 * FD_STEP)
+    return _result("Ṁ vs FD of M along q̇ (rel.)", "Prop. 3 (5)", _rel(Mdot - fd, Mdot), MDOT_FD_REL, count)
+
+
+def check_skew(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
+    """Property 3 (eq. 5): S = Ṁ − 2V is skew, |S + Sᵀ| / (|M| |q̇|) at random (q, q̇)."""
+    q, qd = robot.sample_joints(rng, count), sample_velocities(robot, rng, count)
+    (Mdot,) = evaluate(mdot_function(robot), q, qd)
+    (V,) = evaluate(robot.coriolis, q, qd)
+    S = Mdot - 2 * V
+    sym = np.max(np.abs(S + S.transpose(0, 2, 1)), axis=(1, 2))
+    scale = np.max(np.abs(mass_matrices(robot, q)), axis=(1, 2)) * np.max(np.abs(qd), axis=1)
+    return _result("Ṁ − 2V skew (rel.)", "Prop. 3 (5)", np.max(sym / scale), SKEW_ABS, count)
+
+
+def lagrange_coriolis_function(robot: RobotModel) -> ca.Function:
+    """``c(q, qd)``: Coriolis/centripetal vector from the Lagrangian, Ṁ q̇ − ½ ∂(q̇ᵀ M q̇)/∂q."""
+    q, qd = ca.SX.sym("q", robot.n), ca.SX.sym("qd", robot.n)
+    M = robot.mass_matrix(q)
+    c = ca.mtimes(ca.jtimes(M, q, qd), qd) - 0.5 * ca.gradient(ca.bilin(M, qd, qd), q)
+    return ca.Function("lagrange_coriolis", [q, qd], [c], ["q", "qd"], ["c"])
+
+
+def check_coriolis_lagrange(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
+    """V(q, q̇) q̇ (Christoffel) against the Lagrangian vector, relative to |M| |q̇|²."""
+    q, qd = robot.sample_joints(rng, count), sample_velocities(robot, rng, count)
+    (V,) = evaluate(robot.coriolis, q, qd)
+    (c,) = evaluate(lagrange_coriolis_function(robot), q, qd)
+    err = np.max(np.abs(np.einsum("kij,kj->ki", V, qd) - c[:, :, 0]), axis=1)
+    scale = np.max(np.abs(mass_matrices(robot, q)), axis=(1, 2)) * np.max(np.abs(qd), axis=1) ** 2
+    return _result("V q̇ vs Lagrange (rel.)", "(4)", np.max(err / scale), CORIOLIS_REL, count)
+
+
+# --- gravity -----------------------------------------------------------------------------
+def check_gravity_fd(robot: RobotModel, q: np.ndarray) -> CheckResult:
+    """G(q) against central differences of ``potential_energy``, relative to the largest |G|."""
+    (G,) = evaluate(robot.gravity, q)
+    G_fd = np.empty_like(G)
+    for j in range(robot.n):
+        step = np.zeros(robot.n)
+        step[j] = FD_STEP
+        (Pp,) = evaluate(robot.potential_energy, q + step)
+        (Pm,) = evaluate(robot.potential_energy, q - step)
+        G_fd[:, j, 0] = (Pp[:, 0, 0] - Pm[:, 0, 0]) / (2 * FD_STEP)
+    return _result("G vs FD of P (rel.)", "G = ∂P/∂q (4)", _rel(G - G_fd, G), GRAVITY_FD_REL, len(q))
+
+
+# --- closed forms derived by hand ----------------------------------------------------------
+def planar2_closed_form(desc: RobotDescription, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Textbook M(q) (2×2) [kg m²] and G(q) (2) [N m] of a planar two-link arm.
+
+    Links of lengths l1, l2 turning about parallel z axes, centres of mass on the link
+    lines at lc_i = l_i + r_x,i from joint i (r the centre of mass in the link frame, whose
+    x axis points along the link and ends at the next joint), moments Izz,i about them,
+    reflected motor inertias Jm G² on the diagonal, gravity g0 along −y:
+
+    M11 = m1 lc1² + I1 + m2 (l1² + lc2² + 2 l1 lc2 c2) + I2 + Jm1 G1²
+    M12 = m2 (lc2² + l1 lc2 c2) + I2,  M22 = m2 lc2² + I2 + Jm2 G2²
+    G1 = g0 ((m1 lc1 + m2 l1) c1 + m2 lc2 c12),  G2 = g0 m2 lc2 c12.
+    """
+    l1, l2 = (dict(zip(desc.phi_names, desc.phi_true, strict=True))[k] for k in ("l1", "l2"))
+    (m1, m2) = (link.mass for link in desc.links)
+    lc1, lc2 = l1 + desc.links[0].com[0], l2 + desc.links[1].com[0]
+    I1, I2 = desc.links[0].inertia[2], desc.links[1].inertia[2]
+    Jr1, Jr2 = (d.motor_inertia * d.gear_ratio**2 for d in desc.drives)
+    g0 = -desc.gravity[1]
+    c1, c2, c12 = np.cos(q[0]), np.cos(q[1]), np.cos(q[0] + q[1])
+    M11 = m1 * lc1**2 + I1 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2) + I2 + Jr1
+    M12 = m2 * (lc2**2 + l1 * lc2 * c2) + I2
+    M22 = m2 * lc2**2 + I2 + Jr2
+    G = np.array([g0 * ((m1 * lc1 + m2 * l1) * c1 + m2 * lc2 * c12), g0 * m2 * lc2 * c12])
+    return np.array([[M11, M12], [M12, M22]]), G
+
+
+def puma560_closed_form(desc: RobotDescription, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """M(q) (3×3) [kg m²] and G(q) (3) [N m] of the PUMA 560 arm (wrist locked), by hand.
+
+    Written in frame 1 (x1 radial, y1 up, z1 along the parallel axes of joints 2 and 3;
+    joint 1 turns about y1). A point with frame-3 coordinates (x, y, z) sits at
+        r = a2 c2 + (a3 + x) c23 − z s23,  h = a2 s2 + (a3 + x) s23 + z c23,  w = d3 − y,
+    a link-2 point (x, y, z) at r = c2 (a2 + x) − s2 y, h = s2 (a2 + x) + c2 y, w = z.
+    Wrist centres of mass in frame 3: link 4 (x, −z, d4 + y), links 5, 6 (x, y, d4 + z).
+    Then (sums over the links each joint moves; u_i the joint axes in each link frame)
+        M11 = Σ m (r² + w²) + u1ᵀ I u1,   M12 = −Σ m h w,   M13 = −Σ m w (h − a2 s2),
+        M22 = Σ m (r² + h²) + Iz,         M23 = Σ m (r (r − a2 c2) + h (h − a2 s2)) + Iz,
+        M33 = Σ m ((r − a2 c2)² + (h − a2 s2)²) + Iz,   plus diag(Jm G²),
+        G1 = 0,  G2 = g0 Σ m r,  G3 = g0 Σ m (r − a2 c2),
+    with u1ᵀ I u1 = Iyy (link 1), Ixx s2² + Iyy c2² (link 2), Ixx s23² + Izz c23² (links
+    3, 5, 6), Ixx s23² + Iyy c23² (link 4), and Iz the moment about the joint-2/3 axis:
+    Izz (links 2, 4), Iyy (links 3, 5, 6); the products of inertia vanish.
+    """
+    phi = dict(zip(desc.phi_names, desc.phi_true, strict=True))
+    a2, a3, d3, d4 = phi["a2"], phi["a3"], phi["d3"], phi["d4"]
+    g0 = -desc.gravity[2]
+    s2, c2 = np.sin(q[1]), np.cos(q[1])
+    s23, c23 = np.sin(q[1] + q[2]), np.cos(q[1] + q[2])
+    links = desc.links
+
+    def frame3(x: float, y: float, z: float) -> tuple[float, float, float]:
+        return a2 * c2 + (a3 + x) * c23 - z * s23, a2 * s2 + (a3 + x) * s23 + z * c23, d3 - y
+
+    x, y, z = links[1].com
+    pos = [links[0].com, (c2 * (a2 + x) - s2 * y, s2 * (a2 + x) + c2 * y, z)]
+    pos.append(frame3(*links[2].com))
+    x, y, z = links[3].com
+    pos.append(frame3(x, -z, d4 + y))
+    for link in links[4:6]:
+        x, y, z = link.com
+        pos.append(frame3(x, y, d4 + z))
+    ixx, iyy, izz = zip(*(link.inertia for link in links), strict=True)
+    yaw = [iyy[0], ixx[1] * s2**2 + iyy[1] * c2**2]
+    yaw += [ixx[k] * s23**2 + (iyy[k] if k == 3 else izz[k]) * c23**2 for k in range(2, 6)]
+    pitch = [0.0, izz[1], iyy[2], izz[3], iyy[4], iyy[5]]
+
+    M = np.zeros((3, 3))
+    G = np.zeros(3)
+    for k, (link, (r, h, w)) in enumerate(zip(links, pos, strict=True)):
+        m = link.mass
+        M[0, 0] += m * (r**2 + w**2) + yaw[k]
+        if k >= 1:
+            M[0, 1] -= m * h * w
+            M[1, 1] += m * (r**2 + h**2) + pitch[k]
+            G[1] += g0 * m * r
+        if k >= 2:
+            r3, h3 = r - a2 * c2, h - a2 * s2
+            M[0, 2] -= m * w * h3
+            M[1, 2] += m * (r * r3 + h * h3) + pitch[k]
+            M[2, 2] += m * (r3**2 + h3**2) + pitch[k]
+            G[2] += g0 * m * r3
+    M += np.diag([d.motor_inertia * d.gear_ratio**2 for d in desc.drives])
+    return np.triu(M) + np.triu(M, 1).T, G
+
+
+#: hand-derived closed forms (M, G) by robot name
+CLOSED_FORMS: dict[str, Callable[[RobotDescription, np.ndarray], tuple[np.ndarray, np.ndarray]]] = {
+    "puma560": puma560_closed_form,
+    "planar2": planar2_closed_form,
+}
+
+#: reference values by robot name: x(0) [m] (closed form at q = 0) and literature G(0) [N m]
+REFERENCE_VALUES: dict[str, dict[str, tuple[float, ...]]] = {
+    # x(0) = (a2 + a3, −d3, d4), SPEC §1 (the paper prints −0.1500 for −d3 = −0.15005).
+    # gravload(qz) of Corke's Robotics Toolbox for this data set, 4 decimals.
+    "puma560": {"x0": (0.4521, -0.15005, 0.4318), "gravity0": (0.0, 37.4837, 0.2489)},
+    # x(0) = (l1 + l2, 0): both links along the base x axis.
+    "planar2": {"x0": (1.8, 0.0)},
+}
+
+
+def check_closed_form(robot: RobotModel, q: np.ndarray) -> list[CheckResult]:
+    """M(q) and G(q) against the hand-derived closed form of :data:`CLOSED_FORMS` at q (N×n)."""
+    eq_m, eq_g = "(4), by hand", "(4), by hand"
+    form = CLOSED_FORMS.get(robot.name)
+    if form is None:
+        note = f"no hand-derived closed form for {robot.name}"
+        return [_skip("M vs closed form (rel.)", eq_m, note), _skip("G vs closed form (rel.)", eq_g, note)]
+    ref = [form(robot.description, qk) for qk in q]
+    M_ref, G_ref = np.array([r[0] for r in ref]), np.array([r[1] for r in ref])
+    M, (G,) = mass_matrices(robot, q), evaluate(robot.gravity, q)
+    return [
+        _result("M vs closed form (rel.)", eq_m, _rel(M - M_ref, M_ref), CLOSED_FORM_REL, len(q)),
+        _result("G vs closed form (rel.)", eq_g, _rel(G[:, :, 0] - G_ref, G_ref), CLOSED_FORM_REL, len(q)),
+    ]
+
+
+def check_literature_gravity(robot: RobotModel) -> CheckResult:
+    """G(0) against a published value (Corke's ``gravload(qz)`` for the PUMA 560) [N m]."""
+    name, eq = "G(0) vs literature [N m]", "(4), Corke RTB"
+    ref = REFERENCE_VALUES.get(robot.name, {}).get("gravity0")
+    if ref is None:
+        return _skip(name, eq, f"no literature G(0) for {robot.name}")
+    G0 = np.array(robot.gravity(np.zeros(robot.n))).ravel()
+    return _result(name, eq, np.max(np.abs(G0 - np.asarray(ref))), LITERATURE_ABS)
+
+
+# --- energy of a free swing ------------------------------------------------------------
+def free_swing(robot: RobotModel, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate τ = 0, τ_ed = 0 from x0 = (q, q̇) by RK4 (ENERGY_STEP) for ENERGY_DURATION.
+
+    Steps are rolled into one Function (``mapaccum``) over ``robot.forward_dynamics``.
+    Returns (kinetic ½ q̇ᵀMq̇, kinetic + potential) [J] at every step, including t = 0.
+    """
+    n = robot.n
+    x = ca.SX.sym("x", 2 * n)
+    zero = ca.DM.zeros(n)
+
+    def rhs(state: ca.SX) -> ca.SX:
+        return ca.vertcat(state[n:], robot.forward_dynamics(state[:n], state[n:], zero, zero))
+
+    h = ENERGY_STEP
+    k1 = rhs(x)
+    k2 = rhs(x + h / 2 * k1)
+    k3 = rhs(x + h / 2 * k2)
+    k4 = rhs(x + h * k3)
+    step = ca.Function("rk4_step", [x], [ca.cse(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))])
+    n_steps = round(ENERGY_DURATION / ENERGY_STEP)
+    states = np.hstack([np.reshape(x0, (-1, 1)), np.array(step.mapaccum(n_steps)(x0))])
+    q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+    kinetic = 0.5 * ca.bilin(robot.mass_matrix(q), qd, qd)
+    energy = ca.Function("energy", [q, qd], [kinetic, kinetic + robot.potential_energy(q)])
+    T, E = evaluate(energy, states[:n].T, states[n:].T)
+    return T.ravel(), E.ravel()
+
+
+def _swing_start(robot: RobotModel, rng: np.random.Generator) -> np.ndarray:
+    return np.concatenate([robot.sample_joints(rng, 1)[0], sample_velocities(robot, rng, 1)[0]])
+
+
+def check_energy_conservation(robot: RobotModel, rng: np.random.Generator) -> CheckResult:
+    """τ = 0, no friction, no disturbance: kinetic + potential energy constant (eq. 4).
+
+    Error: max |E(t) − E(0)| over the swing, relative to the peak kinetic energy.
+    """
+    frictionless = RobotModel(robot.description, FrictionModel(viscous=False, coulomb=False))
+    T, E = free_swing(frictionless, _swing_start(robot, rng))
+    return _result(
+        f"energy drift, no friction (rel.), {ENERGY_DURATION:g} s", "(4)", np.max(np.abs(E - E[0])) / T.max(), ENERGY_REL, len(E)
+    )
+
+
+def check_energy_dissipation(robot: RobotModel, rng: np.random.Generator) -> CheckResult:
+    """τ = 0, viscous + Coulomb friction on: energy never increases (q̇ᵀ F(q̇) ≥ 0, eq. 4).
+
+    Error: largest one-step increase of E, relative to the peak kinetic energy; the check
+    also requires the swing to lose energy overall (else friction would be inactive).
+    """
+    rubbing = RobotModel(robot.description, FrictionModel(viscous=True, coulomb=True, v_s=robot.friction_model.v_s))
+    T, E = free_swing(rubbing, _swing_start(robot, rng))
+    rise = float(np.max(np.diff(E)) / T.max())
+    lost = (E[0] - E[-1]) / T.max()
+    result = _result(
+        f"energy rise per step, friction (rel.), {ENERGY_DURATION:g} s",
+        "(4)",
+        rise,
+        ENERGY_MONOTONE_REL,
+        len(E),
+        f"lost {lost:.3g} of the peak kinetic energy",
+    )
+    return dataclasses.replace(result, passed=result.passed and lost > 0)
+
+
+# --- all checks ---------------------------------------------------------------------------
+def run_checks(robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED) -> list[CheckResult]:
+    """Every check for ``robot``, random parts with ``samples`` points from ``seed``.
+
+    Each random check draws from its own generator ``default_rng([seed, k])``, so adding a
+    check does not change the samples of the others.
+    """
+
+    def rng(k: int) -> np.random.Generator:
+        return np.random.default_rng([seed, k])
+
+    joints = robot.sample_joints(rng(0), samples)
+    closed_form_q = np.vstack([np.zeros(robot.n), robot.sample_joints(rng(9), max(1, min(samples, 20)))])
+    return [
+        check_fk_zero(robot),
+        check_fk_dh(robot, rng(1), samples),
+        check_jacobian_fd(robot, rng(2), samples),
+        check_regressor(robot, rng(3), samples),
+        check_regressor_structure(robot),
+        check_fk_linear(robot),
+        check_mass_symmetric(robot, joints),
+        check_mass_positive_definite(robot, joints),
+        check_motor_inertia(robot, joints),
+        check_mdot_fd(robot, rng(4), samples),
+        check_skew(robot, rng(5), samples),
+        check_coriolis_lagrange(robot, rng(6), samples),
+        check_gravity_fd(robot, joints),
+        *check_closed_form(robot, closed_form_q),
+        check_literature_gravity(robot),
+        check_energy_conservation(robot, rng(7)),
+        check_energy_dissipation(robot, rng(8)),
+    ]
+
+
+def format_table(results: list[CheckResult]) -> str:
+    """The results as a plain-text table: check, equation, max error, tolerance, result."""
+
+    def num(x: float) -> str:
+        return "—" if math.isnan(x) else f"{x:.2e}"
+
+    header = ("check", "equation", "max error", "tolerance", "result")
+    rows = [(r.check, r.equation, num(r.max_error), num(r.tolerance), r.status) for r in results]
+    widths = [max(len(row[i]) for row in [header, *rows]) for i in range(len(header))]
+
+    def line(row: tuple[str, ...]) -> str:
+        cells = [row[0].ljust(widths[0]), row[1].ljust(widths[1])]
+        cells += [c.rjust(w) for c, w in zip(row[2:4], widths[2:4], strict=True)]
+        return "  ".join([*cells, row[4]]).rstrip()
+
+    out = [line(header), "  ".join("-" * w for w in widths)]
+    for r, row in zip(results, rows, strict=True):
+        out.append(line(row))
+        if r.skipped:
+            out[-1] += f"  ({r.note})"
+    return "\n".join(out)
+
+
+# --- command line -------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``annsym verify``."""
+    parser.add_argument("--robot", choices=[*ROBOTS, "all"], default="puma560", help="robot to check (default: puma560)")
+    parser.add_argument(
+        "--samples", type=int, default=DEFAULT_SAMPLES, help=f"random samples per check (default: {DEFAULT_SAMPLES})"
+    )
+    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"seed of all random samples (default: {DEFAULT_SEED})")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run every check for the chosen robot(s), print the tables; 1 if any check failed."""
+    if args.samples < 1:
+        raise ValueError(f"--samples must be >= 1, got {args.samples}")
+    names = list(ROBOTS) if args.robot == "all" else [args.robot]
+    failed = 0
+    for name in names:
+        start = time.perf_counter()
+        robot = ROBOTS[name]()
+        results = run_checks(robot, args.samples, args.seed)
+        bounds_q = robot.sample_joints(np.random.default_rng([args.seed, 0]), args.samples)
+        m1, m2 = inertia_bounds(robot, bounds_q)
+        bad = [r for r in results if r.status == "FAIL"]
+        failed += len(bad)
+        print(f"annsym verify: {name} (n = {robot.n}, m = {robot.m}, p = {robot.p}), {args.samples} samples, seed {args.seed}")
+        print(format_table(results))
+        print(
+            f"Property 2 over {args.samples} seeded joint samples: m1 = min λ_min(M) = {m1:.6g} kg m², "
+            f"m2 = max λ_max(M) = {m2:.6g} kg m²"
+        )
+        verdict = "all checks passed" if not bad else f"{len(bad)} check(s) FAILED: " + ", ".join(r.check for r in bad)
+        print(f"{verdict} ({time.perf_counter() - start:.1f} s)\n")
+    return 1 if failed else 0

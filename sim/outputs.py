@@ -1,0 +1,87 @@
+"""What a simulation writes: ``trajectory.csv`` and ``summary.json`` (figures: sim.plots)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import annsym
+from sim.simulate import SimulationResult
+
+#: Tracking metrics are taken after the initial transient of Section 5.
+SETTLE_TIME_S = 1.0
+
+
+def summary(result: SimulationResult) -> dict[str, Any]:
+    """Scalar facts of one run (SI units). ``rms_e1_after_1s`` is the RMS of ‖e1‖ over
+    t ≥ 1 s; ``max_abs_e1_after_1s`` the largest |e1_i| over t ≥ 1 s and all axes."""
+    t = result.column("t")
+    e1 = result.block("e1")
+    tau = result.block("tau")
+    late = t >= SETTLE_TIME_S - 1e-12
+    e1_late = e1[late] if late.any() else np.empty((0, e1.shape[1]))
+
+    def fin(x: float) -> float | None:
+        return float(x) if math.isfinite(x) else None
+
+    timing = result.timing
+    out: dict[str, Any] = {
+        "annsym_version": annsym.__version__,
+        "backend": result.backend,
+        "mode": timing.mode,
+        "controller_rate_hz": 1.0 / timing.dt if timing.mode == "sampled" else None,
+        "integration_step_s": timing.dt / timing.n_sub,
+        "duration_s": float(t[-1]) if len(t) else 0.0,
+        "samples_logged": len(t),
+        "e1_initial": e1[0].tolist() if len(t) else None,
+        "rms_e1_after_1s": fin(np.sqrt(np.mean(np.sum(e1_late**2, axis=1)))) if len(e1_late) else None,
+        "max_abs_e1_after_1s": fin(np.max(np.abs(e1_late))) if len(e1_late) else None,
+        "max_abs_e1_after_1s_per_axis": np.max(np.abs(e1_late), axis=0).tolist() if len(e1_late) else None,
+        "final_e1_norm": fin(np.linalg.norm(e1[-1])) if len(t) else None,
+        "max_abs_tau": fin(np.max(np.abs(tau))) if len(t) else None,
+        "max_abs_tau_per_joint": np.max(np.abs(tau), axis=0).tolist() if len(t) else None,
+        "max_abs_tau_after_1s_per_joint": np.max(np.abs(tau[late]), axis=0).tolist() if late.any() else None,
+        "tau_chatter_after_1s_per_joint": _chatter(t, tau, late),
+        "phi_hat_final": result.block("phi_hat")[-1].tolist() if len(t) else None,
+        "max_trace_W": fin(np.max(result.column("trace_W"))) if len(t) else None,
+        "max_trace_V": fin(np.max(result.column("trace_V"))) if len(t) else None,
+        "wall_time_s": result.wall_time_s,
+        "compiled_artefact_cached": result.compile_cached,
+        "diverged": result.diverged,
+        "simulation": _plain(result.config.__dict__),
+        "parameters": result.params.to_dict(),
+    }
+    out.update(result.extra)
+    return out
+
+
+def _chatter(t: np.ndarray, tau: np.ndarray, late: np.ndarray) -> list[float] | None:
+    """Mean |Δτ| between consecutive log rows after 1 s, per joint [N m]: large values mean
+    the sampled loop chatters (a limit cycle of the robust term (23))."""
+    if late.sum() < 2:
+        return None
+    return np.mean(np.abs(np.diff(tau[late], axis=0)), axis=0).tolist()
+
+
+def _plain(d: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in d.items()}
+
+
+def write_csv(path: Path, result: SimulationResult) -> None:
+    """``trajectory.csv``: header of :func:`annsym.closed_loop.log_columns`, one row per log time."""
+    np.savetxt(path, result.rows, delimiter=",", header=",".join(result.columns), comments="", fmt="%.12g")
+
+
+def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    with open(path) as fh:
+        columns = fh.readline().strip().split(",")
+    rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return columns, rows
+
+
+def write_summary(path: Path, data: dict[str, Any]) -> None:
+    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
