@@ -36,7 +36,7 @@ class RobotModel:
     - ``forward_dynamics(q, qd, tau, tau_ed) -> qdd[n]`` [rad/s²], q̈ = M⁻¹(τ − Vq̇ − F − G − τ_ed)
     """
 
-    def __init__(self, description: RobotDescription, friction: FrictionModel | None = None):
+    def __init__(self, description: RobotDescription, friction: FrictionModel | None = None) -> None:
         self.description = description
         self.friction_model = friction if friction is not None else FrictionModel()
         self.n, self.m, self.p = description.n, description.m, description.p
@@ -118,11 +118,11 @@ class RobotModel:
         return lo + (hi - lo) * rng.random((count, self.n))
 
 
-def Puma560(friction: FrictionModel | None = None) -> RobotModel:  # noqa: N802 (public API name)
+def Puma560(friction: FrictionModel | None = None) -> RobotModel:
     """The PUMA 560 of the paper's Section 5: joints 1–3, wrist locked (SPEC §1–2)."""
     return RobotModel(PUMA560, friction)
 
 
-def Planar2Link(friction: FrictionModel | None = None) -> RobotModel:  # noqa: N802
+def Planar2Link(friction: FrictionModel | None = None) -> RobotModel:
     """A planar two-link arm (test robot; see ``annsym.robots.planar2``)."""
     return RobotModel(PLANAR2, friction)

@@ -86,6 +86,7 @@ class SimulationResult:
     compile_cached: bool
     backend: str = "python"
     diverged: str | None = None
+    final_state: dict[str, np.ndarray] = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
 
     def column(self, name: str) -> np.ndarray:
@@ -182,6 +183,7 @@ def simulate(
         time.perf_counter() - started,
         cached,
         diverged=diverged,
+        final_state=ClosedLoop.layout_only(PUMA560, params.N_h).unpack_state(X) if diverged is None else {},
     )
     if diverged:
         raise SimulationDivergedError(diverged, result)

@@ -11,3 +11,40 @@ JACOBIAN_FD_REL = 1e-8
 SKEW_ABS = 1e-10
 #: energy drift of a frictionless free swing over 2 s (RK4, 1e-4 s).
 ENERGY_REL = 1e-6
+#: h against a plain numpy DH product: the same products in another order [m].
+FK_DH_ABS = 1e-12
+#: |M - M^T| relative to |M|: both triangles are sums of the same rounded products.
+MASS_SYMMETRY_REL = 1e-14
+#: M - M(Jm = 0) - diag(Jm G^2) [kg m^2]: one rounding of an O(10) kg m^2 sum.
+MOTOR_INERTIA_ABS = 1e-12
+#: Mdot (jtimes) against central differences of M along qd, step 1e-6, relative to |Mdot|.
+MDOT_FD_REL = 1e-8
+#: V qd against the Lagrangian Coriolis vector, relative to |M| |qd|^2.
+CORIOLIS_REL = 1e-10
+#: G against central differences of the potential energy, step 1e-6, relative to |G|.
+GRAVITY_FD_REL = 1e-8
+#: model against a closed form derived by hand: rounding only, relative to the largest entry.
+CLOSED_FORM_REL = 1e-12
+#: a literature value printed with 4 decimals: half a unit of the last digit [N m].
+LITERATURE_ABS = 5e-5
+#: largest one-step energy increase of a free swing with friction, relative to the peak
+#: kinetic energy: RK4 (1e-4 s) error only, friction itself never adds energy.
+ENERGY_MONOTONE_REL = 1e-12
+
+# --- controller and update laws (issue: controller simulated) -----------------------------
+#: the rank-one trace expansion of the sampled step against a direct evaluation.
+SAMPLED_STEP_REL = 1e-12
+#: a trace that the exact projection put on its bound, relative (a few rounding steps).
+TRACE_ON_BOUND_REL = 1e-12
+#: d/dt Tr(W Gamma^-1 W^T) on the bound with the projection active (26)/(27), relative to
+#: the unprojected rate.
+PROJECTED_TRACE_RATE_REL = 1e-12
+#: continuous mode: once on its bound, a trace may still grow by the RK4 local error only.
+CONTINUOUS_TRACE_HOLD_REL = 1e-9
+#: Lemma 1: observed order of the residual in s (expected 2; s^3 terms bias it at s = 1e-2).
+LEMMA1_ORDER_ABS = 0.1
+#: continuous RK4 at the default step against half that step, on e1 [m].
+CONTINUOUS_STEP_E1_ABS = 1e-6
+#: identical neurons computed in different vector lanes: the compiler's FMA contraction
+#: rounds them differently, by a few ulp per step.
+NEURON_SYMMETRY_REL = 1e-12

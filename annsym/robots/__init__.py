@@ -4,4 +4,4 @@ from annsym.robots.description import DHLink, JointDrive, LinkInertia, RobotDesc
 from annsym.robots.planar2 import PLANAR2
 from annsym.robots.puma560 import PUMA560
 
-__all__ = ["DHLink", "JointDrive", "LinkInertia", "RobotDescription", "PLANAR2", "PUMA560"]
+__all__ = ["PLANAR2", "PUMA560", "DHLink", "JointDrive", "LinkInertia", "RobotDescription"]
