@@ -25,6 +25,7 @@ import argparse
 import dataclasses
 import math
 import time
+import unicodedata
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -104,7 +105,7 @@ class CheckResult:
 
     @property
     def status(self) -> str:
-        """"pass", "FAIL" or "skip"."""
+        """The verdict as printed: pass, FAIL or skip."""
         if self.skipped:
             return "skip"
         return "pass" if self.passed else "FAIL"
@@ -154,7 +155,7 @@ def _rel(err: np.ndarray, scale: np.ndarray) -> float:
 
 # --- kinematics: h, J, Y_J (eqs. 1–3) --------------------------------------------------
 def dh_position_numpy(desc: RobotDescription, q: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """End-effector position (m) [m] by a plain numpy product of the standard DH matrices.
+    """End-effector position, shape (m,) [m], by a plain numpy product of the standard DH matrices.
 
     Independent of :mod:`annsym.kinematics`: A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i), locked
     joints at 0. q: (n,) [rad]; phi: (p,) [m].
@@ -180,7 +181,7 @@ def dh_position_numpy(desc: RobotDescription, q: np.ndarray, phi: np.ndarray) ->
 
 def check_fk_zero(robot: RobotModel) -> CheckResult:
     """x(0) = h(0, φ_true) against the reference position of :data:`REFERENCE_VALUES`."""
-    name, eq = "x(0) = reference [m]", "x(0), Sec. 5"
+    name, eq = "x(0) = reference [m]", "x(0) = h(0) (1)"
     ref = REFERENCE_VALUES.get(robot.name, {}).get("x0")
     if ref is None:
         return _skip(name, eq, f"no reference x(0) for {robot.name}")
@@ -266,9 +267,19 @@ def check_mass_symmetric(robot: RobotModel, q: np.ndarray) -> CheckResult:
 
 def check_mass_positive_definite(robot: RobotModel, q: np.ndarray) -> CheckResult:
     """M(q) positive definite (Property 2): error −m1 = −min λ_min(M) [kg m²], must be < 0."""
-    m1, m2 = inertia_bounds(robot, q)
-    note = f"m1 = {m1:.6g}, m2 = {m2:.6g} kg m²"
-    return CheckResult("−λ_min(M) < 0 [kg m²]", "Prop. 2", -m1, 0.0, m1 > 0, len(q), note)
+    m1, _ = inertia_bounds(robot, q)
+    return CheckResult("−λ_min(M) < 0 [kg m²]", "Prop. 2", -m1, 0.0, m1 > 0, len(q))
+
+
+def variant(
+    robot: RobotModel, description: RobotDescription | None = None, friction: FrictionModel | None = None
+) -> RobotModel:
+    """A model of the same class as ``robot`` with another description or friction model.
+
+    The same class, so that a check of a variant still checks ``robot``'s own Functions.
+    """
+    desc = robot.description if description is None else description
+    return type(robot)(desc, robot.friction_model if friction is None else friction)
 
 
 def without_motor_inertia(desc: RobotDescription) -> RobotDescription:
@@ -279,10 +290,11 @@ def without_motor_inertia(desc: RobotDescription) -> RobotDescription:
 
 def check_motor_inertia(robot: RobotModel, q: np.ndarray) -> CheckResult:
     """M − M(Jm = 0) = diag(Jm G²) (SPEC §2) [kg m²] at the samples q."""
-    bare = RobotModel(without_motor_inertia(robot.description), robot.friction_model)
+    bare = variant(robot, description=without_motor_inertia(robot.description))
     diff = mass_matrices(robot, q) - mass_matrices(bare, q)
     reflected = np.diag([d.motor_inertia * d.gear_ratio**2 for d in robot.description.drives])
-    return _result("M − M(Jm=0) − diag(Jm G²)", "(4), SPEC §2", np.max(np.abs(diff - reflected)), MOTOR_INERTIA_ABS, len(q))
+    error = np.max(np.abs(diff - reflected))
+    return _result("M − M(Jm=0) − diag(Jm G²)", "(4), SPEC §2", error, MOTOR_INERTIA_ABS, len(q))
 
 
 # --- Coriolis matrix (Property 3) -------------------------------------------------------
@@ -510,10 +522,14 @@ def check_energy_conservation(robot: RobotModel, rng: np.random.Generator) -> Ch
 
     Error: max |E(t) − E(0)| over the swing, relative to the peak kinetic energy.
     """
-    frictionless = RobotModel(robot.description, FrictionModel(viscous=False, coulomb=False))
+    frictionless = variant(robot, friction=FrictionModel(viscous=False, coulomb=False))
     T, E = free_swing(frictionless, _swing_start(robot, rng))
     return _result(
-        f"energy drift, no friction (rel.), {ENERGY_DURATION:g} s", "(4)", np.max(np.abs(E - E[0])) / T.max(), ENERGY_REL, len(E)
+        f"energy drift, no friction (rel.), {ENERGY_DURATION:g} s",
+        "(4)",
+        np.max(np.abs(E - E[0])) / T.max(),
+        ENERGY_REL,
+        len(E),
     )
 
 
@@ -523,22 +539,21 @@ def check_energy_dissipation(robot: RobotModel, rng: np.random.Generator) -> Che
     Error: largest one-step increase of E, relative to the peak kinetic energy; the check
     also requires the swing to lose energy overall (else friction would be inactive).
     """
-    rubbing = RobotModel(robot.description, FrictionModel(viscous=True, coulomb=True, v_s=robot.friction_model.v_s))
+    rubbing = variant(robot, friction=FrictionModel(viscous=True, coulomb=True, v_s=robot.friction_model.v_s))
     T, E = free_swing(rubbing, _swing_start(robot, rng))
     rise = float(np.max(np.diff(E)) / T.max())
-    lost = (E[0] - E[-1]) / T.max()
-    result = _result(
-        f"energy rise per step, friction (rel.), {ENERGY_DURATION:g} s",
-        "(4)",
-        rise,
-        ENERGY_MONOTONE_REL,
-        len(E),
-        f"lost {lost:.3g} of the peak kinetic energy",
-    )
+    lost = float(E[0] - E[-1])
+    name = f"energy rise per step, friction (rel.), {ENERGY_DURATION:g} s"
+    result = _result(name, "(4)", rise, ENERGY_MONOTONE_REL, len(E), f"E(0) − E(end) = {lost:.3g} J")
     return dataclasses.replace(result, passed=result.passed and lost > 0)
 
 
 # --- all checks ---------------------------------------------------------------------------
+def workspace_samples(robot: RobotModel, samples: int, seed: int) -> np.ndarray:
+    """The seeded joint samples (samples×n) [rad] of the M checks and of the bounds m1, m2."""
+    return robot.sample_joints(np.random.default_rng([seed, 0]), samples)
+
+
 def run_checks(robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED) -> list[CheckResult]:
     """Every check for ``robot``, random parts with ``samples`` points from ``seed``.
 
@@ -549,7 +564,7 @@ def run_checks(robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DE
     def rng(k: int) -> np.random.Generator:
         return np.random.default_rng([seed, k])
 
-    joints = robot.sample_joints(rng(0), samples)
+    joints = workspace_samples(robot, samples, seed)
     closed_form_q = np.vstack([np.zeros(robot.n), robot.sample_joints(rng(9), max(1, min(samples, 20)))])
     return [
         check_fk_zero(robot),
@@ -572,37 +587,48 @@ def run_checks(robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DE
     ]
 
 
+def _width(text: str) -> int:
+    """Printed width of ``text``: combining marks (the dot of q̇) take no column."""
+    return sum(not unicodedata.combining(ch) for ch in text)
+
+
+def _pad(text: str, width: int, right: bool = False) -> str:
+    fill = " " * (width - _width(text))
+    return fill + text if right else text + fill
+
+
 def format_table(results: list[CheckResult]) -> str:
-    """The results as a plain-text table: check, equation, max error, tolerance, result."""
+    """The results as a plain-text table: check, equation, max error, tolerance, result.
+
+    A row with a note (why it was skipped, or a figure behind the verdict) ends with it.
+    """
 
     def num(x: float) -> str:
         return "—" if math.isnan(x) else f"{x:.2e}"
 
     header = ("check", "equation", "max error", "tolerance", "result")
     rows = [(r.check, r.equation, num(r.max_error), num(r.tolerance), r.status) for r in results]
-    widths = [max(len(row[i]) for row in [header, *rows]) for i in range(len(header))]
+    widths = [max(_width(row[i]) for row in [header, *rows]) for i in range(len(header))]
 
-    def line(row: tuple[str, ...]) -> str:
-        cells = [row[0].ljust(widths[0]), row[1].ljust(widths[1])]
-        cells += [c.rjust(w) for c, w in zip(row[2:4], widths[2:4], strict=True)]
-        return "  ".join([*cells, row[4]]).rstrip()
+    def line(row: tuple[str, ...], note: str = "") -> str:
+        cells = [_pad(c, w, right=k in (2, 3)) for k, (c, w) in enumerate(zip(row, widths, strict=True))]
+        return ("  ".join(cells) + (f"  ({note})" if note else "")).rstrip()
 
     out = [line(header), "  ".join("-" * w for w in widths)]
-    for r, row in zip(results, rows, strict=True):
-        out.append(line(row))
-        if r.skipped:
-            out[-1] += f"  ({r.note})"
+    out += [line(row, r.note) for r, row in zip(results, rows, strict=True)]
     return "\n".join(out)
 
 
 # --- command line -------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``annsym verify``."""
-    parser.add_argument("--robot", choices=[*ROBOTS, "all"], default="puma560", help="robot to check (default: puma560)")
+    parser.add_argument("--robot", choices=[*ROBOTS, "all"], default="puma560", help="robot (default: puma560)")
     parser.add_argument(
         "--samples", type=int, default=DEFAULT_SAMPLES, help=f"random samples per check (default: {DEFAULT_SAMPLES})"
     )
-    parser.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"seed of all random samples (default: {DEFAULT_SEED})")
+    parser.add_argument(
+        "--seed", type=int, default=DEFAULT_SEED, help=f"seed of all random samples (default: {DEFAULT_SEED})"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -615,11 +641,11 @@ def run(args: argparse.Namespace) -> int:
         start = time.perf_counter()
         robot = ROBOTS[name]()
         results = run_checks(robot, args.samples, args.seed)
-        bounds_q = robot.sample_joints(np.random.default_rng([args.seed, 0]), args.samples)
-        m1, m2 = inertia_bounds(robot, bounds_q)
+        m1, m2 = inertia_bounds(robot, workspace_samples(robot, args.samples, args.seed))
         bad = [r for r in results if r.status == "FAIL"]
         failed += len(bad)
-        print(f"annsym verify: {name} (n = {robot.n}, m = {robot.m}, p = {robot.p}), {args.samples} samples, seed {args.seed}")
+        sizes = f"n = {robot.n}, m = {robot.m}, p = {robot.p}"
+        print(f"annsym verify: {name} ({sizes}), {args.samples} samples, seed {args.seed}")
         print(format_table(results))
         print(
             f"Property 2 over {args.samples} seeded joint samples: m1 = min λ_min(M) = {m1:.6g} kg m², "
