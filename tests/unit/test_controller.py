@@ -235,7 +235,7 @@ def test_sampled_step_is_euler_plus_exact_projection(builder):
     rng = np.random.default_rng(8)
     f = builder.controller_step
     scaled = 0
-    for k in range(100):
+    for _ in range(100):
         p = random_point(builder, rng)
         p["Ts"] = 10 ** rng.uniform(-4, -1)
         tr_W, tr_V = weighted_trace(p["W"], p["gamma_w"]), weighted_trace(p["V"], p["gamma_v"])
