@@ -35,7 +35,10 @@ class ControllerParams:
     ``N_h`` hidden neurons; ``phi0`` (p) [m] φ̂_J(0).
     Initial weights: ``init`` "zero" (paper) or "random" (V̂1(0) uniform in
     ±``init_scale``, seeded by ``seed``; Ŵ1(0) = 0). ``sample_rate`` [Hz] of the sampled
-    controller **(choice)**.
+    controller **(choice)**: 4 kHz. The robust term (23) has slope 2 k_u δ_M1² / ε1 ≈ 2228
+    N m s/rad at e2 = 0; with K2 and joint 3's inertia (≈ 0.94 kg m²) the held-torque loop
+    becomes unstable (a limit cycle of τ3) below ≈ 1.2 kHz — measured: 1 kHz chatters,
+    1.5 kHz does not (``python -m sim.rate_study``). 4 kHz leaves a factor 2.7.
     """
 
     K1: tuple[float, ...] = (5.0, 5.0, 5.0)
@@ -56,7 +59,7 @@ class ControllerParams:
     init: str = "zero"
     init_scale: float = 0.5
     seed: int = 0
-    sample_rate: float = 5000.0
+    sample_rate: float = 4000.0
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:

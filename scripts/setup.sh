@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Install what annsym needs: the Python package with its test extras and, where this runs as
+# root on Debian, the C tool chains (host gcc, ARM cross compiler, QEMU, valgrind, clang).
+# Idempotent: tools already present are not reinstalled.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+missing=()
+for pair in gcc:gcc arm-none-eabi-gcc:gcc-arm-none-eabi qemu-system-arm:qemu-system-arm \
+            valgrind:valgrind clang:clang make:make; do
+  tool=${pair%%:*} pkg=${pair##*:}
+  command -v "$tool" >/dev/null 2>&1 || missing+=("$pkg")
+done
+if command -v arm-none-eabi-gcc >/dev/null 2>&1 && [ ! -d /usr/lib/arm-none-eabi/newlib ]; then
+  missing+=(libnewlib-arm-none-eabi)
+fi
+if [ ${#missing[@]} -gt 0 ]; then
+  [[ " ${missing[*]} " == *" gcc-arm-none-eabi "* ]] && missing+=(libnewlib-arm-none-eabi)
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "setup: installing ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq "${missing[@]}" >/dev/null
+  else
+    echo "setup: missing ${missing[*]} (install with: sudo apt-get install -y ${missing[*]}); tests that need them are skipped"
+  fi
+fi
+
+python3 -m pip install --quiet --disable-pip-version-check -e ".[test]"

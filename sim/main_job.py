@@ -1,0 +1,137 @@
+"""``annsym run``: the main job, end to end.
+
+1. generate the C code (into ``OUT/generated_c``; identical to the committed tree),
+2. simulate Section 5 in Python, continuous and sampled,
+3. run the generated C closed loop (double and float) and check it against the Python
+   sampled run,
+4. write figures, a ``summary.json`` and a ``report.md`` into ``OUT``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from annsym.params import ControllerParams
+from sim.cli import prepare_out_dir, write_outputs
+from sim.simulate import SimulationConfig, SimulationResult, simulate
+
+#: C (double) against Python, sampled mode: τ and e1 relative to their largest magnitude.
+C_DOUBLE_REL = 1e-9
+#: C float against C double: e1 [m].
+C_FLOAT_E1_ABS = 1e-4
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
+    p.add_argument("--duration", type=float, default=10.0, metavar="S")
+
+
+def max_rel_deviation(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a − b| / max |b| (b the reference)."""
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+def compare(c: SimulationResult, ref: SimulationResult) -> dict:
+    n = min(len(c.rows), len(ref.rows))
+    return {
+        "rows_compared": n,
+        "tau_max_rel": max_rel_deviation(c.block("tau")[:n], ref.block("tau")[:n]),
+        "e1_max_rel": max_rel_deviation(c.block("e1")[:n], ref.block("e1")[:n]),
+        "e1_max_abs_m": float(np.max(np.abs(c.block("e1")[:n] - ref.block("e1")[:n]))),
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    out = prepare_out_dir(args.out)
+    started = time.perf_counter()
+    params = ControllerParams()
+    report: dict = {"steps": {}}
+
+    print("[1/4] generating C ...", flush=True)
+    from codegen.generator import generate_all
+
+    gen_dir = out / "generated_c"
+    if gen_dir.exists():
+        shutil.rmtree(gen_dir)
+    manifest = generate_all(gen_dir)
+    report["steps"]["generate"] = {"out": str(gen_dir), "content_hash": manifest.get("content_hash")}
+
+    print("[2/4] simulating Section 5 in Python (continuous, sampled) ...", flush=True)
+    runs = {}
+    for mode in ("continuous", "sampled"):
+        runs[mode] = simulate(SimulationConfig(mode=mode, duration=args.duration), params)
+        report["steps"][f"python_{mode}"] = write_outputs(runs[mode], prepare_out_dir(out / f"python-{mode}"))
+
+    print("[3/4] running the generated C closed loop (double, float) ...", flush=True)
+    from codegen.host import run_closed_loop_c
+
+    c_runs = {}
+    for precision in ("double", "float"):
+        cfg = SimulationConfig(mode="sampled", duration=args.duration)
+        t0 = time.perf_counter()
+        cols, rows = run_closed_loop_c(
+            args.duration, params.sample_rate, precision, out / f"c-{precision}" / "build", cfg.log_period, params
+        )
+        c_runs[precision] = SimulationResult(
+            list(cols),
+            np.asarray(rows),
+            cfg,
+            params,
+            cfg.timing(params),
+            time.perf_counter() - t0,
+            False,
+            backend=f"c-{precision}",
+        )
+        report["steps"][f"c_{precision}"] = write_outputs(c_runs[precision], out / f"c-{precision}")
+    checks = {
+        "c_double_vs_python": compare(c_runs["double"], runs["sampled"]),
+        "c_float_vs_c_double": compare(c_runs["float"], c_runs["double"]),
+    }
+    checks["c_double_vs_python"]["passes"] = (
+        max(checks["c_double_vs_python"]["tau_max_rel"], checks["c_double_vs_python"]["e1_max_rel"]) <= C_DOUBLE_REL
+    )
+    checks["c_float_vs_c_double"]["passes"] = checks["c_float_vs_c_double"]["e1_max_abs_m"] <= C_FLOAT_E1_ABS
+    report["checks"] = checks
+
+    print("[4/4] writing the report ...", flush=True)
+    report["wall_time_s"] = time.perf_counter() - started
+    (out / "summary.json").write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")
+    (out / "report.md").write_text(render_report(report))
+    print((out / "report.md").read_text())
+    ok = all(c["passes"] for c in checks.values())
+    return 0 if ok else 1
+
+
+def render_report(report: dict) -> str:
+    s = report["steps"]
+    lines = [
+        "# annsym main job",
+        "",
+        "| run | max abs e1, t >= 1 s [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
+        "|---|---|---|---|---|",
+    ]
+    for key in ("python_continuous", "python_sampled", "c_double", "c_float"):
+        r = s[key]
+        lines.append(
+            f"| {key} | {1e3 * r['max_abs_e1_after_1s']:.3f} | {1e3 * r['final_e1_norm']:.3f} | "
+            f"{r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
+        )
+    lines += ["", "| check | tau max rel | e1 max rel | e1 max abs [m] | passes |", "|---|---|---|---|---|"]
+    for name, c in report["checks"].items():
+        lines.append(
+            f"| {name} | {c['tau_max_rel']:.2e} | {c['e1_max_rel']:.2e} | {c['e1_max_abs_m']:.2e} | "
+            f"{'yes' if c['passes'] else 'NO'} |"
+        )
+    lines += [
+        "",
+        "Figures: python-*/fig2_path.png, fig3_tracking_error.png, fig4_torques.png (and for c-*).",
+        f"Total wall time: {report['wall_time_s']:.1f} s.",
+        "",
+    ]
+    return "\n".join(lines)

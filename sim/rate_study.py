@@ -1,0 +1,92 @@
+"""Sampled against continuous: the controller rate needed to match the paper's laws.
+
+``python -m sim.rate_study [--rates HZ ...] [--duration S]`` runs the continuous form once
+and the sampled form at each rate, and prints a table of max |e1| for t ≥ 1 s (and its
+ratio to the continuous run), the torque chatter (mean |Δτ| between 1 ms log rows) per
+joint, and whether the rate passes: ratio ≤ 2 and no chatter (< 0.1 N m on every joint).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sim.outputs import summary
+from sim.simulate import SimulationConfig, SimulationDivergedError, simulate
+
+DEFAULT_RATES = (250.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 4000.0, 5000.0, 10000.0)
+CHATTER_LIMIT_NM = 0.1
+ERROR_RATIO_LIMIT = 2.0
+
+
+def study(rates: tuple[float, ...], duration: float) -> list[dict]:
+    """One row per rate (plus the continuous reference first)."""
+    ref = summary(simulate(SimulationConfig(duration=duration), quiet=True))
+    rows = [
+        {
+            "rate": "continuous",
+            "max_e1": ref["max_abs_e1_after_1s"],
+            "ratio": 1.0,
+            "chatter": ref["tau_chatter_after_1s_per_joint"],
+            "passes": True,
+        }
+    ]
+    for rate in rates:
+        try:
+            s = summary(simulate(SimulationConfig(mode="sampled", rate=rate, duration=duration), quiet=True))
+        except SimulationDivergedError as exc:
+            rows.append(
+                {
+                    "rate": rate,
+                    "max_e1": float("inf"),
+                    "ratio": float("inf"),
+                    "chatter": [float("nan")] * 3,
+                    "passes": False,
+                    "note": str(exc),
+                }
+            )
+            continue
+        ratio = s["max_abs_e1_after_1s"] / ref["max_abs_e1_after_1s"]
+        passes = ratio <= ERROR_RATIO_LIMIT and max(s["tau_chatter_after_1s_per_joint"]) < CHATTER_LIMIT_NM
+        rows.append(
+            {
+                "rate": rate,
+                "max_e1": s["max_abs_e1_after_1s"],
+                "ratio": ratio,
+                "chatter": s["tau_chatter_after_1s_per_joint"],
+                "passes": passes,
+            }
+        )
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    lines = [
+        "| controller rate | max abs e1, t >= 1 s [mm] | ratio to continuous | tau chatter j1, j2, j3 [N m] | passes |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        rate = r["rate"] if isinstance(r["rate"], str) else f"{r['rate']:.0f} Hz"
+        chatter = ", ".join(f"{c:.3g}" for c in r["chatter"])
+        lines.append(
+            f"| {rate} | {1e3 * r['max_e1']:.3f} | {r['ratio']:.3f} | {chatter} | {'yes' if r['passes'] else 'no'} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rates", type=float, nargs="+", default=list(DEFAULT_RATES), metavar="HZ")
+    p.add_argument("--duration", type=float, default=10.0)
+    args = p.parse_args(argv)
+    rows = study(tuple(args.rates), args.duration)
+    print(format_table(rows))
+    slowest = next(
+        (r["rate"] for r in rows[1:] if r["passes"] and all(x["passes"] for x in rows[rows.index(r) :])), None
+    )
+    print(f"\nslowest rate from which every faster rate passes: {slowest} Hz" if slowest else "\nno rate passes")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
