@@ -320,3 +320,12 @@ def test_toml_unknown_key_suggests(tmp_path):
         ControllerParams.from_toml(path)
     path.write_text("K1 = [4.0, 4.0, 4.0]\n")
     assert ControllerParams.from_toml(path).K1 == (4.0, 4.0, 4.0)
+
+
+def test_paper_box_admits_singular_jacobian_estimates(puma):
+    """Deviation: the paper's box φ⁻ = 0 ≤ φ̂ ≤ φ⁺ contains estimates with Ĵ singular at
+    every q (a2 = a3 = d4 = 0 makes h independent of q), so projection alone does not keep
+    the full-rank assumption below (15); our φ̂ stays far from it in Section 5."""
+    rng = np.random.default_rng(11)
+    for q in puma.sample_joints(rng, 20):
+        assert abs(np.linalg.det(np.array(puma.jacobian(q, [0.0, 0.0, 0.3, 0.0])))) < 1e-15
