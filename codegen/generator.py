@@ -1,0 +1,504 @@
+"""The C code generator: registry Functions → ``generated_c/`` (one direction, deterministic).
+
+Public API (used by ``annsym generate``, the tests and the embedded tooling):
+
+- :func:`generate` ``(out_dir, precision, variant) -> dict`` — one self-contained
+  controller build in ``out_dir``: ``annsym.h`` (the C API), ``annsym.c`` (its
+  implementation), ``annsym_controller_casadi.{c,h}`` (CasADi's C of ``controller_step``)
+  and ``manifest.json``. Returns the build's manifest dict.
+- :func:`generate_tree` ``(out_dir, builds) -> dict`` — the whole tree: one directory per
+  build (named ``<variant>_<precision>``), ``host/`` (plant, model Functions and the
+  closed-loop example, always double), ``Makefile``, ``CMakeLists.txt``, ``README.md`` and
+  ``manifest.json``. With the defaults it reproduces the committed ``generated_c/`` byte for
+  byte.
+- :func:`context` — the one plain dict every template is rendered from (what
+  ``manifest.json`` dumps, plus the content hashes of the files written).
+
+Templates are ``codegen/templates/*.j2`` (jinja2, ``StrictUndefined``). Every file starts
+with a "generated — do not edit" banner naming the command.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import jinja2
+import numpy as np
+
+import annsym
+from annsym.closed_loop import log_columns
+from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, SAMPLE_PERIOD, STATE_PORTS, Port
+from annsym.params import ControllerParams
+from annsym.registry import VARIANTS, registry
+from annsym.trajectory import straight_line
+from codegen import casadi_export
+from codegen.float32 import float_literal
+
+PRECISIONS = ("double", "float")
+#: the builds of the committed tree, in order
+TREE_BUILDS: tuple[tuple[str, str], ...] = (
+    ("speed", "double"),
+    ("speed", "float"),
+    ("size", "double"),
+    ("size", "float"),
+)
+COMMAND = "annsym generate"
+REPO_ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_OUT = REPO_ROOT / "generated_c"
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+#: C file names of one controller build
+BUILD_FILES = ("annsym.h", "annsym.c", "annsym_controller_casadi.c", "annsym_controller_casadi.h")
+HOST_DIR = "host"
+
+#: Relative tolerance on the weighted traces of (29) in ``annsym_check_state`` and
+#: ``annsym_init``, per precision: the traces are sums of N_h·N_z = 960 squares, whose
+#: rounding error is below N·eps relative (1.1e-13 double, 5.7e-5 float); the exact
+#: projection of SPEC §7 rescales to the bound with an expanded trace that carries the
+#: same rounding. The tolerance is about 10x that bound.
+TRACE_RTOL = {"double": 1e-9, "float": 1e-3}
+
+#: Validation of each runtime parameter (mirrors ``ControllerParams.__post_init__``):
+#: rule ("positive": finite and > 0; "finite") and the error code it raises.
+PARAM_RULES: dict[str, tuple[str, str]] = {
+    "K1": ("positive", "ANNSYM_ERR_GAIN"),
+    "K2": ("positive", "ANNSYM_ERR_GAIN"),
+    "lambda": ("finite", "ANNSYM_ERR_PARAM"),
+    "gamma_beta": ("positive", "ANNSYM_ERR_GAIN"),
+    "gamma_w": ("positive", "ANNSYM_ERR_GAIN"),
+    "gamma_v": ("positive", "ANNSYM_ERR_GAIN"),
+    "W_m": ("positive", "ANNSYM_ERR_PARAM"),
+    "V_m": ("positive", "ANNSYM_ERR_PARAM"),
+    "delta_M": ("positive", "ANNSYM_ERR_PARAM"),
+    "epsilon": ("positive", "ANNSYM_ERR_PARAM"),
+    "k_u": ("positive", "ANNSYM_ERR_PARAM"),
+    "phi_lo": ("finite", "ANNSYM_ERR_PARAM"),
+    "phi_hi": ("finite", "ANNSYM_ERR_PARAM"),
+}
+
+#: error codes of the C API: (name, value, message)
+ERRORS: tuple[tuple[str, int, str], ...] = (
+    ("ANNSYM_OK", 0, "success"),
+    ("ANNSYM_ERR_NULL", -1, "a required pointer argument is NULL"),
+    ("ANNSYM_ERR_UNINIT", -2, "the state was not initialised by annsym_init"),
+    ("ANNSYM_ERR_GAIN", -3, "a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0"),
+    (
+        "ANNSYM_ERR_PARAM",
+        -4,
+        "a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u must be finite and > 0, "
+        "lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi",
+    ),
+    ("ANNSYM_ERR_SAMPLE_PERIOD", -5, "the sample period Ts is not finite and > 0"),
+    ("ANNSYM_ERR_PHI0", -6, "the initial estimate phi0 is not finite or outside [phi_lo, phi_hi] (eq. 28)"),
+    ("ANNSYM_ERR_W0", -7, "the initial weights W0 are not finite or Tr(W0 Gw^-1 W0^T) > W_m (eq. 29a)"),
+    ("ANNSYM_ERR_V0", -8, "the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b)"),
+    ("ANNSYM_ERR_INPUT", -9, "an input is not finite: state unchanged, safe torque returned"),
+    ("ANNSYM_ERR_NUMERIC", -10, "the controller produced a non-finite value: state unchanged, safe torque returned"),
+    ("ANNSYM_ERR_STATE", -11, "a state entry is not finite"),
+    ("ANNSYM_ERR_STATE_PHI", -12, "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)"),
+    ("ANNSYM_ERR_STATE_TRACE", -13, "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)"),
+)
+
+#: log columns of the example, group -> what the harness prints (checked against log_columns)
+LOG_GROUPS = ("t", "x", "xd", "e1", "q", "qd", "tau", "e2", "phi_hat")
+LOG_SCALARS = ("e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V")
+
+#: the paper's scenario run by the example (SPEC §2–3, §6)
+SCENARIO = {"duration": 10.0, "log_period": 1e-3, "disturbance_gain": 1.0, "n_sub": 1}
+
+REAL_SIZE = {"double": 8, "float": 4}
+INT_SIZE = 4
+
+
+class GenerationError(RuntimeError):
+    """The registry or layout does not have the shape the templates are written for."""
+
+
+# --- formatting ---------------------------------------------------------------------------
+def c_real(value: float, precision: str) -> str:
+    """C literal of ``value`` as ``annsym_real`` (exactly rounded for float)."""
+    text = repr(float(value))
+    if not np.isfinite(value):
+        raise GenerationError(f"non-finite constant {value}")
+    if "." not in text and "e" not in text:
+        text += ".0"
+    return float_literal(text) if precision == "float" else text
+
+
+def _banner(style: str, command: str) -> str:
+    text = f"generated — do not edit. Regenerate with: {command}"
+    note = f"(annsym {annsym.__version__} code generator, CasADi {ca.__version__}; see manifest.json)"
+    if style == "c":
+        return f"/* {text}\n * {note} */\n"
+    if style == "hash":
+        return f"# {text}\n# {note}\n"
+    if style == "md":
+        return f"<!-- {text}\n     {note} -->\n"
+    raise ValueError(style)
+
+
+# --- context --------------------------------------------------------------------------
+def _port(port: Port, sizes: dict[str, int]) -> dict[str, Any]:
+    rows, cols = port.shape(sizes)
+    return {
+        "name": port.name,
+        "rows": rows,
+        "cols": cols,
+        "numel": rows * cols,
+        "scalar": rows * cols == 1,
+        "doc": port.doc,
+    }
+
+
+def _check_layout(step: ca.Function) -> None:
+    want_in = [p.name for p in MEASUREMENT_INPUTS + STATE_PORTS + PARAM_INPUTS] + [SAMPLE_PERIOD.name]
+    if step.name_in() != want_in:
+        raise GenerationError(f"controller_step inputs {step.name_in()} differ from annsym.layout {want_in}")
+    outs = step.name_out()
+    for port in STATE_PORTS:
+        if f"{port.name}_next" not in outs:
+            raise GenerationError(f"controller_step has no output {port.name}_next")
+    if "tau" not in outs:
+        raise GenerationError("controller_step has no output tau")
+    missing = set(PARAM_RULES) ^ {p.name for p in PARAM_INPUTS}
+    if missing:
+        raise GenerationError(f"PARAM_RULES and annsym.layout.PARAM_INPUTS differ in {sorted(missing)}")
+
+
+def _log_layout(n: int, m: int, p: int) -> list[dict[str, Any]]:
+    """The log columns grouped as the example prints them, checked against log_columns."""
+    cols = log_columns(n, m, p)
+    groups: list[dict[str, Any]] = []
+    k = 0
+    for name in LOG_GROUPS + LOG_SCALARS:
+        count = sum(1 for c in cols if c == name or (c.rsplit("_", 1)[0] == name and c.rsplit("_", 1)[1].isdigit()))
+        names = cols[k : k + count]
+        if count == 0 or any(not (c == name or c.startswith(name + "_")) for c in names):
+            raise GenerationError(f"log_columns changed near {name!r}: {cols}")
+        groups.append({"name": name, "count": count, "columns": names})
+        k += count
+    if k != len(cols):
+        raise GenerationError(f"log_columns has columns the example does not print: {cols[k:]}")
+    return groups
+
+
+def _sizeof_state(counts: dict[str, int], precision: str, sz_w: int, sz_iw: int) -> dict[str, int]:
+    """Bytes of the C structs (the layout of annsym.h: reals first, then ints), padded to
+    the alignment of annsym_real as C compilers do; checked against sizeof by the tests."""
+    r = REAL_SIZE[precision]
+    buffer = r * counts["buffer"]
+    work_w = r * max(sz_w, 1)
+    work_iw = INT_SIZE * max(sz_iw, 1)
+    raw = 2 * buffer + work_w + work_iw + 2 * INT_SIZE
+    align = max(r, INT_SIZE)
+    state = -(-raw // align) * align
+    return {"buffer": buffer, "work_w": work_w, "work_iw": work_iw, "state": state, "adaptive": r * counts["adaptive"]}
+
+
+def _controller_export(variant: str, precision: str, n_hidden: int, banner: str) -> tuple[str, str]:
+    reg = registry(variant, n_hidden)
+    return casadi_export.export(
+        {"controller_step": reg.controller["controller_step"]},
+        "annsym_controller_casadi",
+        precision,
+        f"annsym_ctl_{variant}_{precision}",
+        banner,
+    )
+
+
+def _build_context(variant: str, precision: str, base: dict[str, Any], texts: dict[str, str]) -> dict[str, Any]:
+    """The dict of one build; its CasADi texts are put into ``texts`` (relative path -> text)."""
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+    reg = registry(variant, base["sizes"]["N_h"])
+    step = reg.controller["controller_step"]
+    _check_layout(step)
+    outputs = []
+    for k, name in enumerate(step.name_out()):
+        field = name[: -len("_next")] if name.endswith("_next") else name
+        outputs.append({"name": name, "field": field, "numel": int(step.numel_out(k)), "state": name.endswith("_next")})
+    state_fields = [o["field"] for o in outputs if o["state"]]
+    if state_fields != [p.name for p in STATE_PORTS]:
+        raise GenerationError(f"controller_step state outputs {state_fields} out of the layout's order")
+    name = f"{variant}_{precision}"
+    c_text, h_text = _controller_export(variant, precision, base["sizes"]["N_h"], _banner("c", base["command"]))
+    texts[f"{name}/annsym_controller_casadi.c"] = c_text
+    texts[f"{name}/annsym_controller_casadi.h"] = h_text
+    work = casadi_export.work_sizes(h_text, "annsym_controller_step")
+    adaptive = sum(p["numel"] for p in base["ports"]["state"])
+    counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs)}
+    return {
+        "name": name,
+        "variant": variant,
+        "precision": precision,
+        "real": casadi_export.REAL_TYPES[precision],
+        "casadi_options": casadi_export.options(precision, f"annsym_ctl_{name}"),
+        "graph": "SX (scalar, unrolled)" if variant == "speed" else "MX (matrix, loops)",
+        "n_instructions": int(step.n_instructions()),
+        "outputs": outputs,
+        "work": work,
+        "trace_rtol": TRACE_RTOL[precision],
+        "memory": _sizeof_state(counts, precision, work["sz_w"], work["sz_iw"]),
+        "params_bytes": _sizeof_params(base, precision),
+        "files": list(BUILD_FILES),
+    }
+
+
+def _sizeof_params(base: dict[str, Any], precision: str) -> int:
+    """Bytes of annsym_params: the runtime parameters, Ts and phi0, then two pointers (8 B
+    on a 64-bit host, 4 B on a 32-bit MCU: the host figure is given)."""
+    r = REAL_SIZE[precision]
+    reals = sum(p["numel"] for p in base["ports"]["params"]) + 1 + base["sizes"]["p"]
+    raw = -(-(reals * r) // 8) * 8
+    return raw + 2 * 8
+
+
+def context(
+    builds: Sequence[tuple[str, str]] = TREE_BUILDS, command: str = COMMAND, texts: dict[str, str] | None = None
+) -> dict[str, Any]:
+    """The one plain dict of the generation (JSON-serialisable; keys sorted on output).
+
+    The CasADi C texts it is derived from (work sizes are read from them) are put into
+    ``texts`` (relative path -> text) when given.
+    """
+    texts = {} if texts is None else texts
+    params = ControllerParams()
+    reg = registry("speed", params.N_h)
+    desc = reg.robot.description
+    sizes = dict(reg.sizes)
+    vec = params.runtime_vectors(desc)
+    init = params.initial_state(desc)
+    base: dict[str, Any] = {
+        "_banner": f"generated — do not edit. Regenerate with: {command}",
+        "command": command,
+        "generator": {
+            "annsym": annsym.__version__,
+            "casadi": ca.__version__,
+            "casadi_base_options": dict(casadi_export.BASE_OPTIONS),
+            "float_rewrite": "codegen.float32: literals -> nearest float + suffix f; <math.h> calls -> float versions",
+        },
+        "robot": {"name": desc.name, "phi_true": [float(v) for v in desc.phi_true], "reference": desc.reference},
+        "sizes": sizes,
+        "ports": {
+            "measurement": [_port(p, sizes) for p in MEASUREMENT_INPUTS],
+            "state": [_port(p, sizes) for p in STATE_PORTS],
+            "params": [
+                {**_port(p, sizes), "rule": PARAM_RULES[p.name][0], "error": PARAM_RULES[p.name][1]}
+                for p in PARAM_INPUTS
+            ],
+            "sample_period": _port(SAMPLE_PERIOD, sizes),
+        },
+        "defaults": {
+            "params": {k: [float(x) for x in np.ravel(v)] for k, v in vec.items()},
+            "phi0": [float(x) for x in init["phi_hat"]],
+            "sample_rate": float(params.sample_rate),
+            "Ts": 1.0 / float(params.sample_rate),
+            "init": params.init,
+        },
+        "errors": [{"name": n, "value": v, "message": msg} for n, v, msg in ERRORS],
+        "scenario": dict(SCENARIO),
+        "log": _log_layout(sizes["n"], sizes["m"], sizes["p"]),
+        "log_columns": log_columns(sizes["n"], sizes["m"], sizes["p"]),
+    }
+    base["builds"] = [_build_context(v, p, base, texts) for v, p in builds]
+    base["host"] = _host_context(reg, _banner("c", command), texts)
+    return base
+
+
+def _host_context(reg: Any, banner: str, texts: dict[str, str]) -> dict[str, Any]:
+    plant = _host_functions(reg)
+    _check_host(plant)
+    model = {k: f for k, f in reg.model.items() if k != "fk"}
+    plant_c, plant_h = casadi_export.export(plant, "annsym_plant_casadi", "double", "annsym_host_plant", banner)
+    model_c, model_h = casadi_export.export(model, "annsym_model_casadi", "double", "annsym_host_model", banner)
+    texts.update(
+        {
+            f"{HOST_DIR}/annsym_plant_casadi.c": plant_c,
+            f"{HOST_DIR}/annsym_plant_casadi.h": plant_h,
+            f"{HOST_DIR}/annsym_model_casadi.c": model_c,
+            f"{HOST_DIR}/annsym_model_casadi.h": model_h,
+        }
+    )
+    return {
+        "dir": HOST_DIR,
+        "plant_functions": {k: casadi_export.work_sizes(plant_h, f"annsym_{k}") for k in plant},
+        "model_functions": sorted(model),
+        "plant_prefix": "annsym_host_plant",
+        "model_prefix": "annsym_host_model",
+        "trajectory": "line",
+        "files": [
+            "annsym_plant.h",
+            "annsym_plant.c",
+            "annsym_plant_casadi.c",
+            "annsym_plant_casadi.h",
+            "annsym_model_casadi.c",
+            "annsym_model_casadi.h",
+            "annsym_example.c",
+        ],
+    }
+
+
+#: the signatures annsym_plant.c.j2 is written for
+HOST_SIGNATURES = {
+    "plant_step": (["t", "q", "qd", "tau", "gain", "h"], ["q_next", "qd_next"]),
+    "disturbance": (["t"], ["tau_ed"]),
+    "fk": (["q", "phi"], ["x"]),
+    "trajectory": (["t"], ["xd", "xd_dot", "xd_ddot"]),
+}
+
+
+def _check_host(functions: dict[str, ca.Function]) -> None:
+    for key, (ins, outs) in HOST_SIGNATURES.items():
+        f = functions[key]
+        if f.name_in() != ins or f.name_out() != outs:
+            raise GenerationError(f"{key}: signature {f.name_in()} -> {f.name_out()} is not {ins} -> {outs}")
+
+
+def _host_functions(reg: Any) -> dict[str, ca.Function]:
+    """What the closed-loop example needs: the registry's plant group, the measurement
+    x = fk(q, φ_J) and the paper's trajectory."""
+    return {**reg.plant, "fk": reg.model["fk"], "trajectory": straight_line()}
+
+
+# --- rendering ------------------------------------------------------------------------
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        autoescape=False,  # noqa: S701 (C and Markdown, not HTML)
+    )
+    env.filters["creal"] = c_real
+    env.filters["cstr"] = lambda s: json.dumps(s, ensure_ascii=True)
+    return env
+
+
+def _render(env: jinja2.Environment, template: str, ctx: dict[str, Any], **extra: Any) -> str:
+    return env.get_template(template).render(ctx=ctx, **extra)
+
+
+def _hash_files(files: dict[str, str]) -> tuple[dict[str, str], str]:
+    hashes = {path: hashlib.sha256(text.encode()).hexdigest() for path, text in sorted(files.items())}
+    total = hashlib.sha256("".join(f"{h}  {p}\n" for p, h in hashes.items()).encode()).hexdigest()
+    return hashes, total
+
+
+def _manifest_text(data: dict[str, Any]) -> str:
+    return json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+
+
+def _build_files(
+    env: jinja2.Environment, ctx: dict[str, Any], build: dict[str, Any], texts: dict[str, str]
+) -> dict[str, str]:
+    banner = _banner("c", ctx["command"])
+    name = build["name"]
+    return {
+        "annsym.h": _render(env, "annsym.h.j2", ctx, build=build, banner=banner),
+        "annsym.c": _render(env, "annsym.c.j2", ctx, build=build, banner=banner),
+        "annsym_controller_casadi.c": texts[f"{name}/annsym_controller_casadi.c"],
+        "annsym_controller_casadi.h": texts[f"{name}/annsym_controller_casadi.h"],
+    }
+
+
+def _host_files(env: jinja2.Environment, ctx: dict[str, Any], texts: dict[str, str]) -> dict[str, str]:
+    banner = _banner("c", ctx["command"])
+    files = {
+        "annsym_plant.h": _render(env, "annsym_plant.h.j2", ctx, banner=banner),
+        "annsym_plant.c": _render(env, "annsym_plant.c.j2", ctx, banner=banner),
+        "annsym_example.c": _render(env, "annsym_example.c.j2", ctx, banner=banner),
+    }
+    for rel in ctx["host"]["files"]:
+        if rel not in files:
+            files[rel] = texts[f"{HOST_DIR}/{rel}"]
+    return {rel: files[rel] for rel in ctx["host"]["files"]}
+
+
+def _write(out_dir: Path, files: dict[str, str], manifest: dict[str, Any]) -> None:
+    """Write ``files`` (relative path -> text) and the manifest; remove files that an
+    earlier manifest in ``out_dir`` listed and this generation no longer writes."""
+    old_manifest = out_dir / "manifest.json"
+    if old_manifest.is_file():
+        try:
+            old = json.loads(old_manifest.read_text()).get("files", {})
+        except (json.JSONDecodeError, AttributeError):
+            old = {}
+        for rel in sorted(set(old) - set(files)):
+            stale = out_dir / rel
+            if stale.is_file():
+                stale.unlink()
+    for rel, text in files.items():
+        path = out_dir / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.is_file() or path.read_text() != text:
+            path.write_text(text)
+    (out_dir / "manifest.json").write_text(_manifest_text(manifest))
+
+
+def generate(
+    out_dir: Path | str, precision: str = "double", variant: str = "speed", command: str | None = None
+) -> dict[str, Any]:
+    """Write one self-contained controller build (C API + CasADi ``controller_step``) into
+    ``out_dir``; returns its manifest (also written as ``out_dir/manifest.json``).
+
+    ``precision`` "double" or "float" (float: single-precision arithmetic only);
+    ``variant`` "speed" (unrolled SX) or "size" (MX with loops).
+    """
+    out_dir = Path(out_dir)
+    cmd = command or f"{COMMAND} --precision {precision} --variant {variant}"
+    texts: dict[str, str] = {}
+    ctx = context([(variant, precision)], cmd, texts)
+    build = ctx["builds"][0]
+    files = _build_files(_environment(), ctx, build, texts)
+    hashes, total = _hash_files(files)
+    manifest = {**{k: v for k, v in ctx.items() if k not in ("builds", "host")}, "build": build}
+    manifest.update({"files": hashes, "content_hash": total})
+    _write(out_dir, files, manifest)
+    return manifest
+
+
+def generate_tree(
+    out_dir: Path | str = DEFAULT_OUT, builds: Iterable[tuple[str, str]] = TREE_BUILDS, command: str = COMMAND
+) -> dict[str, Any]:
+    """Write the whole tree (every build in ``builds``, ``host/``, build files, README and
+    manifest) into ``out_dir``; returns the manifest dict."""
+    out_dir = Path(out_dir)
+    texts: dict[str, str] = {}
+    ctx = context(tuple(builds), command, texts)
+    env = _environment()
+    files: dict[str, str] = {}
+    for build in ctx["builds"]:
+        for rel, text in _build_files(env, ctx, build, texts).items():
+            files[f"{build['name']}/{rel}"] = text
+    for rel, text in _host_files(env, ctx, texts).items():
+        files[f"{HOST_DIR}/{rel}"] = text
+    files["Makefile"] = _render(env, "Makefile.j2", ctx, banner=_banner("hash", command))
+    files["CMakeLists.txt"] = _render(env, "CMakeLists.txt.j2", ctx, banner=_banner("hash", command))
+    files[".gitignore"] = _render(env, "gitignore.j2", ctx, banner=_banner("hash", command))
+    files["README.md"] = _render(env, "README.md.j2", ctx, banner=_banner("md", command))
+    hashes, total = _hash_files(files)
+    manifest = {**ctx, "files": hashes, "content_hash": total}
+    _write(out_dir, files, manifest)
+    return manifest
+
+
+__all__ = [
+    "COMMAND",
+    "DEFAULT_OUT",
+    "ERRORS",
+    "PRECISIONS",
+    "TREE_BUILDS",
+    "GenerationError",
+    "c_real",
+    "context",
+    "generate",
+    "generate_tree",
+]

@@ -1,0 +1,62 @@
+# generated — do not edit. Regenerate with: annsym generate
+# (annsym 0.1.0 code generator, CasADi 3.8.2; see manifest.json)
+
+# Host build of the generated C (see Makefile for the same with make):
+#   cmake -S . -B build && cmake --build build
+cmake_minimum_required(VERSION 3.13)
+project(annsym_generated C)
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-Wall -Wextra -pedantic)
+endif()
+
+find_library(MATH_LIBRARY m)
+
+# host-only plant, measurement and trajectory (double precision)
+add_library(annsym_host STATIC host/annsym_plant.c host/annsym_plant_casadi.c)
+target_include_directories(annsym_host PUBLIC host)
+if(MATH_LIBRARY)
+  target_link_libraries(annsym_host PUBLIC ${MATH_LIBRARY})
+endif()
+
+# controller, build speed_double (SX (scalar, unrolled), double)
+add_library(annsym_speed_double STATIC speed_double/annsym.c speed_double/annsym_controller_casadi.c)
+target_include_directories(annsym_speed_double PUBLIC speed_double)
+if(MATH_LIBRARY)
+  target_link_libraries(annsym_speed_double PUBLIC ${MATH_LIBRARY})
+endif()
+add_executable(annsym_example_speed_double host/annsym_example.c)
+target_link_libraries(annsym_example_speed_double PRIVATE annsym_speed_double annsym_host)
+
+# controller, build speed_float (SX (scalar, unrolled), float)
+add_library(annsym_speed_float STATIC speed_float/annsym.c speed_float/annsym_controller_casadi.c)
+target_include_directories(annsym_speed_float PUBLIC speed_float)
+if(MATH_LIBRARY)
+  target_link_libraries(annsym_speed_float PUBLIC ${MATH_LIBRARY})
+endif()
+add_executable(annsym_example_speed_float host/annsym_example.c)
+target_link_libraries(annsym_example_speed_float PRIVATE annsym_speed_float annsym_host)
+
+# controller, build size_double (MX (matrix, loops), double)
+add_library(annsym_size_double STATIC size_double/annsym.c size_double/annsym_controller_casadi.c)
+target_include_directories(annsym_size_double PUBLIC size_double)
+if(MATH_LIBRARY)
+  target_link_libraries(annsym_size_double PUBLIC ${MATH_LIBRARY})
+endif()
+add_executable(annsym_example_size_double host/annsym_example.c)
+target_link_libraries(annsym_example_size_double PRIVATE annsym_size_double annsym_host)
+
+# controller, build size_float (MX (matrix, loops), float)
+add_library(annsym_size_float STATIC size_float/annsym.c size_float/annsym_controller_casadi.c)
+target_include_directories(annsym_size_float PUBLIC size_float)
+if(MATH_LIBRARY)
+  target_link_libraries(annsym_size_float PUBLIC ${MATH_LIBRARY})
+endif()
+add_executable(annsym_example_size_float host/annsym_example.c)
+target_link_libraries(annsym_example_size_float PRIVATE annsym_size_float annsym_host)

@@ -1,0 +1,266 @@
+/* generated — do not edit. Regenerate with: annsym generate
+ * (annsym 0.1.0 code generator, CasADi 3.8.2; see manifest.json) */
+
+/* Closed-loop example: the paper's scenario (Section 5) with the sampled controller.
+ *
+ *   annsym_example [--duration S] [--rate HZ] [--log-period S] [--substeps N]
+ *                  [--disturbance GAIN] [--params FILE]
+ *
+ * Defaults: 10.0 s, 4000.0 Hz, one CSV row every 0.001 s, 1 RK4 plant
+ * step(s) per sample, disturbance on, q(0) = qd(0) = 0, the paper's parameters.
+ * Every sample: read (q, qd, x = h(q, phi_J)), x_d(t); annsym_step; hold tau for Ts while
+ * the plant advances. A row holds the values at the start of its log interval, tau the
+ * torque applied over that sample, traces Tr(W Gw^-1 W^T), Tr(V Gv^-1 V^T).
+ * FILE: lines "name v1 v2 ..." for any of K1 K2 lambda gamma_beta gamma_w gamma_v W_m V_m delta_M epsilon k_u phi_lo phi_hi phi0 W0 V0
+ * (vectors in order, matrices column-major; '#' starts a comment).
+ * Output: CSV on stdout, header = annsym.closed_loop.log_columns. Exit status 0 on success,
+ * 2 on bad arguments, 3 when the controller reports an error.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "annsym.h"
+#include "annsym_plant.h"
+
+#define N ANNSYM_N
+#define M ANNSYM_M
+#define NW (3 * (60 + 1))
+#define NV (60 * 16)
+#define LINE_MAX_LEN 65536
+
+static annsym_real W0_values[NW];
+static annsym_real V0_values[NV];
+
+typedef struct {
+  const char *name;
+  annsym_real *dst;
+  int count;
+} param_slot;
+
+static int parse_values(char *text, annsym_real *dst, int count) {
+  int k;
+  char *end;
+  for (k = 0; k < count; ++k) {
+    double v = strtod(text, &end);
+    if (end == text) return -1;
+    dst[k] = (annsym_real)v;
+    text = end;
+  }
+  while (*text == ' ' || *text == '\t' || *text == '\r' || *text == '\n') ++text;
+  return *text == '\0' ? 0 : -1;
+}
+
+static int read_params(const char *path, annsym_params *p) {
+  param_slot slots[] = {
+    {"K1", p->K1, 3},
+    {"K2", p->K2, 3},
+    {"lambda", p->lambda, 3},
+    {"gamma_beta", p->gamma_beta, 4},
+    {"gamma_w", p->gamma_w, 61},
+    {"gamma_v", p->gamma_v, 16},
+    {"W_m", &p->W_m, 1},
+    {"V_m", &p->V_m, 1},
+    {"delta_M", &p->delta_M, 1},
+    {"epsilon", &p->epsilon, 1},
+    {"k_u", &p->k_u, 1},
+    {"phi_lo", p->phi_lo, 4},
+    {"phi_hi", p->phi_hi, 4},
+    {"phi0", p->phi0, ANNSYM_P},
+    {"W0", W0_values, NW},
+    {"V0", V0_values, NV},
+  };
+  static char line[LINE_MAX_LEN];
+  FILE *fh = fopen(path, "r");
+  int lineno = 0;
+  if (fh == NULL) {
+    fprintf(stderr, "annsym_example: cannot open %s\n", path);
+    return -1;
+  }
+  while (fgets(line, sizeof line, fh) != NULL) {
+    char *name, *rest, *hash;
+    size_t k, found = 0;
+    ++lineno;
+    hash = strchr(line, '#');
+    if (hash != NULL) *hash = '\0';
+    name = strtok(line, " \t\r\n");
+    if (name == NULL) continue;
+    rest = name + strlen(name) + 1;
+    for (k = 0; k < sizeof slots / sizeof slots[0]; ++k) {
+      if (strcmp(name, slots[k].name) == 0) {
+        if (parse_values(rest, slots[k].dst, slots[k].count) != 0) {
+          fprintf(stderr, "annsym_example: %s:%d: %s needs %d numbers\n", path, lineno, name, slots[k].count);
+          fclose(fh);
+          return -1;
+        }
+        if (slots[k].dst == W0_values) p->W0 = W0_values;
+        if (slots[k].dst == V0_values) p->V0 = V0_values;
+        found = 1;
+      }
+    }
+    if (!found) {
+      fprintf(stderr, "annsym_example: %s:%d: unknown parameter %s\n", path, lineno, name);
+      fclose(fh);
+      return -1;
+    }
+  }
+  fclose(fh);
+  return 0;
+}
+
+static int parse_double(const char *text, double *out) {
+  char *end;
+  *out = strtod(text, &end);
+  return (end != text && *end == '\0' && isfinite(*out)) ? 0 : -1;
+}
+
+static double norm2(const double *x, int n) {
+  double s = 0;
+  int k;
+  for (k = 0; k < n; ++k) s += x[k] * x[k];
+  return sqrt(s);
+}
+
+/* sum_j (sum_i M_ij^2) / g_j, as annsym.closed_loop.log_row computes it */
+static void norms(const annsym_real *Mx, int rows, int cols, const annsym_real *g, double *fro, double *trace) {
+  double total = 0, tr = 0;
+  int i, j;
+  for (j = 0; j < cols; ++j) {
+    double col = 0;
+    for (i = 0; i < rows; ++i) col += (double)Mx[i + j * rows] * (double)Mx[i + j * rows];
+    total += col;
+    tr += col * (1.0 / (double)g[j]);
+  }
+  *fro = sqrt(total);
+  *trace = tr;
+}
+
+static void print_vec(const double *x, int n) {
+  int k;
+  for (k = 0; k < n; ++k) printf(",%.17g", x[k]);
+}
+
+static void print_real_vec(const annsym_real *x, int n) {
+  int k;
+  for (k = 0; k < n; ++k) printf(",%.17g", (double)x[k]);
+}
+
+int main(int argc, char **argv) {
+  double duration = 10.0, rate = ANNSYM_DEFAULT_SAMPLE_RATE;
+  double log_period = 0.001, gain = 1.0, value;
+  long n_sub = 1, per_log, n_log, i, j, k;
+  const char *params_path = NULL;
+  annsym_params p;
+  annsym_state *s;
+  annsym_plant_work wk;
+  double t = 0, Ts, h, q[N], qd[N], tau_d[N], x[M], xd[M], xd_dot[M], xd_ddot[M], e1[M];
+  annsym_input in;
+  annsym_real tau[N];
+  int rc, a;
+
+  for (a = 1; a < argc; ++a) {
+    if (strcmp(argv[a], "--help") == 0) {
+      printf("usage: %s [--duration S] [--rate HZ] [--log-period S] [--substeps N] [--disturbance GAIN] [--params FILE]\n", argv[0]);
+      return 0;
+    }
+    if (a + 1 >= argc) {
+      fprintf(stderr, "annsym_example: %s needs a value\n", argv[a]);
+      return 2;
+    }
+    if (strcmp(argv[a], "--params") == 0) {
+      params_path = argv[++a];
+      continue;
+    }
+    if (parse_double(argv[a + 1], &value) != 0) {
+      fprintf(stderr, "annsym_example: bad number %s for %s\n", argv[a + 1], argv[a]);
+      return 2;
+    }
+    if (strcmp(argv[a], "--duration") == 0) duration = value;
+    else if (strcmp(argv[a], "--rate") == 0) rate = value;
+    else if (strcmp(argv[a], "--log-period") == 0) log_period = value;
+    else if (strcmp(argv[a], "--substeps") == 0) n_sub = (long)value;
+    else if (strcmp(argv[a], "--disturbance") == 0) gain = value;
+    else {
+      fprintf(stderr, "annsym_example: unknown option %s\n", argv[a]);
+      return 2;
+    }
+    ++a;
+  }
+  if (!(rate > 0) || !(duration >= 0) || !(log_period > 0) || n_sub < 1) {
+    fprintf(stderr, "annsym_example: need rate > 0, duration >= 0, log period > 0, substeps >= 1\n");
+    return 2;
+  }
+  Ts = 1.0 / rate;
+  per_log = (long)floor(log_period * rate + 0.5);
+  if (per_log < 1 || fabs((double)per_log * Ts - log_period) > 1e-9 * log_period) {
+    fprintf(stderr, "annsym_example: the log period %g s must be a whole number of samples of %g s\n", log_period, Ts);
+    return 2;
+  }
+  n_log = (long)floor(duration / log_period + 0.5);
+  h = Ts / (double)n_sub;
+
+  annsym_params_default(&p);
+  p.Ts = (annsym_real)Ts;
+  if (params_path != NULL && read_params(params_path, &p) != 0) return 2;
+  s = (annsym_state *)malloc(sizeof *s); /* the example may allocate; the controller never does */
+  if (s == NULL) return 3;
+  rc = annsym_init(s, &p);
+  if (rc != ANNSYM_OK) {
+    fprintf(stderr, "annsym_example: annsym_init: %s\n", annsym_strerror(rc));
+    free(s);
+    return 3;
+  }
+  for (k = 0; k < N; ++k) q[k] = qd[k] = 0;
+
+  printf("t,x_1,x_2,x_3,xd_1,xd_2,xd_3,e1_1,e1_2,e1_3,q_1,q_2,q_3,qd_1,qd_2,qd_3,tau_1,tau_2,tau_3,e2_1,e2_2,e2_3,phi_hat_1,phi_hat_2,phi_hat_3,phi_hat_4,e1_norm,e2_norm,W_norm,V_norm,trace_W,trace_V\n");
+  for (i = 0; i < n_log; ++i) {
+    for (j = 0; j < per_log; ++j) {
+      double W_norm = 0, V_norm = 0, trace_W = 0, trace_V = 0, e2[N], phi[ANNSYM_P];
+      annsym_plant_trajectory(&wk, t, xd, xd_dot, xd_ddot);
+      annsym_plant_measure(&wk, q, x);
+      for (k = 0; k < M; ++k) {
+        e1[k] = x[k] - xd[k];
+        in.x[k] = (annsym_real)x[k];
+        in.xd[k] = (annsym_real)xd[k];
+        in.xd_dot[k] = (annsym_real)xd_dot[k];
+        in.xd_ddot[k] = (annsym_real)xd_ddot[k];
+      }
+      for (k = 0; k < N; ++k) {
+        in.q[k] = (annsym_real)q[k];
+        in.qd[k] = (annsym_real)qd[k];
+      }
+      if (j == 0) {
+        norms(annsym_W(s), N, 60 + 1, p.gamma_w, &W_norm, &trace_W);
+        norms(annsym_V(s), 60, 16, p.gamma_v, &V_norm, &trace_V);
+        for (k = 0; k < ANNSYM_P; ++k) phi[k] = (double)annsym_phi_hat(s)[k];
+        printf("%.17g", t);
+        print_vec(x, M);
+        print_vec(xd, M);
+        print_vec(e1, M);
+        print_vec(q, N);
+        print_vec(qd, N);
+      }
+      rc = annsym_step(s, &p, &in, tau);
+      if (rc != ANNSYM_OK) {
+        fflush(stdout);
+        fprintf(stderr, "annsym_example: annsym_step at t = %.9g s: %s\n", t, annsym_strerror(rc));
+        free(s);
+        return 3;
+      }
+      if (j == 0) {
+        const annsym_real *e2r = annsym_last_e2(s);
+        for (k = 0; k < N; ++k) e2[k] = (double)e2r[k];
+        print_real_vec(tau, N);
+        print_vec(e2, N);
+        print_vec(phi, ANNSYM_P);
+        printf(",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", norm2(e1, M), norm2(e2, N), W_norm, V_norm, trace_W, trace_V);
+      }
+      for (k = 0; k < N; ++k) tau_d[k] = (double)tau[k];
+      for (k = 0; k < n_sub; ++k) annsym_plant_rk4(&wk, t + (double)k * h, q, qd, tau_d, gain, h);
+      t = t + Ts;
+    }
+  }
+  free(s);
+  return 0;
+}

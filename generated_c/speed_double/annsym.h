@@ -1,0 +1,161 @@
+/* generated — do not edit. Regenerate with: annsym generate
+ * (annsym 0.1.0 code generator, CasADi 3.8.2; see manifest.json) */
+
+/*
+ * annsym — adaptive neural-network task-space controller, sampled form (SPEC §7).
+ * Build "speed_double": SX (scalar, unrolled) graph of controller_step, annsym_real = double.
+ *
+ * Call sequence (caller owns all memory; no malloc, no I/O, no global mutable state):
+ *   annsym_params p;  annsym_state s;  annsym_input in;  annsym_real tau[ANNSYM_N];
+ *   annsym_params_default(&p);          edit gains / bounds / Ts if needed
+ *   rc = annsym_init(&s, &p);           validates p and the initial state (28)-(29)
+ *   every Ts:  fill in;  rc = annsym_step(&s, &p, &in, tau);  apply tau until the next sample
+ *   now and then: rc = annsym_check_state(&s, &p);
+ * Every function returns ANNSYM_OK (0) or a negative ANNSYM_ERR_* code (annsym_strerror).
+ * Two annsym_state objects are fully independent. Matrices are column-major.
+ * Do not compile with -ffast-math / -ffinite-math-only: the NaN/Inf checks rely on IEEE.
+ */
+#ifndef ANNSYM_H
+#define ANNSYM_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Real type of this build (double precision). */
+typedef double annsym_real;
+
+#define ANNSYM_PRECISION "double"
+#define ANNSYM_VARIANT "speed"
+
+/* structural sizes (fixed at generation) */
+#define ANNSYM_N 3      /* joints */
+#define ANNSYM_M 3      /* task-space axes */
+#define ANNSYM_P 4      /* kinematic parameters phi_J */
+#define ANNSYM_NH 60    /* hidden neurons N_h */
+#define ANNSYM_NZ 16    /* network input size N_i + 1 */
+
+/* work arrays of the generated controller_step (CasADi sz_arg, sz_res, sz_iw, sz_w) */
+#define ANNSYM_SZ_ARG 23
+#define ANNSYM_SZ_RES 6
+#define ANNSYM_SZ_IW 0
+#define ANNSYM_SZ_W 0
+
+/** Relative tolerance on the weighted traces in annsym_check_state / annsym_init:
+ *  Tr <= bound * (1 + ANNSYM_TRACE_RTOL) counts as within the bound (rounding). */
+#define ANNSYM_TRACE_RTOL ((double)1e-09)
+
+/** Default sample rate [Hz] (annsym_params_default sets Ts = 1 / rate). */
+#define ANNSYM_DEFAULT_SAMPLE_RATE 4000.0
+
+/** Error codes (annsym_strerror gives the message). */
+enum annsym_error {
+  ANNSYM_OK = 0, /* success */
+  ANNSYM_ERR_NULL = -1, /* a required pointer argument is NULL */
+  ANNSYM_ERR_UNINIT = -2, /* the state was not initialised by annsym_init */
+  ANNSYM_ERR_GAIN = -3, /* a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0 */
+  ANNSYM_ERR_PARAM = -4, /* a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u must be finite and > 0, lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi */
+  ANNSYM_ERR_SAMPLE_PERIOD = -5, /* the sample period Ts is not finite and > 0 */
+  ANNSYM_ERR_PHI0 = -6, /* the initial estimate phi0 is not finite or outside [phi_lo, phi_hi] (eq. 28) */
+  ANNSYM_ERR_W0 = -7, /* the initial weights W0 are not finite or Tr(W0 Gw^-1 W0^T) > W_m (eq. 29a) */
+  ANNSYM_ERR_V0 = -8, /* the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b) */
+  ANNSYM_ERR_INPUT = -9, /* an input is not finite: state unchanged, safe torque returned */
+  ANNSYM_ERR_NUMERIC = -10, /* the controller produced a non-finite value: state unchanged, safe torque returned */
+  ANNSYM_ERR_STATE = -11, /* a state entry is not finite */
+  ANNSYM_ERR_STATE_PHI = -12, /* the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28) */
+  ANNSYM_ERR_STATE_TRACE = -13 /* a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29) */
+};
+
+/** Measurements and desired trajectory at one sample. */
+typedef struct {
+  annsym_real q[3]; /* joint angles [rad] */
+  annsym_real qd[3]; /* joint velocities [rad/s] */
+  annsym_real x[3]; /* measured end-effector position [m] */
+  annsym_real xd[3]; /* desired position x_d [m] */
+  annsym_real xd_dot[3]; /* desired velocity [m/s] */
+  annsym_real xd_ddot[3]; /* desired acceleration [m/s^2] */
+} annsym_input;
+
+/** Runtime parameters (gains, bounds, sample period, initial state). */
+typedef struct {
+  annsym_real K1[3]; /* diag K1 [1/s] (15) */
+  annsym_real K2[3]; /* diag K2 [N m s/rad] (18) */
+  annsym_real lambda[3]; /* null-space term [rad/s] (15) */
+  annsym_real gamma_beta[4]; /* diag Gamma_beta (25) */
+  annsym_real gamma_w[61]; /* diag Gamma_w1 (26) */
+  annsym_real gamma_v[16]; /* diag Gamma_v1 (27) */
+  annsym_real W_m; /* bound of Tr(W Gw^-1 W^T) (29a) */
+  annsym_real V_m; /* bound of Tr(V Gv^-1 V^T) (29b) */
+  annsym_real delta_M; /* delta_M1 [N m] (23) */
+  annsym_real epsilon; /* epsilon_1 (23) */
+  annsym_real k_u; /* k_u (23) */
+  annsym_real phi_lo[4]; /* lower bound of phi_hat [m] (25) */
+  annsym_real phi_hi[4]; /* upper bound of phi_hat [m] (25) */
+  annsym_real Ts; /* sample period [s] */
+  annsym_real phi0[4]; /* initial estimate phi_hat(0) [m] (28) */
+  /* Optional initial weights, column-major; NULL = zero (the paper's choice).
+   * W0: 3 x 61, V0: 60 x 16. Only read by annsym_init. */
+  const annsym_real *W0;
+  const annsym_real *V0;
+} annsym_params;
+
+/** One copy of the adaptive state and the outputs of the sample that produced it. */
+typedef struct {
+  annsym_real tau[3];
+  annsym_real phi_hat[4];
+  annsym_real W[183];
+  annsym_real V[960];
+  annsym_real e1[3];
+  annsym_real e2[3];
+} annsym_buffer;
+
+/** Controller state: two buffers (the current one and the scratch the next sample is
+ *  computed into; committed by switching), the work arrays of controller_step, and
+ *  bookkeeping. Contents are private: use the accessors below. Copyable by value. */
+typedef struct {
+  annsym_buffer buf[2];
+  annsym_real w[ANNSYM_SZ_W > 0 ? ANNSYM_SZ_W : 1];
+  int iw[ANNSYM_SZ_IW > 0 ? ANNSYM_SZ_IW : 1];
+  int cur;
+  unsigned int magic;
+} annsym_state;
+
+/** Paper values (Section 5) and Ts = 1 / ANNSYM_DEFAULT_SAMPLE_RATE; W0 = V0 = NULL. */
+void annsym_params_default(annsym_params *p);
+
+/** ANNSYM_OK when every parameter satisfies its rule, else the first violated code. */
+int annsym_check_params(const annsym_params *p);
+
+/** Validates p and the initial state (phi0 in the box (28), traces of W0, V0 within
+ *  W_m, V_m (29)) and sets phi_hat = phi0, W = W0 (or 0), V = V0 (or 0). */
+int annsym_init(annsym_state *s, const annsym_params *p);
+
+/** One sample: tau (held until the next sample) and the next adaptive state.
+ *  On a non-finite input or result the state is left unchanged, the error is returned
+ *  and tau is the safe value: tau_i = -K2_i * qd_i where qd_i (and the product) is
+ *  finite, else 0. p must have passed annsym_check_params (annsym_init does). */
+int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in, annsym_real tau[ANNSYM_N]);
+
+/** ANNSYM_OK when every state entry is finite, phi_hat is in [phi_lo, phi_hi] and
+ *  both weighted traces are within their bounds up to ANNSYM_TRACE_RTOL. */
+int annsym_check_state(const annsym_state *s, const annsym_params *p);
+
+/** Weighted traces Tr(W Gw^-1 W^T) and Tr(V Gv^-1 V^T) of the current state (29). */
+int annsym_traces(const annsym_state *s, const annsym_params *p, annsym_real *trace_W, annsym_real *trace_V);
+
+/* Current state and the signals of the last successful sample (NULL if s is NULL). */
+const annsym_real *annsym_last_tau(const annsym_state *s); /* 3 */
+const annsym_real *annsym_phi_hat(const annsym_state *s); /* 4 */
+const annsym_real *annsym_W(const annsym_state *s); /* 183 */
+const annsym_real *annsym_V(const annsym_state *s); /* 960 */
+const annsym_real *annsym_last_e1(const annsym_state *s); /* 3 */
+const annsym_real *annsym_last_e2(const annsym_state *s); /* 3 */
+
+/** Message of an error code (a static string; never NULL). */
+const char *annsym_strerror(int code);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* ANNSYM_H */
