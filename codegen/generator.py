@@ -500,5 +500,9 @@ __all__ = [
     "c_real",
     "context",
     "generate",
+    "generate_all",
     "generate_tree",
 ]
+
+#: the whole tree (alias used by the main job)
+generate_all = generate_tree

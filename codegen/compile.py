@@ -1,0 +1,126 @@
+"""Compiling the generated C on the host with the system compiler (gcc by default).
+
+One job: turn source files into objects, executables or shared libraries, cached by a
+content hash of the sources, headers, compiler and flags, so repeated runs (tests, the
+simulate CLI) do not rebuild the 700 kB plant file every time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+#: flags of the project's own C: strict, and what the issue prescribes for the host build
+STRICT_FLAGS = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror")
+#: optimisation of the host build
+OPT_FLAGS = ("-O2",)
+
+
+class CompileError(RuntimeError):
+    """The compiler failed; the message carries its command and output."""
+
+
+def compiler() -> str:
+    """The C compiler: ``$CC`` or gcc."""
+    return os.environ.get("CC", "gcc")
+
+
+def _digest(paths: Sequence[Path], extra: Sequence[str]) -> str:
+    h = hashlib.sha256()
+    for item in extra:
+        h.update(item.encode() + b"\0")
+    for path in paths:
+        h.update(str(path.name).encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:20]
+
+
+def _headers(include_dirs: Sequence[Path]) -> list[Path]:
+    return sorted(p for d in include_dirs for p in Path(d).glob("*.h"))
+
+
+def run_compiler(args: Sequence[str]) -> None:
+    """Run the compiler with ``args``; raise :class:`CompileError` on failure."""
+    cmd = [compiler(), *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
+
+
+def compile_object(
+    source: Path, out_dir: Path, include_dirs: Sequence[Path] = (), flags: Sequence[str] = STRICT_FLAGS + OPT_FLAGS
+) -> Path:
+    """``source`` compiled to an object in ``out_dir`` (reused when nothing changed)."""
+    include_dirs = [Path(d) for d in include_dirs]
+    key = _digest([Path(source), *_headers(include_dirs)], [compiler(), *flags])
+    obj = Path(out_dir) / f"{Path(source).stem}-{key}.o"
+    if not obj.is_file():
+        obj.parent.mkdir(parents=True, exist_ok=True)
+        tmp = obj.with_suffix(f".tmp{os.getpid()}.o")
+        run_compiler([*flags, *(f"-I{d}" for d in include_dirs), "-c", str(source), "-o", str(tmp)])
+        tmp.replace(obj)
+    return obj
+
+
+def link(
+    objects: Sequence[Path], output: Path, flags: Sequence[str] = OPT_FLAGS, libs: Sequence[str] = ("-lm",)
+) -> Path:
+    """Link ``objects`` into ``output`` (an executable, or a shared library with -shared)."""
+    output.parent.mkdir(parents=True, exist_ok=True)
+    tmp = output.with_name(f"{output.name}.tmp{os.getpid()}")
+    run_compiler([*flags, "-o", str(tmp), *map(str, objects), *libs])
+    tmp.replace(output)
+    return output
+
+
+def example_sources(tree: Path, build: str) -> tuple[list[Path], list[Path]]:
+    """(sources, include dirs) of the closed-loop example of ``build`` in the tree ``tree``."""
+    host = tree / "host"
+    ctl = tree / build
+    if not (ctl / "annsym.h").is_file():
+        raise FileNotFoundError(f"{ctl} holds no generated build (annsym.h missing)")
+    sources = [host / "annsym_example.c", host / "annsym_plant.c", host / "annsym_plant_casadi.c"]
+    sources += [ctl / "annsym.c", ctl / "annsym_controller_casadi.c"]
+    return sources, [ctl, host]
+
+
+def build_example(
+    tree: Path,
+    build: str,
+    work_dir: Path,
+    flags: Sequence[str] = STRICT_FLAGS + OPT_FLAGS,
+    link_flags: Sequence[str] = OPT_FLAGS,
+) -> Path:
+    """The closed-loop example of ``build`` (e.g. "speed_double") of ``tree``, built in
+    ``work_dir``; returns the executable (cached by content)."""
+    sources, includes = example_sources(tree, build)
+    objects = []
+    for src in sources:
+        inc = includes if src.parent == tree / "host" and src.name == "annsym_example.c" else [src.parent]
+        objects.append(compile_object(src, work_dir / "obj" / src.parent.name, inc, flags))
+    key = _digest(objects, [compiler(), *link_flags])
+    exe = work_dir / f"annsym_example_{build}-{key}"
+    if not exe.is_file():
+        link(objects, exe, link_flags)
+    return exe
+
+
+def have_compiler() -> bool:
+    return shutil.which(compiler()) is not None
+
+
+__all__ = [
+    "OPT_FLAGS",
+    "STRICT_FLAGS",
+    "CompileError",
+    "build_example",
+    "compile_object",
+    "compiler",
+    "example_sources",
+    "have_compiler",
+    "link",
+    "run_compiler",
+]

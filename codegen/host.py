@@ -1,0 +1,135 @@
+"""The generated C closed loop on the host: build the example, run it, read its CSV.
+
+:func:`run_closed_loop_c` is the C backend of ``annsym simulate --backend c``.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from annsym.params import ControllerParams
+from annsym.registry import registry
+from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
+from codegen.generator import DEFAULT_OUT, generate_tree
+
+
+class ClosedLoopCError(RuntimeError):
+    """The C example failed. ``columns`` and ``rows`` hold what it printed before (a
+    controller error stops the run: exit status 3), ``stderr`` its message."""
+
+    def __init__(self, message: str, columns: list[str], rows: np.ndarray, returncode: int, stderr: str):
+        super().__init__(message)
+        self.columns, self.rows, self.returncode, self.stderr = columns, rows, returncode, stderr
+
+
+def params_file_text(params: ControllerParams) -> str:
+    """The ``--params`` file of the example: every runtime parameter, φ̂(0) and, unless
+    zero, the initial weights W0, V0 (column-major), one ``name v1 v2 …`` line each."""
+    reg = registry("speed", params.N_h)
+    desc = reg.robot.description
+    vec = params.runtime_vectors(desc)
+    init = params.initial_state(desc)
+    lines = [f"{k} " + " ".join(repr(float(x)) for x in np.ravel(v)) for k, v in vec.items()]
+    lines.append("phi0 " + " ".join(repr(float(x)) for x in init["phi_hat"]))
+    for name, key in (("W0", "W"), ("V0", "V")):
+        M = np.asarray(init[key])
+        if np.any(M != 0):
+            lines.append(f"{name} " + " ".join(repr(float(x)) for x in np.ravel(M, order="F")))
+    return "\n".join(lines) + "\n"
+
+
+def plant_substeps(rate: float, plant_step: float = 1e-4) -> int:
+    """RK4 plant steps per sample: the fewest of at most ``plant_step`` [s] each, the rule
+    of the Python simulation (``sim.simulate.SimulationConfig.timing``)."""
+    return max(1, int(np.ceil((1.0 / rate) / plant_step - 1e-9)))
+
+
+def _tree(workdir: Path, source: Path | None) -> Path:
+    if source is not None:
+        return Path(source)
+    if (DEFAULT_OUT / "manifest.json").is_file():
+        return DEFAULT_OUT
+    tree = workdir / "generated_c"
+    generate_tree(tree)
+    return tree
+
+
+def run_closed_loop_c(
+    duration: float,
+    rate: float,
+    precision: str,
+    workdir: Path,
+    log_period: float = 1e-3,
+    params: ControllerParams | None = None,
+    *,
+    variant: str = "speed",
+    n_sub: int | None = None,
+    disturbance_gain: float = 1.0,
+    source: Path | None = None,
+) -> tuple[list[str], np.ndarray]:
+    """Run the paper's closed loop (Section 5) with the generated C controller.
+
+    ``duration`` [s], ``rate`` [Hz] (Ts = 1/rate), ``precision`` "double" | "float" of the
+    controller (the plant is always double), ``workdir``: where the build lives (reused by
+    content hash), ``log_period`` [s] (rounded to a whole number of samples, ≥ 1),
+    ``params``: :class:`ControllerParams` (None = defaults; N_h must be the generated one).
+    Keyword-only: ``variant`` "speed" | "size"; ``n_sub`` plant RK4 steps per sample (None
+    = :func:`plant_substeps`, as the Python simulation); ``disturbance_gain`` (1 = τ_ed on);
+    ``source``: a generated tree (None = the committed ``generated_c/``, or a fresh one).
+
+    Returns (columns, rows): ``annsym.closed_loop.log_columns(3, 3, 4)`` and an array with
+    one row per log time t_k = k·log_period, k = 0 … round(duration/log_period) − 1, values
+    at the start of each interval (τ: the torque applied over that sample). Raises
+    :class:`ClosedLoopCError` when the example fails (rows so far attached).
+    """
+    if precision not in ("double", "float"):
+        raise ValueError(f"precision must be 'double' or 'float', got {precision!r}")
+    if not (rate > 0 and np.isfinite(rate)):
+        raise ValueError(f"rate must be a finite number > 0 Hz, got {rate}")
+    params = params if params is not None else ControllerParams()
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    tree = _tree(workdir, source)
+    exe = build_example(tree, f"{variant}_{precision}", workdir / "c-build", STRICT_FLAGS + OPT_FLAGS)
+    Ts = 1.0 / rate
+    per_log = max(1, round(log_period / Ts))
+    params_path = workdir / "params.txt"
+    params_path.write_text(params_file_text(params))
+    cmd = [
+        str(exe),
+        "--duration",
+        repr(float(duration)),
+        "--rate",
+        repr(float(rate)),
+        "--log-period",
+        repr(per_log * Ts),
+        "--substeps",
+        str(n_sub if n_sub is not None else plant_substeps(rate)),
+        "--disturbance",
+        repr(float(disturbance_gain)),
+        "--params",
+        str(params_path),
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    columns, rows = parse_csv(proc.stdout)
+    if proc.returncode != 0:
+        msg = proc.stderr.strip() or f"exit status {proc.returncode}"
+        raise ClosedLoopCError(f"C closed loop failed: {msg}", columns, rows, proc.returncode, proc.stderr)
+    return columns, rows
+
+
+def parse_csv(text: str) -> tuple[list[str], np.ndarray]:
+    """(header, rows) of the example's CSV output (rows: float array, one per line)."""
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if not lines:
+        return [], np.zeros((0, 0))
+    columns = lines[0].split(",")
+    rows = [[float(x) for x in ln.split(",")] for ln in lines[1:]]
+    rows = [r for r in rows if len(r) == len(columns)]  # a row cut short by an error is dropped
+    return columns, np.array(rows, dtype=float).reshape(len(rows), len(columns))
+
+
+__all__ = ["ClosedLoopCError", "params_file_text", "parse_csv", "plant_substeps", "run_closed_loop_c"]
