@@ -1,0 +1,109 @@
+"""The Cortex-M4 columns of ``annsym bench``: flash, RAM and instructions per step.
+
+:func:`embedded_rows` builds the float firmware for each variant, runs a short closed loop
+on QEMU (``-icount shift=0``, see :mod:`codegen.qemu`) and returns one dict per variant:
+
+- ``flash_bytes``: text + data of ``libannsym.a`` (the controller alone);
+- ``ram_bytes``: static data of the library + ``sizeof(annsym_state)`` +
+  ``sizeof(annsym_params)`` + the deepest stack below ``annsym_step`` (work arrays included);
+- ``m4_insn_per_step``: mean guest instructions per ``annsym_step`` over the run, from
+  SysTick calibrated against a loop of known length (min and max alongside);
+- ``m4_max_rate_hz``: the highest control rate a 168 MHz Cortex-M4F could sustain with the
+  step using 50 % of the CPU, assuming 1 instruction per cycle (an estimate: divisions,
+  square roots and loads take longer, a dual-issue core does not exist here).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from codegen.qemu import closed_loop_args, firmware, run_firmware, step_cost
+
+#: The reference microcontroller of the rate column.
+M4_CLOCK_HZ = 168e6
+M4_CPU_SHARE = 0.5
+M4_INSN_PER_CYCLE = 1.0
+
+#: The closed loop timed on QEMU: long enough for the adaptive weights to be non-zero and
+#: the projections to be exercised, short enough for a benchmark run.
+BENCH_DURATION_S = 0.2
+BENCH_RATE_HZ = 4000.0
+
+#: Column names and headings, in table order.
+COLUMNS: dict[str, str] = {
+    "target": "target",
+    "variant": "variant",
+    "precision": "precision",
+    "flash_bytes": "flash [B]",
+    "ram_bytes": "RAM [B]",
+    "m4_insn_per_step": "M4 insn/step",
+    "m4_max_rate_hz": "max rate @168MHz/50% [Hz]",
+}
+
+
+def embedded_rows(
+    variants: Sequence[str] = ("speed", "size"),
+    precision: str = "float",
+    *,
+    duration: float = BENCH_DURATION_S,
+    rate: float = BENCH_RATE_HZ,
+    workdir: Path | None = None,
+) -> list[dict]:
+    """One row per variant with the Cortex-M4 figures (see the module docstring)."""
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(workdir) if workdir is not None else Path(tmp)
+        for variant in variants:
+            fw = firmware(base / variant, variant, precision)
+            args = closed_loop_args(duration, rate, log_period=duration)
+            cost = step_cost(fw.program, run_firmware(fw.program, args, 4 if precision == "float" else 8))
+            rows.append(
+                {
+                    "target": "cortex-m4",
+                    "variant": variant,
+                    "precision": precision,
+                    "flash_bytes": fw.size["flash_bytes"],
+                    "ram_bytes": fw.size["ram_bytes"],
+                    "ram": dict(fw.size["ram"]),
+                    "m4_insn_per_step": round(cost.mean),
+                    "m4_insn_per_step_min": round(cost.min),
+                    "m4_insn_per_step_max": round(cost.max),
+                    "m4_steps_timed": cost.steps,
+                    "m4_insn_per_tick": cost.calibration.insn_per_tick,
+                    "m4_max_rate_hz": round(cost.max_rate_hz(M4_CLOCK_HZ, M4_CPU_SHARE, M4_INSN_PER_CYCLE)),
+                    "double_symbols": double_symbols(fw.size["undefined_symbols"]) if precision == "float" else [],
+                }
+            )
+    return rows
+
+
+def double_symbols(undefined: Sequence[str]) -> list[str]:
+    """The double-precision runtime symbols among ``undefined`` (see codegen.embedded.symbols)."""
+    from codegen.embedded.symbols import is_double_precision
+
+    return sorted(s for s in undefined if is_double_precision(s))
+
+
+def format_table(rows: Sequence[dict]) -> str:
+    """The rows as a plain-text table with the headings of :data:`COLUMNS`."""
+    keys = list(COLUMNS)
+    cells = [[COLUMNS[k] for k in keys]] + [[f"{r[k]}" for k in keys] for r in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(keys))]
+    lines = [
+        "  ".join(c.rjust(w) if i >= 3 else c.ljust(w) for i, (c, w) in enumerate(zip(row, widths, strict=True)))
+        for row in cells
+    ]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def main() -> int:
+    """Print the table (``python -m codegen.bench_embedded``)."""
+    print(format_table(embedded_rows()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

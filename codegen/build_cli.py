@@ -1,0 +1,56 @@
+"""``annsym build``: compile the generated controller for the host or a Cortex-M4F.
+
+    annsym build --target cortex-m4 --precision float --variant speed --out build/m4-speed
+
+writes ``libannsym.a`` (the controller alone), ``include/`` (its headers), the closed-loop
+program (``firmware.elf`` for QEMU's mps2-an386 board, or ``closed_loop`` on the host) and
+``size.json`` (flash and RAM of the controller); see :mod:`codegen.embedded.build`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from annsym.cli import UserError
+from codegen.embedded.build import PRECISIONS, VARIANTS, build
+from codegen.embedded.toolchain import TARGETS, ToolchainError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``annsym build``."""
+    parser.add_argument("--target", choices=TARGETS, default="cortex-m4", help="host or cortex-m4 (default)")
+    parser.add_argument("--precision", choices=PRECISIONS, default="float", help="float (default) or double")
+    parser.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="speed",
+        help="speed: unrolled code, -O2 (default); size: code with loops, -Os",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output directory (default build/TARGET-PRECISION-VARIANT)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build, then print where everything went and the controller's flash and RAM."""
+    out = args.out if args.out is not None else Path("build") / f"{args.target}-{args.precision}-{args.variant}"
+    try:
+        result = build(out, args.target, args.precision, args.variant)
+    except ToolchainError as exc:
+        raise UserError(str(exc)) from exc
+    size = result.size
+    ram = size["ram"]
+    print(f"built {args.target} {args.precision} {args.variant} in {out}/")
+    print(f"  {result.library.name:<14} controller library ({size['compiler']})")
+    print(f"  {'include/':<14} " + ", ".join(sorted(p.name for p in result.include_dir.iterdir())))
+    print(f"  {result.program.name:<14} closed-loop program")
+    print(
+        f"  {'size.json':<14} flash {size['flash_bytes']} B; RAM {size['ram_bytes']} B = static {ram['static_bytes']}"
+        f" + state {ram['state_bytes']} + params {ram['params_bytes']} + stack {ram['stack_bytes']}"
+    )
+    return 0

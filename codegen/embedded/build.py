@@ -1,0 +1,332 @@
+"""``annsym build``: the generated controller compiled into a library, a program around it,
+and the measured flash and RAM of the controller.
+
+Output directory layout::
+
+    DIR/libannsym.a     the controller alone (generated C of codegen.generator)
+    DIR/include/        the headers that go with that library
+    DIR/firmware.elf    cortex-m4: bare-metal closed loop for QEMU's mps2-an386
+    DIR/closed_loop     host: the same closed-loop program built for the host
+    DIR/size.json       flash and RAM of the controller (see :func:`measure`)
+    DIR/src/, DIR/obj/  generated sources and objects (kept for inspection)
+
+The program is the closed loop of Section 5 (``closed_loop_main.c``): controller and plant,
+printing its log over semihosting (firmware) or to stdout (host); :mod:`codegen.qemu` runs
+it. Compiled artefacts are deterministic functions of their inputs; :func:`build_cached`
+keeps them under ``$ANNSYM_CACHE/embedded`` keyed by a hash of every input.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from codegen.embedded import LINKER_SCRIPT, SOURCE_DIR
+from codegen.embedded.plant import PlantSources, generate_plant
+from codegen.embedded.toolchain import (
+    OWN_WARNINGS,
+    CallGraph,
+    Toolchain,
+    ToolchainError,
+    run,
+    section_sizes,
+    symbol_sizes,
+    toolchain,
+    undefined_symbols,
+)
+
+PRECISIONS = ("float", "double")
+VARIANTS = ("speed", "size")
+
+#: The controller's entry point: the root of the stack-depth analysis.
+STEP_FUNCTION = "annsym_step"
+
+#: Types whose size is the RAM a user of the library allocates for it.
+RAM_TYPES = {"state_bytes": "annsym_state", "params_bytes": "annsym_params"}
+
+#: Program sources of this package, by target (closed_loop_main.c is shared).
+PROGRAM_SOURCES = {
+    "cortex-m4": ("startup.c", "platform_m4.c", "closed_loop_main.c"),
+    "host": ("platform_host.c", "closed_loop_main.c"),
+}
+PROGRAM_NAMES = {"cortex-m4": "firmware.elf", "host": "closed_loop"}
+
+#: Newlib with semihosting (librdimon) and our own start-up code instead of crt0.
+M4_LINK_FLAGS = ("--specs=rdimon.specs", "-nostartfiles", "-Wl,--gc-sections")
+
+#: Warnings for generated code: reported, not fatal (they are the generator's to fix).
+GENERATED_WARNINGS = ("-Wall", "-Wextra", "-Wdouble-promotion", "-Wfloat-conversion")
+
+
+@dataclass(frozen=True)
+class ControllerSources:
+    """The generated controller: C sources of the library and the public headers."""
+
+    sources: tuple[Path, ...]
+    headers: tuple[Path, ...]
+    include_dirs: tuple[Path, ...]
+    manifest: dict = field(default_factory=dict, compare=False)
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """Paths of one build and its ``size.json`` content."""
+
+    out_dir: Path
+    target: str
+    precision: str
+    variant: str
+    library: Path
+    include_dir: Path
+    program: Path
+    size: dict
+
+    @property
+    def size_json(self) -> Path:
+        return self.out_dir / "size.json"
+
+
+def generate_controller(src_dir: Path, precision: str, variant: str) -> ControllerSources:
+    """The controller C of ``codegen.generator`` for ``precision`` and ``variant``."""
+    try:
+        from codegen.generator import generate
+    except ImportError as exc:  # the generator is another module's; say clearly what is missing
+        raise ToolchainError(f"codegen.generator is not available: {exc}") from exc
+    manifest = generate(src_dir, precision, variant)
+    return controller_sources_from_manifest(src_dir, manifest)
+
+
+def controller_sources_from_manifest(src_dir: Path, manifest: dict) -> ControllerSources:
+    """Library sources (``.c``) and headers (``.h``) of the build the manifest describes
+    (``manifest["build"]["files"]``, as :func:`codegen.generator.generate` writes it)."""
+    names = manifest.get("build", {}).get("files", [])
+    sources = tuple(src_dir / n for n in names if n.endswith(".c"))
+    headers = tuple(src_dir / n for n in names if n.endswith(".h"))
+    if not sources or not any(h.name == "annsym.h" for h in headers):
+        raise ToolchainError(f"the generator's manifest for {src_dir} lists no C sources or no annsym.h: {names}")
+    missing = [p.name for p in (*sources, *headers) if not p.is_file()]
+    if missing:
+        raise ToolchainError(f"the generator did not write {missing} into {src_dir}")
+    return ControllerSources(sources, headers, (src_dir,), manifest)
+
+
+def _compile(
+    tc: Toolchain, source: Path, obj: Path, flags: Sequence[str], *, log: list[str], callgraph: bool = False
+) -> Path:
+    obj.parent.mkdir(parents=True, exist_ok=True)
+    extra = ["-fcallgraph-info=su"] if callgraph else []
+    cmd = [tc.cc, *flags, *extra, "-c", str(source), "-o", str(obj)]
+    log.append(" ".join(cmd))
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=obj.parent)
+    if proc.stderr.strip():
+        log.append(proc.stderr.rstrip())
+    if proc.returncode != 0:
+        raise ToolchainError(f"compiling {source.name} failed:\n" + "\n".join(proc.stderr.splitlines()[-30:]))
+    return obj
+
+
+def compile_library(
+    tc: Toolchain, controller: ControllerSources, variant: str, obj_dir: Path, library: Path, log: list[str]
+) -> list[Path]:
+    """Compile the controller into ``library`` (a static archive); returns the objects."""
+    includes = [f"-I{d}" for d in controller.include_dirs]
+    flags = [*tc.cflags(variant), *GENERATED_WARNINGS, *includes]
+    objs = [
+        _compile(tc, src, obj_dir / "lib" / (src.stem + ".o"), flags, log=log, callgraph=True)
+        for src in controller.sources
+    ]
+    library.unlink(missing_ok=True)
+    run([tc.ar, "rcs", library, *objs])
+    return objs
+
+
+def compile_program(
+    tc: Toolchain,
+    variant: str,
+    controller_include: Path,
+    plant: PlantSources,
+    library: Path,
+    obj_dir: Path,
+    program: Path,
+    log: list[str],
+) -> Path:
+    """The closed-loop program around ``library`` (firmware.elf or the host program)."""
+    base = [*tc.cflags(variant), f"-I{controller_include}", f"-I{plant.source.parent}", f"-I{SOURCE_DIR}"]
+    if tc.is_embedded:
+        base.append("-DANNSYM_TARGET_M4")
+    # The plant is always optimised for speed: it only makes the emulation faster.
+    plant_flags = [*tc.cflags("speed"), *GENERATED_WARNINGS, f"-I{plant.source.parent}"]
+    objs = [_compile(tc, plant.source, obj_dir / "prog" / "annsym_fw.o", plant_flags, log=log)]
+    for name in PROGRAM_SOURCES[tc.target]:
+        objs.append(
+            _compile(
+                tc, SOURCE_DIR / name, obj_dir / "prog" / (Path(name).stem + ".o"), [*base, *OWN_WARNINGS], log=log
+            )
+        )
+    if tc.is_embedded:
+        link = [*tc.arch_flags, *M4_LINK_FLAGS, f"-T{LINKER_SCRIPT}", f"-Wl,-Map={program.with_suffix('.map')}"]
+    else:
+        link = []
+    cmd = [tc.cc, *link, *map(str, objs), str(library), "-lm", "-o", str(program)]
+    log.append(" ".join(cmd))
+    run(cmd)
+    return program
+
+
+def type_sizes(tc: Toolchain, include_dirs: Sequence[Path], obj_dir: Path, types: dict[str, str]) -> dict[str, int]:
+    """``sizeof`` of each C type in ``types`` (key -> type name) as the target compiles it: a
+    probe object defines one char array per type and ``nm -S`` reads their sizes."""
+    probe = obj_dir / "sizeof_probe.c"
+    probe.parent.mkdir(parents=True, exist_ok=True)
+    body = ['#include "annsym.h"']
+    body += [f"char annsym_sizeof_{key}[sizeof({name})];" for key, name in types.items()]
+    probe.write_text("\n".join(body) + "\n")
+    obj = probe.with_suffix(".o")
+    run([tc.cc, *tc.arch_flags, "-std=c99", "-fno-common", *(f"-I{d}" for d in include_dirs), "-c", probe, "-o", obj])
+    sizes = symbol_sizes(tc, obj)
+    return {key: sizes[f"annsym_sizeof_{key}"] for key in types}
+
+
+def measure(tc: Toolchain, library: Path, objs: Sequence[Path], include_dir: Path, obj_dir: Path) -> dict:
+    """Flash and RAM of the controller library.
+
+    - ``flash_bytes`` = text + data of ``libannsym.a`` (code, constants, initial values);
+    - ``ram_bytes`` = static (data + bss of the library) + ``sizeof(annsym_state)`` +
+      ``sizeof(annsym_params)`` + the deepest stack below ``annsym_step`` (the work arrays,
+      wherever the generated code puts them, are in one of these). The stack depth comes
+      from GCC's call graph (``-fcallgraph-info=su``); frames of library functions outside
+      ``libannsym.a`` (libm) are unknown and listed in ``stack_unknown_frames``.
+    """
+    sizes = section_sizes(tc, library)
+    graph = CallGraph.read(sorted(obj.with_suffix(".ci") for obj in objs if obj.with_suffix(".ci").exists()))
+    if STEP_FUNCTION in graph.frames:
+        stack, path, unknown = graph.worst_stack(STEP_FUNCTION)
+    else:
+        stack, path, unknown = 0, [], {STEP_FUNCTION}
+    types = type_sizes(tc, [include_dir], obj_dir, RAM_TYPES)
+    undefined = sorted(undefined_symbols(tc, library))
+    ram = {"static_bytes": sizes.static_ram, **types, "stack_bytes": stack}
+    return {
+        "library": asdict(sizes),
+        "flash_bytes": sizes.flash,
+        "ram": ram,
+        "ram_bytes": sum(ram.values()),
+        "stack_path": path,
+        "stack_unknown_frames": sorted(unknown),
+        "undefined_symbols": undefined,
+    }
+
+
+def compiler_version(tc: Toolchain) -> str:
+    return run([tc.cc, "--version"]).splitlines()[0].strip()
+
+
+def build(
+    out_dir: Path,
+    target: str = "cortex-m4",
+    precision: str = "float",
+    variant: str = "speed",
+    *,
+    controller: ControllerSources | None = None,
+) -> BuildResult:
+    """Generate (unless ``controller`` is given), compile, link and measure into ``out_dir``."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+    tc = toolchain(target)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    src_dir, obj_dir = out_dir / "src", out_dir / "obj"
+    if controller is None:
+        controller = generate_controller(src_dir / "controller", precision, variant)
+    plant = generate_plant(src_dir / "plant", precision)
+
+    log: list[str] = []
+    library = out_dir / "libannsym.a"
+    objs = compile_library(tc, controller, variant, obj_dir, library, log)
+    include_dir = out_dir / "include"
+    if include_dir.exists():
+        shutil.rmtree(include_dir)
+    include_dir.mkdir()
+    for header in controller.headers:
+        shutil.copy2(header, include_dir / header.name)
+    program = compile_program(tc, variant, include_dir, plant, library, obj_dir, out_dir / PROGRAM_NAMES[target], log)
+
+    size = {
+        "target": target,
+        "precision": precision,
+        "variant": variant,
+        "compiler": compiler_version(tc),
+        "cflags": tc.cflags(variant),
+        **measure(tc, library, objs, include_dir, obj_dir),
+        "program": {"path": program.name, **asdict(section_sizes(tc, program))},
+    }
+    (out_dir / "size.json").write_text(json.dumps(size, indent=2, sort_keys=True) + "\n")
+    (out_dir / "build.log").write_text("\n".join(log) + "\n")
+    return BuildResult(out_dir, target, precision, variant, library, include_dir, program, size)
+
+
+# --- cache -------------------------------------------------------------------------------
+
+
+def cache_root() -> Path:
+    """``$ANNSYM_CACHE/embedded`` (default ``~/.cache/annsym/embedded``)."""
+    root = Path(os.environ.get("ANNSYM_CACHE", Path.home() / ".cache" / "annsym")) / "embedded"
+    root.mkdir(parents=True, exist_ok=True)
+    return root
+
+
+def _inputs_digest(target: str, precision: str, variant: str, controller: ControllerSources, plant_dir: Path) -> str:
+    tc = toolchain(target)
+    h = hashlib.sha256()
+    h.update(json.dumps([target, precision, variant, compiler_version(tc), tc.cflags(variant)]).encode())
+    files = [*controller.sources, *controller.headers, *sorted(plant_dir.iterdir())]
+    files += sorted(p for p in SOURCE_DIR.iterdir() if p.suffix in (".c", ".h", ".ld", ".py"))
+    for path in files:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:20]
+
+
+def build_cached(
+    target: str, precision: str, variant: str, workdir: Path, *, controller: ControllerSources | None = None
+) -> BuildResult:
+    """:func:`build` into the cache: generated sources in ``workdir``, the compiled result
+    reused whenever every input (sources, flags, compiler) is unchanged."""
+    workdir = Path(workdir)
+    src_dir = workdir / "src"
+    if controller is None:
+        controller = generate_controller(src_dir / "controller", precision, variant)
+    generate_plant(src_dir / "plant", precision)
+    key = _inputs_digest(target, precision, variant, controller, src_dir / "plant")
+    out = cache_root() / f"{target}-{precision}-{variant}-{key}"
+    size_json = out / "size.json"
+    if size_json.exists():
+        return BuildResult(
+            out,
+            target,
+            precision,
+            variant,
+            out / "libannsym.a",
+            out / "include",
+            out / PROGRAM_NAMES[target],
+            json.loads(size_json.read_text()),
+        )
+    partial = out.with_name(out.name + f".{os.getpid()}.tmp")
+    if partial.exists():
+        shutil.rmtree(partial)
+    result = build(partial, target, precision, variant, controller=controller)
+    try:
+        partial.rename(out)
+    except OSError:  # a concurrent build finished first: use it
+        shutil.rmtree(partial, ignore_errors=True)
+    return BuildResult(
+        out, target, precision, variant, out / "libannsym.a", out / "include", out / PROGRAM_NAMES[target], result.size
+    )

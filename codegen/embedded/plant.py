@@ -1,0 +1,149 @@
+"""The simulated robot inside the firmware: the plant side of the closed loop, in C.
+
+The whole closed loop runs on the (emulated) microcontroller: the controller from
+``libannsym.a`` and, next to it, the PUMA 560 plant and the logging. The plant side is
+three CasADi Functions exported to C like the controller (:func:`codegen.casadi_export.export`):
+
+- ``annsym_fw_measure(t, q) -> x, xd, xd_dot, xd_ddot``: the ideal camera x = h(q, φ_J)
+  with the true kinematic parameters and the paper's line x_d(t) (SPEC §3);
+- ``annsym_fw_plant_step`` = the registry's ``plant_step``: one RK4 step of eq. (4) with τ
+  held and the paper's τ_ed(t) scaled by ``gain``;
+- ``annsym_fw_log(t, q, qd, phi_hat, W, V, gamma_w, gamma_v, tau, e2) -> row``:
+  :meth:`annsym.closed_loop.ClosedLoop.log_row` itself, so a row has exactly the columns
+  of :func:`annsym.closed_loop.log_columns`.
+
+They are emitted in the working precision of the build; for ``float`` the C text goes
+through the same single-precision rewrite as the controller (:mod:`codegen.float32`).
+(The generator's own host plant, ``generated_c/host``, is double only.) The
+plant is not part of the controller library, but a software-double plant would make the
+emulation needlessly slow, and with the same arithmetic on both sides the host build of this
+closed loop is an exact-as-possible reference for the firmware.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from annsym.closed_loop import ClosedLoop, Timing, log_columns
+from annsym.controller import ControllerBuilder
+from annsym.registry import registry
+from annsym.trajectory import paper_disturbance, straight_line
+
+#: C names are ``annsym_<key>`` for these keys (see codegen.casadi_export.export).
+KEYS = ("fw_measure", "fw_plant_step", "fw_log")
+
+#: Prefix of CasADi's internal symbols in the plant file (distinct from the controller's).
+INTERNAL_PREFIX = "annsym_fw"
+
+#: File stem of the generated plant C.
+FILE_STEM = "annsym_fw"
+
+
+@dataclass(frozen=True)
+class PlantSources:
+    """The generated plant side: C file, its CasADi header, the sizes header."""
+
+    source: Path
+    header: Path
+    config_header: Path
+
+
+def plant_functions(n_hidden: int = 60) -> dict[str, ca.Function]:
+    """The plant-side Functions by key (C name ``annsym_<key>``; see the module docstring)."""
+    reg = registry("speed", n_hidden)
+    robot = reg.robot
+    trajectory = straight_line()
+    n, p = robot.n, robot.p
+    t, q, qd = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n)
+    xd, xd_dot, xd_ddot = trajectory(t)
+    x = robot.fk(q, robot.phi_true)
+    measure = ca.Function("fw_measure", [t, q], [x, xd, xd_dot, xd_ddot], ["t", "q"], ["x", "xd", "xd_dot", "xd_ddot"])
+
+    builder = ControllerBuilder(robot, n_hidden)
+    loop = ClosedLoop(robot, builder, trajectory, paper_disturbance(), Timing("sampled", 1.0))
+    shapes = loop.state_shapes
+    phi = ca.SX.sym("phi_hat", p)
+    W, V = ca.SX.sym("W", *shapes["W"]), ca.SX.sym("V", *shapes["V"])
+    gw, gv = ca.SX.sym("gamma_w", loop.param_sizes["gamma_w"]), ca.SX.sym("gamma_v", loop.param_sizes["gamma_v"])
+    tau, e2 = ca.SX.sym("tau", n), ca.SX.sym("e2", n)
+    X = ca.vertcat(t, q, qd, phi, ca.vec(W), ca.vec(V))
+    P_sym = ca.SX.sym("P", loop.np)
+    P, used = _params_vector(loop, {"gamma_w": gw, "gamma_v": gv})
+    row = loop.log_row(X, P_sym, tau, e2)
+    _check_only_uses(row, P_sym, used)
+    row = ca.substitute(row, P_sym, P)
+    log = ca.Function(
+        "fw_log",
+        [t, q, qd, phi, W, V, gw, gv, tau, e2],
+        [row],
+        ["t", "q", "qd", "phi_hat", "W", "V", "gamma_w", "gamma_v", "tau", "e2"],
+        ["row"],
+    )
+
+    return {"fw_measure": measure, "fw_plant_step": reg.plant["plant_step"], "fw_log": log}
+
+
+def _params_vector(loop: ClosedLoop, given: dict[str, ca.SX]) -> tuple[ca.SX, np.ndarray]:
+    """P with ``given`` blocks in place and zeros elsewhere; the mask of the given entries."""
+    parts, mask = [], []
+    for name, size in loop.param_sizes.items():
+        parts.append(given.get(name, ca.SX.zeros(size)))
+        mask += [name in given] * size
+    parts.append(ca.SX.zeros(1))  # disturbance gain: not logged
+    mask.append(False)
+    return ca.vertcat(*parts), np.array(mask)
+
+
+def _check_only_uses(expr: ca.SX, P: ca.SX, used: np.ndarray) -> None:
+    """Refuse to build the log when ``log_row`` reads a parameter the firmware does not pass
+    (the zeros put in its place would be logged silently)."""
+    depends = ca.jacobian(expr, P).sparsity().get_col()
+    missing = sorted({int(j) for j in depends if not used[j]})
+    if missing:
+        raise RuntimeError(f"log_row depends on parameter entries {missing} that the firmware does not pass")
+
+
+def log_column_indices(n_hidden: int = 60) -> dict[str, int]:
+    """Index of every logged column in a row of ``annsym_fw_log``."""
+    robot = registry("speed", n_hidden).robot
+    return {name: i for i, name in enumerate(log_columns(robot.n, robot.m, robot.p))}
+
+
+def generate_plant(out_dir: Path, precision: str, n_hidden: int = 60) -> PlantSources:
+    """Write ``annsym_fw.c/.h`` (CasADi) and ``annsym_fw_config.h`` (sizes) into ``out_dir``."""
+    if precision not in ("float", "double"):
+        raise ValueError(f"precision must be 'float' or 'double', got {precision!r}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    funcs = plant_functions(n_hidden)
+    from codegen.casadi_export import export
+
+    banner = "/* Generated by codegen/embedded/plant.py (annsym build) -- do not edit. */\n"
+    c_text, h_text = export(funcs, FILE_STEM, precision, INTERNAL_PREFIX, banner)
+    (out_dir / f"{FILE_STEM}.c").write_text(c_text)
+    (out_dir / f"{FILE_STEM}.h").write_text(h_text)
+    cols = log_column_indices(n_hidden)
+    robot = registry("speed", n_hidden).robot
+    lines = [
+        "/* Generated by codegen/embedded/plant.py (annsym build) -- do not edit. */",
+        "#ifndef ANNSYM_FW_CONFIG_H",
+        "#define ANNSYM_FW_CONFIG_H",
+        f"#define ANNSYM_FW_N {robot.n}",
+        f"#define ANNSYM_FW_M {robot.m}",
+        f"#define ANNSYM_FW_P {robot.p}",
+        f"#define ANNSYM_FW_N_COLS {len(cols)}",
+        f"#define ANNSYM_FW_COL_TAU {cols['tau_1']}",
+        f"#define ANNSYM_FW_COL_E2 {cols['e2_1']}",
+        f"#define ANNSYM_FW_SZ_ARG {max(f.sz_arg() for f in funcs.values())}",
+        f"#define ANNSYM_FW_SZ_RES {max(f.sz_res() for f in funcs.values())}",
+        f"#define ANNSYM_FW_SZ_IW {max(1, *(f.sz_iw() for f in funcs.values()))}",
+        f"#define ANNSYM_FW_SZ_W {max(1, *(f.sz_w() for f in funcs.values()))}",
+        "#endif",
+        "",
+    ]
+    config = out_dir / "annsym_fw_config.h"
+    config.write_text("\n".join(lines))
+    return PlantSources(out_dir / f"{FILE_STEM}.c", out_dir / f"{FILE_STEM}.h", config)

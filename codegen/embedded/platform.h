@@ -1,0 +1,55 @@
+/* What the closed-loop program needs from the machine it runs on: a free-running tick
+ * counter, a loop of exactly known length to calibrate it, and a way to write text.
+ *
+ * Cortex-M4 (ANNSYM_TARGET_M4): SysTick, clocked by the processor clock and never raising
+ * its interrupt, counts down from 2^24 - 1; platform_ticks() returns it negated so that it
+ * counts up. Under QEMU with -icount shift=0 every instruction advances virtual time by
+ * 1 ns, so ticks are proportional to instructions; codegen/qemu.py calibrates the ratio with
+ * annsym_calib_loop, whose instruction count it reads from the disassembly.
+ * Host: a nanosecond monotonic clock (wall time, reported for information only).
+ */
+#ifndef ANNSYM_PLATFORM_H
+#define ANNSYM_PLATFORM_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Busy loop of n >= 1 iterations (two instructions each on the Cortex-M4). */
+void annsym_calib_loop(uint32_t n);
+
+/* Write n bytes to the program's standard output. */
+void platform_write(const char *text, size_t n);
+
+#if defined(ANNSYM_TARGET_M4)
+
+#define ANNSYM_SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define ANNSYM_SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define ANNSYM_SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+#define ANNSYM_SYST_ENABLE_CPUCLK 0x5u /* ENABLE | CLKSOURCE = processor clock; no TICKINT */
+
+/* Ticks wrap modulo 2^24: differences are taken with this mask. */
+#define PLATFORM_TICK_MASK 0x00FFFFFFu
+
+static inline void platform_timer_start(void)
+{
+    ANNSYM_SYST_CSR = 0u;
+    ANNSYM_SYST_RVR = PLATFORM_TICK_MASK;
+    ANNSYM_SYST_CVR = 0u; /* any write clears the counter; it reloads on the next tick */
+    ANNSYM_SYST_CSR = ANNSYM_SYST_ENABLE_CPUCLK;
+}
+
+static inline uint32_t platform_ticks(void)
+{
+    return ~ANNSYM_SYST_CVR & PLATFORM_TICK_MASK;
+}
+
+#else
+
+#define PLATFORM_TICK_MASK 0xFFFFFFFFu
+
+void platform_timer_start(void);
+uint32_t platform_ticks(void);
+
+#endif
+
+#endif

@@ -1,0 +1,346 @@
+"""The closed loop on an emulated Cortex-M4F: QEMU's mps2-an386 board runs ``firmware.elf``.
+
+**Where the plant runs**: the whole closed loop is inside the firmware — the controller from
+``libannsym.a`` and the PUMA 560 plant generated from the registry's ``plant_step``
+(:mod:`codegen.embedded.plant`), both in single precision. The firmware prints its log over
+semihosting; each number is the hexadecimal bit pattern of a ``float``, so nothing is lost
+in formatting. :func:`run_closed_loop_host` runs the very same program built for the host,
+the reference the firmware's τ sequence is compared with.
+
+**Instructions per step**: QEMU runs with ``-icount shift=0`` (every guest instruction
+advances virtual time by exactly 1 ns, so a run is deterministic) and the firmware reads
+SysTick around every ``annsym_step``. The tick-to-instruction ratio is not assumed: the
+firmware first times ``annsym_calib_loop`` for two iteration counts, the instructions per
+iteration are counted in its disassembly, and the slope gives instructions per tick.
+
+Every QEMU invocation is ``-nographic`` with no network, no serial port, no monitor, and a
+timeout.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from annsym.closed_loop import log_columns
+from annsym.params import ControllerParams
+from annsym.robots import PUMA560
+from codegen.embedded.build import BuildResult, build_cached
+from codegen.embedded.toolchain import ToolchainError, disassemble, toolchain
+
+QEMU = "qemu-system-arm"
+MACHINE = "mps2-an386"
+
+#: Virtual nanoseconds per guest instruction is 2**ICOUNT_SHIFT.
+ICOUNT_SHIFT = 0
+
+#: Largest plant RK4 sub-step [s] between samples: the simulation's default
+#: (sim.simulate.SimulationConfig.plant_step), so both see the same plant discretisation.
+PLANT_MAX_STEP = 1e-4
+
+#: Wall-clock allowance of one QEMU run: a fixed part plus a part per million guest
+#: instructions (estimated before the run; QEMU executes hundreds of millions per second).
+QEMU_TIMEOUT_BASE_S = 60.0
+QEMU_TIMEOUT_PER_MINSN_S = 0.05
+
+#: Rough guest instructions per sample, for the timeout only: controller plus 4 plant
+#: dynamics evaluations per RK4 sub-step.
+_EST_INSN_PER_SAMPLE = 300_000
+_EST_INSN_PER_SUBSTEP = 40_000
+
+
+class FirmwareError(RuntimeError):
+    """The firmware (or the host program) failed or printed something unexpected."""
+
+
+@dataclass(frozen=True)
+class ClosedLoopRun:
+    """What one run of the closed-loop program reported.
+
+    ``rows``: one row per log period (:func:`annsym.closed_loop.log_columns`), float64
+    holding the program's exact values; ``calibration``: ``(iterations, ticks)`` of the
+    calibration loop; ``overhead``: ``(count, ticks)`` of empty timed regions;
+    ``step_ticks``: ``(count, sum, min, max)`` of ticks spent in ``annsym_step``.
+    """
+
+    columns: list[str]
+    rows: np.ndarray
+    real_bytes: int
+    calibration: list[tuple[int, int]]
+    overhead: tuple[int, int]
+    step_ticks: tuple[int, int, int, int]
+
+
+@dataclass(frozen=True)
+class ClosedLoopArgs:
+    """The program's command line for a run (see closed_loop_main.c)."""
+
+    n_rows: int
+    samples_per_log: int
+    n_sub: int
+    Ts: float
+    gain: float
+
+    def argv(self, real_bytes: int) -> list[str]:
+        return [
+            str(self.n_rows),
+            str(self.samples_per_log),
+            str(self.n_sub),
+            _bits(self.Ts, real_bytes),
+            _bits(self.gain, real_bytes),
+        ]
+
+    @property
+    def n_samples(self) -> int:
+        return (self.n_rows - 1) * self.samples_per_log + 1
+
+
+def _bits(value: float, real_bytes: int) -> str:
+    if real_bytes == 4:
+        return f"{int(np.float32(value).view(np.uint32)):08x}"
+    return f"{int(np.float64(value).view(np.uint64)):016x}"
+
+
+def closed_loop_args(duration: float, rate: float, log_period: float, disturbance: bool = True) -> ClosedLoopArgs:
+    """Rows at t = 0, Δ, …, duration as the simulation logs them (sim.simulate): Δ rounded
+    to whole samples, plant sub-steps of at most :data:`PLANT_MAX_STEP`."""
+    for name, value in (("duration", duration), ("rate", rate), ("log_period", log_period)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    Ts = 1.0 / rate
+    per_log = max(1, round(log_period / Ts))
+    n_sub = max(1, math.ceil(Ts / PLANT_MAX_STEP - 1e-9))
+    n_rows = max(1, round(duration / (per_log * Ts))) + 1
+    return ClosedLoopArgs(n_rows, per_log, n_sub, Ts, 1.0 if disturbance else 0.0)
+
+
+def parse_output(text: str, columns: list[str]) -> ClosedLoopRun:
+    """Parse the program's records (see closed_loop_main.c); raises :class:`FirmwareError`
+    on an error record, a missing END or a malformed line."""
+    lines = text.splitlines()
+    header = next((i for i, line in enumerate(lines) if line.startswith("annsym-closed-loop ")), None)
+    if header is None:
+        raise FirmwareError("no output header from the program:\n" + "\n".join(lines[-10:]))
+    _, version, real_bytes, n_cols = lines[header].split()
+    if version != "1" or int(n_cols) != len(columns):
+        raise FirmwareError(f"unexpected output header {lines[header]!r} for {len(columns)} columns")
+    nbytes = int(real_bytes)
+    dtype = {4: np.uint32, 8: np.uint64}[nbytes]
+    view = {4: np.float32, 8: np.float64}[nbytes]
+    rows, calibration, overhead, steps, done = [], [], None, None, False
+    for line in lines[header + 1 :]:
+        kind, *fields = line.split()
+        if kind == "R":
+            if len(fields) != len(columns):
+                raise FirmwareError(f"row with {len(fields)} values, expected {len(columns)}")
+            rows.append(np.array([int(f, 16) for f in fields], dtype=dtype).view(view))
+        elif kind == "C":
+            calibration.append((int(fields[0]), int(fields[1])))
+        elif kind == "O":
+            overhead = (int(fields[0]), int(fields[1]))
+        elif kind == "S":
+            steps = tuple(int(f) for f in fields)
+        elif kind == "X":
+            raise FirmwareError(f"annsym_step failed with status {fields[0]}: {' '.join(fields[1:])}")
+        elif kind == "END":
+            done = True
+            break
+        else:
+            raise FirmwareError(f"unexpected output line {line[:80]!r}")
+    if not done or overhead is None or steps is None:
+        raise FirmwareError("program output ended early:\n" + "\n".join(lines[-5:]))
+    data = np.array(rows, dtype=np.float64) if rows else np.empty((0, len(columns)))
+    return ClosedLoopRun(columns, data, nbytes, calibration, overhead, steps)  # type: ignore[arg-type]
+
+
+def qemu_command(elf: Path, argv: list[str]) -> list[str]:
+    """The QEMU command line: deterministic instruction counting, semihosting for I/O and the
+    command line, no display, network, serial port or monitor."""
+    semihosting = ",".join(["enable=on", "target=native", f"arg={elf.name}", *(f"arg={a}" for a in argv)])
+    return [
+        QEMU,
+        "-machine",
+        MACHINE,
+        "-nographic",
+        "-monitor",
+        "none",
+        "-serial",
+        "none",
+        "-net",
+        "none",
+        "-icount",
+        f"shift={ICOUNT_SHIFT}",
+        "-semihosting-config",
+        semihosting,
+        "-kernel",
+        str(elf),
+    ]
+
+
+def _timeout(args: ClosedLoopArgs) -> float:
+    insn = args.n_samples * (_EST_INSN_PER_SAMPLE + args.n_sub * _EST_INSN_PER_SUBSTEP)
+    return QEMU_TIMEOUT_BASE_S + QEMU_TIMEOUT_PER_MINSN_S * insn / 1e6
+
+
+def _run(cmd: list[str], timeout: float, what: str) -> str:
+    try:
+        proc = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=timeout, check=False, stdin=subprocess.DEVNULL
+        )
+    except subprocess.TimeoutExpired as exc:
+        raise FirmwareError(f"{what} did not finish within {timeout:.0f} s") from exc
+    if proc.returncode != 0:
+        stderr = "\n".join(
+            line
+            for line in proc.stderr.splitlines()
+            if "has no peer" not in line  # the board's unused NIC
+        )
+        tail = "\n".join(proc.stdout.splitlines()[-5:])
+        raise FirmwareError(f"{what} exited with status {proc.returncode}:\n{tail}\n{stderr}".rstrip())
+    return proc.stdout
+
+
+def run_firmware(elf: Path, args: ClosedLoopArgs, real_bytes: int = 4) -> ClosedLoopRun:
+    """Run ``elf`` on QEMU with ``args``; parse its output."""
+    if shutil.which(QEMU) is None:
+        raise ToolchainError(f"{QEMU} not found; install with: apt-get install qemu-system-arm")
+    columns = log_columns(PUMA560.n, PUMA560.m, PUMA560.p)
+    out = _run(qemu_command(elf, args.argv(real_bytes)), _timeout(args), f"QEMU ({elf.name})")
+    return parse_output(out, columns)
+
+
+def run_host_program(program: Path, args: ClosedLoopArgs, real_bytes: int = 4) -> ClosedLoopRun:
+    """Run the host build of the closed-loop program with ``args``; parse its output."""
+    columns = log_columns(PUMA560.n, PUMA560.m, PUMA560.p)
+    out = _run([str(program), *args.argv(real_bytes)], _timeout(args), program.name)
+    return parse_output(out, columns)
+
+
+# --- instruction counting ------------------------------------------------------------------
+
+CALIB_SYMBOL = "annsym_calib_loop"
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Guest instructions per SysTick tick, from the calibration loop.
+
+    ``loop_body``: instructions per iteration, counted in the disassembly (from the target
+    of the backward branch to the branch); ``insn_per_tick`` = loop_body × Δiterations /
+    Δticks between the two timed runs (fixed costs cancel in the difference).
+    """
+
+    loop_body: int
+    insn_per_tick: float
+    overhead_ticks: float
+
+
+def loop_body_instructions(disassembly: list[str]) -> int:
+    """Instructions of the one loop in ``disassembly`` ("addr: mnemonic operands" lines):
+    from the target of its backward conditional branch up to and including the branch."""
+    addrs = [int(line.split(":")[0], 16) for line in disassembly]
+    for i, line in enumerate(disassembly):
+        m = re.match(r"[0-9a-f]+:\s+b(?:ne|eq|cs|cc|mi|pl|hi|ls|ge|lt|gt|le)(?:\.n|\.w)?\s+([0-9a-f]+)", line)
+        if m and int(m.group(1), 16) <= addrs[i]:
+            return i - addrs.index(int(m.group(1), 16)) + 1
+    raise FirmwareError(f"no backward branch in the calibration loop:\n{chr(10).join(disassembly)}")
+
+
+def calibrate(elf: Path, run: ClosedLoopRun) -> Calibration:
+    """The tick-to-instruction ratio of ``run`` (see :class:`Calibration`)."""
+    body = loop_body_instructions(disassemble(toolchain("cortex-m4"), elf, CALIB_SYMBOL))
+    if len(run.calibration) < 2:
+        raise FirmwareError("the firmware reported fewer than two calibration runs")
+    (n1, t1), (n2, t2) = run.calibration[0], run.calibration[-1]
+    if t2 <= t1:
+        raise FirmwareError(f"calibration ticks do not grow with the loop length: {run.calibration}")
+    count, ticks = run.overhead
+    return Calibration(body, body * (n2 - n1) / (t2 - t1), ticks / count)
+
+
+@dataclass(frozen=True)
+class StepCost:
+    """Guest instructions per ``annsym_step`` call on the emulated Cortex-M4 (mean, min,
+    max over the run), net of the timer-read overhead, and the calibration used."""
+
+    mean: float
+    min: float
+    max: float
+    steps: int
+    calibration: Calibration
+
+    def max_rate_hz(self, clock_hz: float = 168e6, cpu_share: float = 0.5, insn_per_cycle: float = 1.0) -> float:
+        """Highest control rate [Hz] if ``annsym_step`` may use ``cpu_share`` of a
+        ``clock_hz`` core that retires ``insn_per_cycle`` instructions per cycle."""
+        return clock_hz * insn_per_cycle * cpu_share / self.mean
+
+
+def step_cost(elf: Path, run: ClosedLoopRun) -> StepCost:
+    """Instructions per step from the SysTick totals of ``run``."""
+    cal = calibrate(elf, run)
+    count, total, lo, hi = run.step_ticks
+    net = cal.overhead_ticks
+
+    def insn(ticks: float) -> float:
+        return max(0.0, (ticks - net) * cal.insn_per_tick)
+
+    return StepCost(insn(total / count), insn(lo), insn(hi), count, cal)
+
+
+# --- the closed loop ------------------------------------------------------------------------
+
+
+def _check_default_params(params: ControllerParams | None) -> None:
+    if params is not None and params != ControllerParams():
+        raise ValueError(
+            "the QEMU backend runs the generated defaults (annsym_params_default); "
+            "non-default controller parameters are not supported"
+        )
+
+
+def firmware(workdir: Path, variant: str = "speed", precision: str = "float") -> BuildResult:
+    """The Cortex-M4 build for ``variant`` (cached; see codegen.embedded.build)."""
+    return build_cached("cortex-m4", precision, variant, Path(workdir))
+
+
+def host_program(workdir: Path, variant: str = "speed", precision: str = "float") -> BuildResult:
+    """The host build of the same closed-loop program (cached)."""
+    return build_cached("host", precision, variant, Path(workdir))
+
+
+def run_closed_loop_qemu(
+    duration: float,
+    rate: float,
+    workdir: Path,
+    log_period: float = 1e-3,
+    variant: str = "speed",
+    *,
+    params: ControllerParams | None = None,
+) -> tuple[list[str], np.ndarray]:
+    """The sampled closed loop of Section 5 on the emulated Cortex-M4 (float).
+
+    ``duration`` [s] simulated time; ``rate`` [Hz] controller rate; ``workdir`` for the
+    generated sources; ``log_period`` [s] between rows (rounded to whole samples);
+    ``variant`` "speed" or "size". Returns the column names of
+    :func:`annsym.closed_loop.log_columns` and one row per log period, t = 0 … duration.
+    """
+    _check_default_params(params)
+    args = closed_loop_args(duration, rate, log_period)
+    result = run_firmware(firmware(workdir, variant).program, args)
+    return result.columns, result.rows
+
+
+def run_closed_loop_host(
+    duration: float, rate: float, workdir: Path, log_period: float = 1e-3, variant: str = "speed"
+) -> tuple[list[str], np.ndarray]:
+    """The same closed-loop program built for the host, in float: the reference for
+    :func:`run_closed_loop_qemu`."""
+    args = closed_loop_args(duration, rate, log_period)
+    result = run_host_program(host_program(workdir, variant).program, args)
+    return result.columns, result.rows
