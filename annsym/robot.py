@@ -67,7 +67,8 @@ class RobotModel:
     # --- dynamics (true φ) ----------------------------------------------------------
     @cached_property
     def _M_expr(self) -> ca.SX:
-        return dyn.mass_matrix_expr(self.description, self._q, ca.DM(self.phi_true))
+        # Common-subexpression elimination: the link products repeat across entries.
+        return ca.cse(dyn.mass_matrix_expr(self.description, self._q, ca.DM(self.phi_true)))
 
     @cached_property
     def mass_matrix(self) -> ca.Function:
@@ -75,7 +76,7 @@ class RobotModel:
 
     @cached_property
     def coriolis(self) -> ca.Function:
-        V = dyn.coriolis_expr(self._M_expr, self._q, self._qd)
+        V = ca.cse(dyn.coriolis_expr(self._M_expr, self._q, self._qd))
         return ca.Function("coriolis", [self._q, self._qd], [V], ["q", "qd"], ["V"])
 
     @cached_property
@@ -105,7 +106,7 @@ class RobotModel:
         return ca.Function(
             "forward_dynamics",
             [q, qd, tau, tau_ed],
-            [qdd],
+            [ca.cse(qdd)],
             ["q", "qd", "tau", "tau_ed"],
             ["qdd"],
         )

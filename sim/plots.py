@@ -16,8 +16,10 @@ def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    t, x, xd = result.column("t"), result.block("x"), result.block("xd")
-    e1, tau = result.block("e1"), result.block("tau")
+    # At most ~2000 points per curve: the 1 ms log is finer than a figure can show.
+    k = max(1, len(result.rows) // 2000)
+    t, x, xd = result.column("t")[::k], result.block("x")[::k], result.block("xd")[::k]
+    e1, tau = result.block("e1")[::k], result.block("tau")[::k]
     label = f"{result.backend}, {result.timing.mode}"
     if result.timing.mode == "sampled":
         label += f" {1 / result.timing.dt:.0f} Hz"
@@ -59,7 +61,8 @@ def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
 def _save(fig, path: Path) -> Path:  # noqa: ANN001 (matplotlib figure)
     import matplotlib.pyplot as plt
 
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    # Fixed margins: tight_layout would cost as much as drawing the figure.
+    fig.subplots_adjust(left=0.13, right=0.97, top=0.94, bottom=0.08, hspace=0.12)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
