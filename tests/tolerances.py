@@ -48,3 +48,19 @@ CONTINUOUS_STEP_E1_ABS = 1e-6
 #: identical neurons computed in different vector lanes: the compiler's FMA contraction
 #: rounds them differently, by a few ulp per step.
 NEURON_SYMMETRY_REL = 1e-12
+
+# --- embedded (issue: Cortex-M4 build, QEMU closed loop) -----------------------------------
+#: the closed loop on the emulated Cortex-M4 against the same program built for the host,
+#: both float, τ relative to max |τ| over 0.1 s at 4 kHz. Same source and flags (-std=c99,
+#: so no FMA contraction) and IEEE single on both: the only difference is the libm (newlib
+#: vs glibc), whose expf/sinf/cosf differ by 1 ulp on about 10 % of arguments; the loop
+#: amplifies such a difference in e2 by dτ/de2 = K2 + 2 k_u δ_M²/ε ≈ 2.3e3 N m s/rad.
+#: Observed 1.8e-5 (size) and 2.1e-5 (speed).
+EMBEDDED_TAU_QEMU_HOST_REL = 1e-4
+#: the same firmware run against the Python sampled simulation in double, τ relative to
+#: max |τ|: every operation rounded to float instead of double, amplified by the same
+#: gain. Observed 6.2e-5.
+EMBEDDED_TAU_FLOAT_DOUBLE_REL = 3e-4
+#: ... and on the tracking error e1 [m]: float rounding of positions of order 0.5 m is
+#: 3e-8 m per operation.
+EMBEDDED_E1_ABS = 1e-6
