@@ -21,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 from collections.abc import Sequence
@@ -114,6 +115,21 @@ def controller_sources_from_manifest(src_dir: Path, manifest: dict) -> Controlle
     if missing:
         raise ToolchainError(f"the generator did not write {missing} into {src_dir}")
     return ControllerSources(sources, headers, (src_dir,), manifest)
+
+
+def _copy_controller(controller: ControllerSources, dest: Path) -> ControllerSources:
+    """``controller`` copied into ``dest`` (with its manifest), so that a build directory
+    holds every source it was compiled from."""
+    dest.mkdir(parents=True, exist_ok=True)
+    if all(p.parent.resolve() == dest.resolve() for p in (*controller.sources, *controller.headers)):
+        return controller
+
+    def copy(paths: tuple[Path, ...]) -> tuple[Path, ...]:
+        return tuple(Path(shutil.copy2(p, dest / p.name)) for p in paths)
+
+    if controller.manifest:
+        (dest / "manifest.json").write_text(json.dumps(controller.manifest, indent=2, sort_keys=True) + "\n")
+    return ControllerSources(copy(controller.sources), copy(controller.headers), (dest,), controller.manifest)
 
 
 def _compile(
@@ -217,7 +233,7 @@ def measure(tc: Toolchain, library: Path, objs: Sequence[Path], include_dir: Pat
         "flash_bytes": sizes.flash,
         "ram": ram,
         "ram_bytes": sum(ram.values()),
-        "stack_path": path,
+        "stack_path": [re.sub(r"^.*/", "", fn) for fn in path],  # static functions: "file.c:name"
         "stack_unknown_frames": sorted(unknown),
         "undefined_symbols": undefined,
     }
@@ -246,6 +262,8 @@ def build(
     src_dir, obj_dir = out_dir / "src", out_dir / "obj"
     if controller is None:
         controller = generate_controller(src_dir / "controller", precision, variant)
+    else:
+        controller = _copy_controller(controller, src_dir / "controller")
     plant = generate_plant(src_dir / "plant", precision)
 
     log: list[str] = []

@@ -1,0 +1,109 @@
+"""The closed loop on the emulated Cortex-M4F (QEMU mps2-an386) against the host.
+
+The firmware runs controller and plant in float (SPEC §7, sampled form). Its torque
+sequence is compared with the same program built for the host in float (the only
+difference: newlib's libm instead of glibc's) and with the Python simulation in double.
+Runs are short (0.1 s of simulated time at 4 kHz) to keep the file fast.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from codegen import qemu
+from sim.simulate import SimulationConfig, simulate
+from tests import tolerances as tol
+
+DURATION = 0.1
+RATE = 4000.0
+LOG_PERIOD = 1e-3
+
+pytestmark = [pytest.mark.needs_tool("arm-none-eabi-gcc"), pytest.mark.needs_tool("qemu-system-arm")]
+
+
+@pytest.fixture(scope="module")
+def args():
+    return qemu.closed_loop_args(DURATION, RATE, LOG_PERIOD)
+
+
+@pytest.fixture(scope="module", params=("speed", "size"))
+def variant(request):
+    return request.param
+
+
+@pytest.fixture(scope="module")
+def builds(variant, tmp_path_factory):
+    work = tmp_path_factory.mktemp(f"qemu-{variant}")
+    return qemu.firmware(work, variant), qemu.host_program(work, variant)
+
+
+@pytest.fixture(scope="module")
+def runs(builds, args):
+    fw, host = builds
+    return qemu.run_firmware(fw.program, args), qemu.run_host_program(host.program, args)
+
+
+@pytest.fixture(scope="module")
+def python_sampled():
+    """The Python simulation of the same scenario (double, sampled form)."""
+    return simulate(SimulationConfig(mode="sampled", duration=DURATION, rate=RATE, log_period=LOG_PERIOD), quiet=True)
+
+
+def _tau(columns, rows):
+    return rows[:, [columns.index(f"tau_{i}") for i in (1, 2, 3)]]
+
+
+def test_rows_and_columns(runs, args):
+    """One row per log period from t = 0 to the duration, the columns of log_columns."""
+    m4, _ = runs
+    assert m4.rows.shape == (args.n_rows, len(m4.columns))
+    t = m4.rows[:, m4.columns.index("t")]
+    np.testing.assert_allclose(t, np.arange(args.n_rows) * LOG_PERIOD, rtol=0, atol=1e-6)
+    assert np.all(np.isfinite(m4.rows))
+
+
+def test_qemu_tau_matches_host_float(runs):
+    """Same C, same flags (-std=c99: no FMA contraction), IEEE single on both: the M4's
+    τ sequence equals the host float build's up to libm rounding (EMBEDDED_TAU_QEMU_HOST_REL)."""
+    m4, host = runs
+    tau_m4, tau_host = _tau(m4.columns, m4.rows), _tau(host.columns, host.rows)
+    scale = np.max(np.abs(tau_host))
+    err = np.max(np.abs(tau_m4 - tau_host))
+    assert err <= tol.EMBEDDED_TAU_QEMU_HOST_REL * scale, f"max |Δτ| = {err:.3g} N m of max |τ| = {scale:.3g} N m"
+
+
+def test_qemu_matches_python_double(runs, python_sampled):
+    """The firmware's closed loop (float) follows the Python sampled simulation (double):
+    τ within EMBEDDED_TAU_FLOAT_DOUBLE_REL, the tracking error e1 within EMBEDDED_E1_ABS."""
+    m4, _ = runs
+    ref = python_sampled
+    assert list(ref.columns) == m4.columns and ref.rows.shape == m4.rows.shape
+    tau_ref = _tau(ref.columns, ref.rows)
+    err = np.max(np.abs(_tau(m4.columns, m4.rows) - tau_ref))
+    assert err <= tol.EMBEDDED_TAU_FLOAT_DOUBLE_REL * np.max(np.abs(tau_ref)), f"max |Δτ| = {err:.3g} N m"
+    e1 = [m4.columns.index(f"e1_{i}") for i in (1, 2, 3)]
+    assert np.max(np.abs(m4.rows[:, e1] - ref.rows[:, e1])) <= tol.EMBEDDED_E1_ABS
+
+
+def test_instruction_count_is_deterministic(builds, runs, args):
+    """-icount shift=0: a second run reports exactly the same SysTick totals."""
+    fw, _ = builds
+    m4, _ = runs
+    again = qemu.run_firmware(fw.program, qemu.ClosedLoopArgs(3, args.samples_per_log, args.n_sub, args.Ts, args.gain))
+    first = qemu.run_firmware(fw.program, qemu.ClosedLoopArgs(3, args.samples_per_log, args.n_sub, args.Ts, args.gain))
+    assert again.step_ticks == first.step_ticks
+    assert again.calibration == first.calibration == m4.calibration
+
+
+def test_calibration(builds, runs):
+    """The calibration loop is 2 instructions per iteration in the disassembly, and the
+    tick count is linear in its length (both runs give the same ratio to within a tick)."""
+    fw, _ = builds
+    m4, _ = runs
+    cal = qemu.calibrate(fw.program, m4)
+    assert cal.loop_body == 2
+    for n, ticks in m4.calibration:
+        assert abs(ticks - n * cal.loop_body / cal.insn_per_tick) <= 1.0
+    cost = qemu.step_cost(fw.program, m4)
+    assert 0 < cost.min <= cost.mean <= cost.max
