@@ -4,7 +4,7 @@ One job: turn Functions into a ``(c_text, h_text)`` pair with
 
 - exported names ``annsym_<name>`` (the Functions are rebuilt under that name: for SX
   graphs by re-evaluating the expression graph, for MX graphs by an always-inlined call,
-  so the algorithm is the same);
+  so the algorithm is the same), with dense outputs;
 - CasADi's options fixed here (``casadi_int`` = int, static helper functions, no DLL
   export macros, the internal-symbol prefix ``prefix``);
 - in single precision, float arithmetic only (:mod:`codegen.float32`);
@@ -52,14 +52,22 @@ CASADI_DIAGNOSTICS = """\
 
 
 def renamed(f: ca.Function, name: str) -> ca.Function:
-    """``f`` under the new ``name``, with the same inputs, outputs and algorithm."""
+    """``f`` under the new ``name``, with the same inputs, outputs and algorithm.
+
+    Outputs are made dense: a structural zero (e.g. the acceleration of a straight line,
+    two entries of the PUMA Jacobian) is then written as 0 by the C code instead of being
+    left untouched in the caller's array. Inputs must be dense already.
+    """
+    for k in range(f.n_in()):
+        if not f.sparsity_in(k).is_dense():
+            raise ValueError(f"{f.name()}: input {f.name_in(k)} is sparse; the C API passes dense arrays")
     if f.is_a("SXFunction"):
         ins = f.sx_in()
         outs = f.call(ins)
     else:
         ins = f.mx_in()
         outs = f.call(ins, True, False)  # always inline: the same MX graph, one function
-    return ca.Function(name, ins, outs, f.name_in(), f.name_out())
+    return ca.Function(name, ins, [ca.densify(o) for o in outs], f.name_in(), f.name_out())
 
 
 def options(precision: str, prefix: str) -> dict[str, object]:

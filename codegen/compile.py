@@ -108,6 +108,31 @@ def build_example(
     return exe
 
 
+def compile_tree(
+    tree: Path, out_dir: Path, flags: Sequence[str] = STRICT_FLAGS + OPT_FLAGS, workers: int = 2
+) -> dict[Path, Path]:
+    """Every .c of a generated ``tree`` compiled (``workers`` in parallel) into ``out_dir``;
+    relative source path -> object. Float builds add -Wdouble-promotion -Wfloat-conversion;
+    the example is compiled against the first build directory that exists."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    tree = Path(tree)
+    sources = sorted(p.relative_to(tree) for p in tree.rglob("*.c") if "build" not in p.relative_to(tree).parts)
+    first_build = next(p.parent for p in sorted(tree.glob("*/annsym.h")))
+
+    def one(rel: Path) -> Path:
+        src = tree / rel
+        extra = ["-Wdouble-promotion", "-Wfloat-conversion"] if rel.parts[0].endswith("_float") else []
+        includes = [src.parent] + ([first_build] if rel.name == "annsym_example.c" else [])
+        return compile_object(src, Path(out_dir) / rel.parent, includes, [*flags, *extra])
+
+    # the largest files first, so that the workers finish together
+    order = sorted(sources, key=lambda rel: -(tree / rel).stat().st_size)
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        objects = dict(zip(order, pool.map(one, order), strict=True))
+    return {rel: objects[rel] for rel in sources}
+
+
 def have_compiler() -> bool:
     return shutil.which(compiler()) is not None
 
@@ -118,6 +143,7 @@ __all__ = [
     "CompileError",
     "build_example",
     "compile_object",
+    "compile_tree",
     "compiler",
     "example_sources",
     "have_compiler",

@@ -62,7 +62,8 @@ def float_literal(text: str) -> str:
     decimal that reads back as the same float is written (numpy's ``float32`` repr).
     """
     value = float(text.rstrip("fFlL"))
-    single = np.float32(value)
+    with np.errstate(over="ignore"):
+        single = np.float32(value)
     if not np.isfinite(single) or (value != 0.0 and single == 0.0):
         raise Float32Error(f"literal {text} is outside the range of float")
     out = np.format_float_positional(single, unique=True, trim="0")

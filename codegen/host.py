@@ -20,7 +20,7 @@ class ClosedLoopCError(RuntimeError):
     """The C example failed. ``columns`` and ``rows`` hold what it printed before (a
     controller error stops the run: exit status 3), ``stderr`` its message."""
 
-    def __init__(self, message: str, columns: list[str], rows: np.ndarray, returncode: int, stderr: str):
+    def __init__(self, message: str, columns: list[str], rows: np.ndarray, returncode: int, stderr: str) -> None:
         super().__init__(message)
         self.columns, self.rows, self.returncode, self.stderr = columns, rows, returncode, stderr
 

@@ -49,6 +49,18 @@ CONTINUOUS_STEP_E1_ABS = 1e-6
 #: rounds them differently, by a few ulp per step.
 NEURON_SYMMETRY_REL = 1e-12
 
+# --- codegen (issue: generated C, host build and harness) ---------------------------------
+#: a generated Function (casadi.external) against the Python Function, double: the same
+#: expression graph evaluated in C; only the compiler's rounding differs, relative to the
+#: largest entry of each output.
+CODEGEN_EXTERNAL_REL = 1e-12
+#: the C closed loop (double) against annsym.closed_loop.ClosedLoop, sampled mode, tau and
+#: e1 over the first second, relative to each signal's largest magnitude.
+CODEGEN_CLOSED_LOOP_REL = 1e-9
+#: the float controller against the double one over the paper's 10 s scenario, on e1 [m]
+#: (observed about 5e-8 m; float rounding in the network and the weights).
+CODEGEN_FLOAT_E1_ABS = 1e-5
+
 # --- embedded (issue: Cortex-M4 build, QEMU closed loop) -----------------------------------
 #: the closed loop on the emulated Cortex-M4 against the same program built for the host,
 #: both float, τ relative to max |τ| over 0.1 s at 4 kHz. Same source and flags (-std=c99,
