@@ -23,7 +23,7 @@ import math
 import re
 import shutil
 import subprocess
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +32,7 @@ from annsym.closed_loop import log_columns
 from annsym.params import ControllerParams
 from annsym.robots import PUMA560
 from codegen.embedded.build import BuildResult, build_cached
+from codegen.embedded.plant import params_vector
 from codegen.embedded.toolchain import ToolchainError, disassemble, toolchain
 
 QEMU = "qemu-system-arm"
@@ -86,19 +87,43 @@ class ClosedLoopArgs:
     n_sub: int
     Ts: float
     gain: float
+    params_file: Path | None = None
 
     def argv(self, real_bytes: int) -> list[str]:
-        return [
+        args = [
             str(self.n_rows),
             str(self.samples_per_log),
             str(self.n_sub),
             _bits(self.Ts, real_bytes),
             _bits(self.gain, real_bytes),
         ]
+        if self.params_file is not None:
+            path = str(Path(self.params_file).resolve())
+            if any(c in path for c in " ,"):
+                raise ValueError(f"the parameter file's path must not contain spaces or commas: {path}")
+            args.append(path)
+        return args
+
+    def with_params(self, params: ControllerParams | None, workdir: Path, real_bytes: int = 4) -> ClosedLoopArgs:
+        """These arguments with ``params`` (None: the generated defaults) written to a
+        parameter file in ``workdir``."""
+        if params is None:
+            return self
+        return replace(self, params_file=write_params_file(params, Path(workdir), real_bytes))
 
     @property
     def n_samples(self) -> int:
         return (self.n_rows - 1) * self.samples_per_log + 1
+
+
+def write_params_file(params: ControllerParams, workdir: Path, real_bytes: int = 4) -> Path:
+    """The parameter file of ``params`` (raw values in the build's precision, the order of
+    :func:`codegen.embedded.plant.params_layout`); checked like the simulation checks them."""
+    values = params_vector(params).astype({4: "<f4", 8: "<f8"}[real_bytes])
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / "params.bin"
+    path.write_bytes(values.tobytes())
+    return path
 
 
 def _bits(value: float, real_bytes: int) -> str:
@@ -147,7 +172,7 @@ def parse_output(text: str, columns: list[str]) -> ClosedLoopRun:
         elif kind == "S":
             steps = tuple(int(f) for f in fields)
         elif kind == "X":
-            raise FirmwareError(f"annsym_step failed with status {fields[0]}: {' '.join(fields[1:])}")
+            raise FirmwareError(f"the program stopped with status {fields[0]}: {' '.join(fields[1:])}")
         elif kind == "END":
             done = True
             break
@@ -296,14 +321,6 @@ def step_cost(elf: Path, run: ClosedLoopRun) -> StepCost:
 # --- the closed loop ------------------------------------------------------------------------
 
 
-def _check_default_params(params: ControllerParams | None) -> None:
-    if params is not None and params != ControllerParams():
-        raise ValueError(
-            "the QEMU backend runs the generated defaults (annsym_params_default); "
-            "non-default controller parameters are not supported"
-        )
-
-
 def firmware(workdir: Path, variant: str = "speed", precision: str = "float") -> BuildResult:
     """The Cortex-M4 build for ``variant`` (cached; see codegen.embedded.build)."""
     return build_cached("cortex-m4", precision, variant, Path(workdir))
@@ -322,25 +339,34 @@ def run_closed_loop_qemu(
     variant: str = "speed",
     *,
     params: ControllerParams | None = None,
+    disturbance: bool = True,
 ) -> tuple[list[str], np.ndarray]:
     """The sampled closed loop of Section 5 on the emulated Cortex-M4 (float).
 
     ``duration`` [s] simulated time; ``rate`` [Hz] controller rate; ``workdir`` for the
-    generated sources; ``log_period`` [s] between rows (rounded to whole samples);
-    ``variant`` "speed" or "size". Returns the column names of
+    generated sources and the parameter file; ``log_period`` [s] between rows (rounded to
+    whole samples); ``variant`` "speed" or "size"; ``params`` the controller parameters
+    (None: the generated defaults, which are the paper's; N_h must be the generated 60);
+    ``disturbance`` the paper's τ_ed on or off. Returns the column names of
     :func:`annsym.closed_loop.log_columns` and one row per log period, t = 0 … duration.
     """
-    _check_default_params(params)
-    args = closed_loop_args(duration, rate, log_period)
+    args = closed_loop_args(duration, rate, log_period, disturbance).with_params(params, Path(workdir))
     result = run_firmware(firmware(workdir, variant).program, args)
     return result.columns, result.rows
 
 
 def run_closed_loop_host(
-    duration: float, rate: float, workdir: Path, log_period: float = 1e-3, variant: str = "speed"
+    duration: float,
+    rate: float,
+    workdir: Path,
+    log_period: float = 1e-3,
+    variant: str = "speed",
+    *,
+    params: ControllerParams | None = None,
+    disturbance: bool = True,
 ) -> tuple[list[str], np.ndarray]:
     """The same closed-loop program built for the host, in float: the reference for
-    :func:`run_closed_loop_qemu`."""
-    args = closed_loop_args(duration, rate, log_period)
+    :func:`run_closed_loop_qemu` (same arguments)."""
+    args = closed_loop_args(duration, rate, log_period, disturbance).with_params(params, Path(workdir))
     result = run_host_program(host_program(workdir, variant).program, args)
     return result.columns, result.rows

@@ -3,11 +3,15 @@
  * runs on the Cortex-M4 under QEMU (firmware.elf) and on the host (closed_loop), so that
  * their torque sequences can be compared.
  *
- * Usage: closed_loop N_ROWS SAMPLES_PER_LOG N_SUB TS_BITS GAIN_BITS
+ * Usage: closed_loop N_ROWS SAMPLES_PER_LOG N_SUB TS_BITS GAIN_BITS [PARAMS_FILE]
  *   N_ROWS           log rows at t = 0, L, 2L, ... (L = SAMPLES_PER_LOG samples)
  *   N_SUB            plant RK4 sub-steps per sample
  *   TS_BITS          the sample period [s] as the hexadecimal bit pattern of an annsym_real,
  *   GAIN_BITS        the disturbance gain likewise (so both builds get identical values)
+ *   PARAMS_FILE      optional: ANNSYM_FW_PARAMS_COUNT raw annsym_real values (runtime
+ *                    parameters, phi0, W0, V0 in the order of codegen/embedded/plant.py's
+ *                    params_layout) replacing annsym_params_default; read over semihosting
+ *                    on the target
  *
  * Output, one record per line, numbers as hexadecimal bit patterns or decimal integers:
  *   annsym-closed-loop 1 <sizeof(annsym_real)> <N_COLS>
@@ -23,6 +27,7 @@
  * row at t_k has the state before the sample and the τ, e2 it produced.
  */
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -123,6 +128,25 @@ static real phi_at_sample[ANNSYM_P];
 static real W_at_sample[ANNSYM_N * (ANNSYM_NH + 1)];
 static real V_at_sample[ANNSYM_NH * ANNSYM_NZ];
 
+/* Parameters from a file (W0 and V0 point into it, so it lives as long as the run). */
+static real param_values[ANNSYM_FW_PARAMS_COUNT];
+
+static int load_params(const char *path)
+{
+    FILE *file = fopen(path, "rb");
+    if (file == NULL) {
+        return 0;
+    }
+    size_t got = fread(param_values, sizeof param_values[0], ANNSYM_FW_PARAMS_COUNT, file);
+    int extra = fgetc(file);
+    fclose(file);
+    if (got != ANNSYM_FW_PARAMS_COUNT || extra != EOF) {
+        return 0;
+    }
+    ANNSYM_FW_LOAD_PARAMS(&params, param_values);
+    return 1;
+}
+
 static void keep_state_at_sample(void)
 {
     memcpy(phi_at_sample, annsym_phi_hat(&state), sizeof phi_at_sample);
@@ -204,6 +228,13 @@ int main(int argc, char **argv)
     calibrate();
 
     annsym_params_default(&params);
+    if (argc > 6 && !load_params(argv[6])) {
+        put_text("X 2 cannot read");
+        put_uint(ANNSYM_FW_PARAMS_COUNT);
+        put_text(" parameter values from the parameter file");
+        end_line();
+        return 2;
+    }
     params.Ts = Ts;
     int status = annsym_init(&state, &params);
     if (status != 0) {

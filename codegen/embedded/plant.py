@@ -30,6 +30,8 @@ import numpy as np
 
 from annsym.closed_loop import ClosedLoop, Timing, log_columns
 from annsym.controller import ControllerBuilder
+from annsym.layout import PARAM_INPUTS, STATE_PORTS
+from annsym.params import ControllerParams
 from annsym.registry import registry
 from annsym.trajectory import paper_disturbance, straight_line
 
@@ -38,6 +40,9 @@ KEYS = ("fw_measure", "fw_plant_step", "fw_log")
 
 #: Prefix of CasADi's internal symbols in the plant file (distinct from the controller's).
 INTERNAL_PREFIX = "annsym_fw"
+
+#: Runtime parameters that annsym.h declares as scalars (1x1 ports), not arrays.
+SCALAR_PARAMS = frozenset(port.name for port in PARAM_INPUTS if port.rows == 1 and port.cols == 1)
 
 #: File stem of the generated plant C.
 FILE_STEM = "annsym_fw"
@@ -107,6 +112,56 @@ def _check_only_uses(expr: ca.SX, P: ca.SX, used: np.ndarray) -> None:
         raise RuntimeError(f"log_row depends on parameter entries {missing} that the firmware does not pass")
 
 
+def params_layout(n_hidden: int = 60) -> list[tuple[str, int]]:
+    """Fields of ``annsym_params`` in the order of a parameter file (name, entries): the
+    runtime parameters of :data:`annsym.layout.PARAM_INPUTS`, then ``phi0`` and the initial
+    weights ``W0``, ``V0`` (column-major)."""
+    sizes = dict(registry("speed", n_hidden).sizes)
+    fields = [(port.name, port.numel(sizes)) for port in PARAM_INPUTS]
+    shapes = {port.name: port.shape(sizes) for port in STATE_PORTS}
+    initial = [("phi0", sizes["p"]), ("W0", shapes["W"][0] * shapes["W"][1]), ("V0", shapes["V"][0] * shapes["V"][1])]
+    return [*fields, *initial]
+
+
+def params_vector(params: ControllerParams, n_hidden: int = 60) -> np.ndarray:
+    """The content of a parameter file for ``params``: :func:`params_layout` order, float64
+    (the caller casts to the build's precision). Raises ``ParameterError`` unless ``params``
+    is valid for the PUMA 560 with ``n_hidden`` neurons (the C sizes are fixed)."""
+    if params.N_h != n_hidden:
+        raise ValueError(f"N_h: the generated C has {n_hidden} hidden neurons, the parameters ask for {params.N_h}")
+    desc = registry("speed", n_hidden).robot.description
+    vectors = params.runtime_vectors(desc)
+    init = params.initial_state(desc)
+    values = {**vectors, "phi0": init["phi_hat"], "W0": init["W"], "V0": init["V"]}
+    parts = [np.ravel(np.asarray(values[name], dtype=float), order="F") for name, _ in params_layout(n_hidden)]
+    for (name, size), part in zip(params_layout(n_hidden), parts, strict=True):
+        if part.size != size:
+            raise ValueError(f"{name}: {part.size} entries, the C layout has {size}")
+    return np.concatenate(parts)
+
+
+def _params_loader(n_hidden: int) -> list[str]:
+    """C of ``annsym_fw_load_params``: fills an ``annsym_params`` from a parameter file's
+    values (see :func:`params_layout`); W0 and V0 point into the values."""
+    layout = params_layout(n_hidden)
+    lines = [
+        f"#define ANNSYM_FW_PARAMS_COUNT {sum(size for _, size in layout)}",
+        "/* p: annsym_params *, v: const annsym_real * holding ANNSYM_FW_PARAMS_COUNT values */",
+        "#define ANNSYM_FW_LOAD_PARAMS(p, v) \\",
+        "    do { \\",
+        "        const annsym_real *src_ = (v); \\",
+    ]
+    for name, size in layout:
+        if name in ("W0", "V0"):
+            lines.append(f"        (p)->{name} = src_; src_ += {size}; \\")
+        elif name in SCALAR_PARAMS:
+            lines.append(f"        (p)->{name} = *src_++; \\")
+        else:
+            lines.append(f"        for (int k_ = 0; k_ < {size}; ++k_) (p)->{name}[k_] = *src_++; \\")
+    lines.append("    } while (0)")
+    return lines
+
+
 def log_column_indices(n_hidden: int = 60) -> dict[str, int]:
     """Index of every logged column in a row of ``annsym_fw_log``."""
     robot = registry("speed", n_hidden).robot
@@ -135,12 +190,11 @@ def generate_plant(out_dir: Path, precision: str, n_hidden: int = 60) -> PlantSo
         f"#define ANNSYM_FW_M {robot.m}",
         f"#define ANNSYM_FW_P {robot.p}",
         f"#define ANNSYM_FW_N_COLS {len(cols)}",
-        f"#define ANNSYM_FW_COL_TAU {cols['tau_1']}",
-        f"#define ANNSYM_FW_COL_E2 {cols['e2_1']}",
         f"#define ANNSYM_FW_SZ_ARG {max(f.sz_arg() for f in funcs.values())}",
         f"#define ANNSYM_FW_SZ_RES {max(f.sz_res() for f in funcs.values())}",
         f"#define ANNSYM_FW_SZ_IW {max(1, *(f.sz_iw() for f in funcs.values()))}",
         f"#define ANNSYM_FW_SZ_W {max(1, *(f.sz_w() for f in funcs.values()))}",
+        *_params_loader(n_hidden),
         "#endif",
         "",
     ]

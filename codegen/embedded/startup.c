@@ -90,7 +90,7 @@ void Fault_Handler(void)
 #define SCB_CPACR (*(volatile uint32_t *)0xE000ED88u)
 #define CPACR_CP10_CP11_FULL (0xFu << 20)
 
-#define MAX_CMDLINE 256
+#define MAX_CMDLINE 1024
 #define MAX_ARGS 16
 
 static char cmdline[MAX_CMDLINE];

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from annsym.params import ControllerParams
 from codegen import qemu
 from sim.simulate import SimulationConfig, simulate
 from tests import tolerances as tol
@@ -107,3 +108,24 @@ def test_calibration(builds, runs):
         assert abs(ticks - n * cal.loop_body / cal.insn_per_tick) <= 1.0
     cost = qemu.step_cost(fw.program, m4)
     assert 0 < cost.min <= cost.mean <= cost.max
+
+
+def test_runtime_parameters(tmp_path):
+    """Non-default parameters reach the firmware through its parameter file: gains and a
+    seeded random V1(0) (SPEC §6) give the Python simulation's run with the same
+    parameters, not the default one."""
+    params = ControllerParams(init="random", seed=3, K2=(40.0, 50.0, 60.0))
+    columns, rows = qemu.run_closed_loop_qemu(DURATION, RATE, tmp_path, LOG_PERIOD, "size", params=params)
+    config = SimulationConfig(mode="sampled", duration=DURATION, rate=RATE, log_period=LOG_PERIOD)
+    ref = simulate(config, params, quiet=True)
+    default = simulate(config, quiet=True)
+    tau, tau_ref, tau_default = _tau(columns, rows), _tau(ref.columns, ref.rows), _tau(default.columns, default.rows)
+    scale = np.max(np.abs(tau_ref))
+    assert np.max(np.abs(tau - tau_ref)) <= tol.EMBEDDED_TAU_FLOAT_DOUBLE_REL * scale
+    assert np.max(np.abs(tau - tau_default)) > 100 * tol.EMBEDDED_TAU_FLOAT_DOUBLE_REL * scale
+
+
+def test_parameters_are_checked(tmp_path):
+    """Parameters the generated C cannot take are refused before anything runs."""
+    with pytest.raises(ValueError, match="N_h"):
+        qemu.run_closed_loop_qemu(DURATION, RATE, tmp_path, params=ControllerParams(N_h=10))
