@@ -1,0 +1,102 @@
+"""The generated C closed loop (example + run_closed_loop_c) against the Python sampled
+closed loop of annsym.closed_loop, and the float controller against the double one."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from annsym.closed_loop import ClosedLoop, Timing, log_columns
+from annsym.controller import ControllerBuilder
+from annsym.params import ControllerParams
+from annsym.registry import registry
+from annsym.trajectory import paper_disturbance, straight_line
+from codegen.host import ClosedLoopCError, plant_substeps, run_closed_loop_c
+from tests.tolerances import CODEGEN_CLOSED_LOOP_REL, CODEGEN_FLOAT_E1_ABS
+
+RATE = ControllerParams().sample_rate
+LOG_PERIOD = 1e-3
+SHORT = 0.5  # [s] of the paper's scenario compared with Python
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc not found; install with: apt-get install -y gcc")
+    return tmp_path_factory.mktemp("closed_loop_c")
+
+
+def python_rows(duration: float, params: ControllerParams) -> np.ndarray:
+    """ClosedLoop, sampled mode, at the C example's discretisation: Ts = 1/RATE, the same
+    plant sub-steps, one row per LOG_PERIOD."""
+    robot = registry("speed").robot
+    Ts = 1.0 / RATE
+    timing = Timing("sampled", Ts, plant_substeps(RATE), round(LOG_PERIOD / Ts))
+    loop = ClosedLoop(robot, ControllerBuilder(robot, params.N_h), straight_line(), paper_disturbance(), timing)
+    desc = robot.description
+    X0 = loop.pack_state(0.0, np.zeros(robot.n), np.zeros(robot.n), params.initial_state(desc))
+    P = loop.pack_params(params.runtime_vectors(desc), 1.0)
+    _, rows = loop.rollout(round(duration / LOG_PERIOD))(X0, P)
+    return np.array(rows).T
+
+
+def _columns(cols: list[str], prefix: str) -> list[int]:
+    return [k for k, c in enumerate(cols) if c.startswith(prefix + "_") and c[len(prefix) + 1 :].isdigit()]
+
+
+@pytest.mark.needs_tool("gcc")
+@pytest.mark.parametrize("variant", ["speed", "size"])
+def test_c_double_equals_python_sampled(workdir, variant):
+    """Paper scenario, sampled mode (SPEC §7): the C backend's τ and e1 equal the Python
+    closed loop ≤ CODEGEN_CLOSED_LOOP_REL relative (per signal, to its largest value); the
+    CSV has log_columns(3, 3, 4) and one row per log time from t = 0."""
+    params = ControllerParams()
+    cols, c_rows = run_closed_loop_c(SHORT, RATE, "double", workdir, LOG_PERIOD, params, variant=variant)
+    py_rows = python_rows(SHORT, params)
+    assert cols == log_columns(3, 3, 4)
+    assert c_rows.shape == py_rows.shape == (round(SHORT / LOG_PERIOD), len(cols))
+    np.testing.assert_allclose(c_rows[:, 0], np.arange(c_rows.shape[0]) * LOG_PERIOD, rtol=0, atol=1e-12)
+    for prefix in ("tau", "e1", "e2", "q", "phi_hat"):
+        idx = _columns(cols, prefix)
+        scale = np.max(np.abs(py_rows[:, idx]), axis=0)
+        err = np.max(np.abs(c_rows[:, idx] - py_rows[:, idx]), axis=0)
+        assert np.all(err <= CODEGEN_CLOSED_LOOP_REL * scale), (prefix, err / scale)
+    for name in ("trace_W", "trace_V", "W_norm", "V_norm"):
+        k = cols.index(name)
+        np.testing.assert_allclose(c_rows[:, k], py_rows[:, k], rtol=CODEGEN_CLOSED_LOOP_REL, atol=0)
+
+
+@pytest.mark.needs_tool("gcc")
+def test_float_tracks_double_over_paper_scenario(workdir):
+    """The single-precision controller tracks the double one over the full 10 s scenario:
+    e1 within CODEGEN_FLOAT_E1_ABS [m] at every log time (the plant is double in both)."""
+    cols, d = run_closed_loop_c(10.0, RATE, "double", workdir)
+    _, f = run_closed_loop_c(10.0, RATE, "float", workdir)
+    idx = _columns(cols, "e1")
+    assert d.shape == f.shape == (10000, len(cols))
+    assert np.max(np.abs(f[:, idx] - d[:, idx])) <= CODEGEN_FLOAT_E1_ABS
+
+
+@pytest.mark.needs_tool("gcc")
+def test_params_reach_the_c_controller(workdir):
+    """run_closed_loop_c passes ControllerParams through: a random V̂1(0) and other gains
+    change the C run exactly as they change the Python one."""
+    params = ControllerParams(init="random", init_scale=0.2, seed=3, K2=(40.0, 45.0, 55.0), gamma_v=5.0)
+    cols, c_rows = run_closed_loop_c(0.1, RATE, "double", workdir, LOG_PERIOD, params)
+    py_rows = python_rows(0.1, params)
+    idx = _columns(cols, "tau")
+    scale = np.max(np.abs(py_rows[:, idx]), axis=0)
+    assert np.all(np.max(np.abs(c_rows[:, idx] - py_rows[:, idx]), axis=0) <= CODEGEN_CLOSED_LOOP_REL * scale)
+    assert c_rows[-1, cols.index("V_norm")] != 0
+
+
+@pytest.mark.needs_tool("gcc")
+def test_controller_error_is_reported(workdir):
+    """A controller error stops the C run with its message (rows so far attached): φ̂(0) = 0
+    is inside the paper's box but makes the estimated Jacobian singular."""
+    params = ControllerParams(phi0=(0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ClosedLoopCError, match="non-finite") as err:
+        run_closed_loop_c(0.01, RATE, "double", workdir, LOG_PERIOD, params)
+    assert err.value.returncode == 3 and err.value.rows.shape[0] == 0
