@@ -129,3 +129,20 @@ def test_cli_host_build(tmp_path, capsys):
     )
     assert sum(line.startswith("R ") for line in proc.stdout.splitlines()) == 3
     assert proc.stdout.rstrip().endswith("END")
+
+
+@pytest.mark.needs_tool("arm-none-eabi-gcc")
+def test_double_report_names_the_construct(tmp_path):
+    """When double precision does slip in, the report names the symbol, the calling
+    function and the source line (from GCC's call graph)."""
+    src = tmp_path / "leak.c"
+    src.write_text("#include <math.h>\nfloat leak(float x)\n{\n    return (float)exp(x) * 0.1f;\n}\n")
+    tc = toolchain("cortex-m4")
+    obj = tmp_path / "leak.o"
+    subprocess.run([tc.cc, *tc.cflags("size"), "-fcallgraph-info=su", "-c", str(src), "-o", str(obj)], check=True)
+    undefined = undefined_symbols(tc, obj)
+    assert {"exp", "__aeabi_f2d", "__aeabi_d2f"} <= undefined
+    calls = {c.symbol: c for c in double_precision_calls(undefined, [obj.with_suffix(".ci")], [tmp_path])}
+    assert calls["exp"].caller == "leak"
+    assert calls["exp"].source == "return (float)exp(x) * 0.1f;"
+    assert "leak.c:4" in str(calls["exp"])
