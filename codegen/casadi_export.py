@@ -21,6 +21,7 @@ from pathlib import Path
 
 import casadi as ca
 
+from codegen.direct_io import direct_io
 from codegen.float32 import to_single_precision
 
 #: CasADi CodeGenerator options used for every file (``casadi_real`` and ``prefix`` are
@@ -78,13 +79,20 @@ def options(precision: str, prefix: str) -> dict[str, object]:
 
 
 def export(
-    functions: Mapping[str, ca.Function], file_stem: str, precision: str, prefix: str, banner: str
+    functions: Mapping[str, ca.Function],
+    file_stem: str,
+    precision: str,
+    prefix: str,
+    banner: str,
+    direct: bool = False,
 ) -> tuple[str, str]:
     """C source and header text for ``functions`` (exported as ``annsym_<key>``).
 
     ``file_stem``: the base name of the pair (the .c includes nothing of it; the stem only
     names CasADi's internal output); ``prefix``: CasADi's prefix of internal symbols (must
-    differ between files linked together); ``banner``: the comment put first in both.
+    differ between files linked together); ``banner``: the comment put first in both;
+    ``direct``: rewrite the unrolled bodies for direct input/output access
+    (:mod:`codegen.direct_io`; every argument must then be non-NULL).
     """
     cg = ca.CodeGenerator(file_stem, options(precision, prefix))
     for key, f in functions.items():
@@ -93,6 +101,8 @@ def export(
         cg.generate(str(Path(tmp)) + "/")
         c_text = (Path(tmp) / f"{file_stem}.c").read_text()
         h_text = (Path(tmp) / f"{file_stem}.h").read_text()
+    if direct:
+        c_text = direct_io(c_text)
     if precision == "float":
         c_text, h_text = to_single_precision(c_text), to_single_precision(h_text)
     return banner + CASADI_DIAGNOSTICS + c_text, banner + h_text

@@ -108,6 +108,11 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
 LOG_GROUPS = ("t", "x", "xd", "e1", "q", "qd", "tau", "e2", "phi_hat")
 LOG_SCALARS = ("e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V")
 
+#: per variant: rewrite CasADi's unrolled controller for direct input/output access
+#: (codegen.direct_io; annsym_step always passes every argument). The size variant's loops
+#: are left as CasADi writes them.
+DIRECT_IO = {"speed": True, "size": False}
+
 #: the paper's scenario run by the example (SPEC §2–3, §6)
 SCENARIO = {"duration": 10.0, "log_period": 1e-3, "disturbance_gain": 1.0, "n_sub": 1}
 
@@ -208,6 +213,7 @@ def _controller_export(variant: str, precision: str, n_hidden: int, banner: str)
         precision,
         f"annsym_ctl_{variant}_{precision}",
         banner,
+        direct=DIRECT_IO[variant],
     )
 
 
@@ -240,6 +246,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
         "precision": precision,
         "real": casadi_export.REAL_TYPES[precision],
         "casadi_options": casadi_export.options(precision, f"annsym_ctl_{name}"),
+        "direct_io": DIRECT_IO[variant],
         "graph": "SX (scalar, unrolled)" if variant == "speed" else "MX (matrix, loops)",
         "n_instructions": int(step.n_instructions()),
         "outputs": outputs,

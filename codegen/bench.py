@@ -1,0 +1,201 @@
+"""``annsym bench``: speed, size and memory of ``annsym_step`` on the host.
+
+For each build (default: speed_double, speed_float, size_double, size_float of
+``generated_c/``), compiled with gcc -O2:
+
+- ``ns_per_step``: median over ``--runs`` runs of the mean time per step of ``--steps``
+  consecutive ``annsym_step`` calls (CLOCK_MONOTONIC; depends on the machine and its load);
+- ``insn_per_step``: instructions per step counted by ``valgrind --tool=callgrind``, the
+  difference of two runs of different length divided by the difference of steps (so
+  start-up cancels; deterministic for a given compiler and libm);
+- ``text_bytes``: code size of the controller objects (``size``: text);
+- ``stack_bytes``: the largest stack frame among the controller's functions
+  (``-fstack-usage``), ``state_bytes``: ``sizeof(annsym_state)``.
+
+Rows are dicts (``target``, ``variant``, ``precision`` and the figures above), so other
+targets (e.g. a Cortex-M4) add rows or columns to the same table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import statistics
+import subprocess
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from codegen.compile import STRICT_FLAGS, compile_object, compiler, link
+from codegen.generator import DEFAULT_OUT, TEMPLATES, TREE_BUILDS
+from codegen.host import plant_substeps
+
+#: column key -> heading, in table order
+COLUMNS: dict[str, str] = {
+    "target": "target",
+    "variant": "variant",
+    "precision": "precision",
+    "ns_per_step": "ns/step (median)",
+    "insn_per_step": "insn/step (callgrind)",
+    "text_bytes": "text [B]",
+    "stack_bytes": "max frame [B]",
+    "state_bytes": "state [B]",
+}
+HOST_TARGET = "host x86-64 gcc -O2"
+BENCH_FLAGS = (*STRICT_FLAGS, "-O2")
+#: targets of the issue, double precision, speed build (reported, not enforced)
+TARGET_INSN_PER_STEP = 15000
+TARGET_NS_PER_STEP = 2000
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--tree", type=Path, default=DEFAULT_OUT, help="generated tree (default: generated_c/)")
+    parser.add_argument(
+        "--builds",
+        default=",".join(f"{v}_{p}" for v, p in TREE_BUILDS),
+        help="comma-separated build directories (default: all of the tree)",
+    )
+    parser.add_argument("--steps", type=int, default=100_000, help="steps per timed run (default 100000)")
+    parser.add_argument("--runs", type=int, default=7, help="timed runs, the median is reported (default 7)")
+    parser.add_argument("--no-callgrind", action="store_true", help="skip the instruction count")
+    parser.add_argument("--json", type=Path, help="also write the rows to this JSON file")
+
+
+#: recorded closed-loop samples replayed by the timed runs (10 s of the paper's scenario at
+#: the default rate) and by the callgrind runs
+RECORD_SECONDS = 10.0
+RECORD_COUNT = 1200
+
+
+def _driver_source(work: Path, rate: float) -> Path:
+    env = jinja2.Environment(undefined=jinja2.StrictUndefined, keep_trailing_newline=True, autoescape=False)  # noqa: S701
+    template = env.from_string((TEMPLATES / "bench_main.c.j2").read_text())
+    text = template.render(
+        banner="/* annsym bench driver (codegen/templates/bench_main.c.j2) */",
+        nrec=round(RECORD_SECONDS * rate),
+        nrec_count=RECORD_COUNT,
+        n_sub=plant_substeps(rate),
+    )
+    path = work / "bench_main.c"
+    path.write_text(text)
+    return path
+
+
+def build_bench(tree: Path, build: str, work: Path, rate: float) -> tuple[Path, list[Path], list[Path]]:
+    """The bench executable of ``build``, its controller objects and stack-usage files."""
+    ctl, host = tree / build, tree / "host"
+    out = work / build
+    out.mkdir(parents=True, exist_ok=True)
+    flags = (*BENCH_FLAGS, "-fstack-usage")
+    ctl_objs = [compile_object(ctl / name, out, [ctl], flags) for name in ("annsym.c", "annsym_controller_casadi.c")]
+    host_objs = [
+        compile_object(host / n, work / "host", [host], BENCH_FLAGS)
+        for n in ("annsym_plant.c", "annsym_plant_casadi.c")
+    ]
+    main_obj = compile_object(_driver_source(out, rate), out, [ctl, host], BENCH_FLAGS)
+    exe = link([main_obj, *ctl_objs, *host_objs], out / "bench", ("-O2",))
+    # -fstack-usage names its file after the object being written (compile_object's temporary)
+    return exe, ctl_objs, sorted(p for obj in ctl_objs for p in obj.parent.glob(f"{obj.stem}*.su"))
+
+
+def time_per_step(exe: Path, steps: int, runs: int) -> tuple[float, list[float]]:
+    """Median ns per step over ``runs`` runs, and every run."""
+    proc = subprocess.run([str(exe), "time", str(steps), str(runs)], capture_output=True, text=True, check=True)
+    values = [float(x) for x in proc.stdout.split()]
+    return statistics.median(values), values
+
+
+def _callgrind_total(exe: Path, steps: int) -> int:
+    with tempfile.TemporaryDirectory() as tmp:
+        proc = subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out", str(exe), "count", str(steps)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    match = re.search(r"Collected\s*:\s*(\d+)", proc.stderr) or re.search(r"I\s+refs:\s*([\d,]+)", proc.stderr)
+    if match is None:
+        raise RuntimeError(f"no instruction count in callgrind output:\n{proc.stderr[-2000:]}")
+    return int(match.group(1).replace(",", ""))
+
+
+def instructions_per_step(exe: Path, short: int = 200, long: int = RECORD_COUNT) -> float:
+    """(Ir(long) − Ir(short)) / (long − short) from callgrind."""
+    return (_callgrind_total(exe, long) - _callgrind_total(exe, short)) / (long - short)
+
+
+def text_bytes(objects: Sequence[Path]) -> int:
+    proc = subprocess.run(["size", *map(str, objects)], capture_output=True, text=True, check=True)
+    return sum(int(line.split()[0]) for line in proc.stdout.splitlines()[1:])
+
+
+def max_frame(su_files: Sequence[Path]) -> int:
+    """Largest frame of a function in the ``.su`` files of -fstack-usage."""
+    frames = []
+    for su in su_files:
+        if su.is_file():
+            frames += [int(line.split("\t")[1]) for line in su.read_text().splitlines() if "\t" in line]
+    return max(frames, default=0)
+
+
+def host_rows(
+    tree: Path, builds: Sequence[str], steps: int, runs: int, callgrind: bool = True, work: Path | None = None
+) -> list[dict[str, Any]]:
+    """One row per build with the host figures (see the module docstring)."""
+    manifest = json.loads((tree / "manifest.json").read_text())
+    info = {b["name"]: b for b in manifest["builds"]}
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(work) if work is not None else Path(tmp)
+        for build in builds:
+            exe, objs, sus = build_bench(tree, build, base, manifest["defaults"]["sample_rate"])
+            median, _ = time_per_step(exe, steps, runs)
+            row: dict[str, Any] = {
+                "target": HOST_TARGET if compiler() == "gcc" else f"host {compiler()} -O2",
+                "variant": info[build]["variant"],
+                "precision": info[build]["precision"],
+                "ns_per_step": round(median, 1),
+                "insn_per_step": None,
+                "text_bytes": text_bytes(objs),
+                "stack_bytes": max_frame(sus),
+                "state_bytes": info[build]["memory"]["state"],
+            }
+            if callgrind and shutil.which("valgrind"):
+                row["insn_per_step"] = round(instructions_per_step(exe))
+            rows.append(row)
+    return rows
+
+
+def format_table(rows: Sequence[dict[str, Any]], columns: dict[str, str] = COLUMNS) -> str:
+    """Plain-text table of ``rows`` (missing entries shown as "–")."""
+    keys = [k for k in columns if any(k in r for r in rows)]
+    cells = [[columns[k] for k in keys]]
+    cells += [["–" if r.get(k) is None else str(r[k]) for k in keys] for r in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(keys))]
+    lines = [
+        "  ".join(c.rjust(w) if i > 2 else c.ljust(w) for i, (c, w) in enumerate(zip(row, widths, strict=True)))
+        for row in cells
+    ]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    builds = [b.strip() for b in args.builds.split(",") if b.strip()]
+    rows = host_rows(args.tree, builds, args.steps, args.runs, callgrind=not args.no_callgrind)
+    print(format_table(rows))
+    print(
+        f"\nsteps per timed run: {args.steps}, runs: {args.runs}; target for speed/double: "
+        f"<= {TARGET_INSN_PER_STEP} insn and <= {TARGET_NS_PER_STEP} ns per step"
+    )
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+    return 0
+
+
+__all__ = ["COLUMNS", "add_arguments", "format_table", "host_rows", "instructions_per_step", "run"]
