@@ -57,11 +57,11 @@ BUILD_FILES = ("annsym.h", "annsym.c", "annsym_controller_casadi.c", "annsym_con
 HOST_DIR = "host"
 
 #: Relative tolerance on the weighted traces of (29) in ``annsym_check_state`` and
-#: ``annsym_init``, per precision: the traces are sums of N_h·N_z = 960 squares, whose
+#: ``annsym_init``, per precision. The traces are sums of up to N_h·N_z = 960 squares: their
 #: rounding error is below N·eps relative (1.1e-13 double, 5.7e-5 float); the exact
-#: projection of SPEC §7 rescales to the bound with an expanded trace that carries the
-#: same rounding. The tolerance is about 10x that bound.
-TRACE_RTOL = {"double": 1e-9, "float": 1e-3}
+#: projection of SPEC §7 rescales onto the bound with an expanded trace carrying the same
+#: rounding. Observed on the bound (2 s, small W_m, V_m): 4e-15 double, 1.2e-6 float.
+TRACE_RTOL = {"double": 1e-12, "float": 1e-4}
 
 #: Validation of each runtime parameter (mirrors ``ControllerParams.__post_init__``):
 #: rule ("positive": finite and > 0; "finite") and the error code it raises.
