@@ -101,3 +101,20 @@ def test_single_precision_rewrite():
         to_single_precision("double x = 1.0;")
     with pytest.raises(Float32Error):
         to_single_precision("a = 1e300;")
+
+
+def test_cli_check_and_subsets(capsys):
+    """`annsym generate --check` passes on the committed tree; --precision/--variant pick
+    builds and are named in the banner command."""
+    import argparse
+
+    from codegen.cli import add_arguments, command_line, run, selected_builds
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    assert run(parser.parse_args(["--check"])) == 0
+    assert "up to date" in capsys.readouterr().out
+    assert selected_builds("float", None) == [("speed", "float"), ("size", "float")]
+    assert selected_builds(None, "size") == [("size", "double"), ("size", "float")]
+    assert command_line("float", "speed") == "annsym generate --precision float --variant speed"
+    assert command_line(None, None) == "annsym generate"
