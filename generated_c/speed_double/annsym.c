@@ -43,19 +43,24 @@ void annsym_params_default(annsym_params *p) {
   if (p != NULL) *p = annsym_default_params;
 }
 
-/* 1 when every x[0..n) is finite. Four independent partial sums of x*0 (0 for finite x,
- * NaN for Inf/NaN) keep the loop free of a long dependency chain. */
+/* 1 when every x[0..n) is finite. A product 0 * x * x * ... stays 0 while every x is finite
+ * and becomes NaN at the first Inf or NaN (0 * Inf = NaN, NaN * x = NaN); eight independent
+ * products keep the dependency chains short and let the compiler pair them in SIMD lanes. */
 static int annsym_all_finite(const annsym_real *x, int n) {
-  annsym_real a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+  annsym_real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
   int k = 0;
-  for (; k + 3 < n; k += 4) {
-    a0 += x[k] * 0;
-    a1 += x[k + 1] * 0;
-    a2 += x[k + 2] * 0;
-    a3 += x[k + 3] * 0;
+  for (; k + 7 < n; k += 8) {
+    a0 *= x[k];
+    a1 *= x[k + 1];
+    a2 *= x[k + 2];
+    a3 *= x[k + 3];
+    a4 *= x[k + 4];
+    a5 *= x[k + 5];
+    a6 *= x[k + 6];
+    a7 *= x[k + 7];
   }
-  for (; k < n; ++k) a0 += x[k] * 0;
-  return isfinite(a0 + a1 + a2 + a3) ? 1 : 0;
+  for (; k < n; ++k) a0 *= x[k];
+  return isfinite(((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7))) ? 1 : 0;
 }
 
 static int annsym_all_positive(const annsym_real *x, int n) {
