@@ -118,3 +118,42 @@ def test_example_runs_clean_under_sanitizers(build, sanitizer_dir):
     assert proc.returncode == 0, proc.stderr[-4000:]
     assert "runtime error" not in proc.stderr and "AddressSanitizer" not in proc.stderr
     assert len(proc.stdout.splitlines()) == 1 + 200
+
+
+@pytest.mark.needs_tool("gcc")
+def test_makefile_builds_the_example(tmp_path):
+    """generated_c/Makefile builds an example (strict flags) that runs the scenario."""
+    if shutil.which("make") is None:
+        pytest.skip("make not found; install with: apt-get install -y make")
+    out = tmp_path / "build"
+    flags = "CFLAGS=" + " ".join([*STRICT_FLAGS, "-O1"])
+    proc = subprocess.run(
+        ["make", "-C", str(DEFAULT_OUT), f"OUT={out}", flags, "CC=gcc", str(out / "annsym_example_size_double")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    run = subprocess.run(
+        [str(out / "annsym_example_size_double"), "--duration", "0.01"], capture_output=True, text=True
+    )
+    assert run.returncode == 0 and len(run.stdout.splitlines()) == 11
+
+
+@pytest.mark.needs_tool("gcc")
+def test_cmake_builds_the_example(tmp_path):
+    """generated_c/CMakeLists.txt configures and builds an example."""
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake not found; install with: apt-get install -y cmake")
+    build = tmp_path / "cmake"
+    steps = [
+        ["cmake", "-S", str(DEFAULT_OUT), "-B", str(build), "-DCMAKE_C_COMPILER=gcc", "-DCMAKE_C_FLAGS=-Werror"],
+        ["cmake", "--build", str(build), "--target", "annsym_example_size_double", "-j", "2"],
+    ]
+    for cmd in steps:
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    run = subprocess.run(
+        [str(build / "annsym_example_size_double"), "--duration", "0.01"], capture_output=True, text=True
+    )
+    assert run.returncode == 0 and len(run.stdout.splitlines()) == 11
