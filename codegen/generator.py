@@ -268,12 +268,15 @@ def _sizeof_params(base: dict[str, Any], precision: str) -> int:
 
 
 def context(
-    builds: Sequence[tuple[str, str]] = TREE_BUILDS, command: str = COMMAND, texts: dict[str, str] | None = None
+    builds: Sequence[tuple[str, str]] = TREE_BUILDS,
+    command: str = COMMAND,
+    texts: dict[str, str] | None = None,
+    host: bool = True,
 ) -> dict[str, Any]:
     """The one plain dict of the generation (JSON-serialisable; keys sorted on output).
 
     The CasADi C texts it is derived from (work sizes are read from them) are put into
-    ``texts`` (relative path -> text) when given.
+    ``texts`` (relative path -> text) when given; ``host``: include the host harness.
     """
     texts = {} if texts is None else texts
     params = ControllerParams()
@@ -315,7 +318,8 @@ def context(
         "log_columns": log_columns(sizes["n"], sizes["m"], sizes["p"]),
     }
     base["builds"] = [_build_context(v, p, base, texts) for v, p in builds]
-    base["host"] = _host_context(reg, _banner("c", command), texts)
+    if host:
+        base["host"] = _host_context(reg, _banner("c", command), texts)
     return base
 
 
@@ -462,11 +466,11 @@ def generate(
     out_dir = Path(out_dir)
     cmd = command or f"{COMMAND} --precision {precision} --variant {variant}"
     texts: dict[str, str] = {}
-    ctx = context([(variant, precision)], cmd, texts)
+    ctx = context([(variant, precision)], cmd, texts, host=False)
     build = ctx["builds"][0]
     files = _build_files(_environment(), ctx, build, texts)
     hashes, total = _hash_files(files)
-    manifest = {**{k: v for k, v in ctx.items() if k not in ("builds", "host")}, "build": build}
+    manifest = {**{k: v for k, v in ctx.items() if k != "builds"}, "build": build}
     manifest.update({"files": hashes, "content_hash": total})
     _write(out_dir, files, manifest)
     return manifest
