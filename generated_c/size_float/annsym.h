@@ -46,7 +46,7 @@ typedef float annsym_real;
 #define ANNSYM_TRACE_RTOL ((float)0.0001f)
 
 /** Default sample rate [Hz] (annsym_params_default sets Ts = 1 / rate). */
-#define ANNSYM_DEFAULT_SAMPLE_RATE 4000.0
+#define ANNSYM_DEFAULT_SAMPLE_RATE 4000.0f
 
 /** Error codes (annsym_strerror gives the message). */
 enum annsym_error {
