@@ -118,3 +118,44 @@ def test_cli_check_and_subsets(capsys):
     assert selected_builds(None, "size") == [("size", "double"), ("size", "float")]
     assert command_line("float", "speed") == "annsym generate --precision float --variant speed"
     assert command_line(None, None) == "annsym generate"
+
+
+def test_direct_io_rewrite():
+    """codegen.direct_io: inputs read where used (the temporary is gone), outputs stored
+    without the NULL test, a reassigned temporary no longer forwards, unused declarations
+    dropped; a body it does not understand is an error, not half rewritten."""
+    from codegen.direct_io import DirectIOError, direct_io
+
+    head = (
+        "static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {\n"
+    )
+    body = (
+        "  casadi_real a0, a1, a2;\n"
+        "  a0=arg[0]? arg[0][1] : 0;\n"
+        "  a1=arg[2]? arg[2][0] : 0;\n"
+        "  a2=(a0*a1);\n"
+        "  a0=exp(a0);\n"
+        "  a2=(a2+a0);\n"
+        "  if (res[0]!=0) res[0][0]=a2;\n"
+        "  if (res[1]!=0) res[1][3]=a1;\n"
+        "  return 0;"
+    )
+    out = direct_io(head + body + "\n}\n")
+    assert (
+        out
+        == head
+        + (
+            "  casadi_real a0, a2;\n"
+            "  a2=(arg[0][1]*arg[2][0]);\n"
+            "  a0=exp(arg[0][1]);\n"
+            "  a2=(a2+a0);\n"
+            "  res[0][0]=a2;\n"
+            "  res[1][3]=arg[2][0];\n"
+            "  return 0;"
+        )
+        + "\n}\n"
+    )
+    with pytest.raises(DirectIOError):
+        direct_io("int f(void) { return 0; }\n")
+    with pytest.raises(DirectIOError):
+        direct_io(head + body.replace("  return 0;", "  for (;;) {}\n  return 0;") + "\n}\n")
