@@ -24,7 +24,11 @@ def fresh_tree(tmp_path_factory):
 def test_regenerate_matches_committed(fresh_tree):
     """`annsym generate` with no options reproduces the committed generated_c/ exactly
     (every build, host/, build files, README, manifest); a difference means generated_c/
-    drifted from the generator: run `annsym generate`."""
+    drifted from annsym/ or the generator: run `annsym generate`. (CasADi's output depends
+    on its version: the tree records the one it was generated with.)"""
+    committed = json.loads((DEFAULT_OUT / "manifest.json").read_text())["generator"]["casadi"]
+    if committed != ca.__version__:
+        pytest.skip(f"generated_c/ was generated with CasADi {committed}, this is {ca.__version__}")
     out, _ = fresh_tree
     assert differences(out, DEFAULT_OUT) == []
 
