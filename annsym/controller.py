@@ -57,44 +57,82 @@ class ControllerBuilder:
 
     # --- pieces -------------------------------------------------------------------------
     def desired_joint_velocity(
-        self, q: Sym, phi_hat: Sym, x: Sym, xd: Sym, xd_dot: Sym, K1: Sym, lam: Sym
-    ) -> tuple[Sym, Sym]:
+        self, q: Sym, phi_hat: Sym, x: Sym, xd: Sym, xd_dot: Sym, K1: Sym, lam: Sym, dls: tuple[Sym, Sym] | None = None
+    ) -> tuple[Sym, Sym, Sym]:
         """e1 = x − x_d (13) and q̇_d = Ĵ⁺(ẋ_d − K1 e1) + (I − Ĵ⁺Ĵ)λ (15).
 
         Ĵ⁺ = Ĵᵀ(ĴĴᵀ)⁻¹ is applied through linear solves; for m = n it is Ĵ⁻¹ and the
         null-space term vanishes identically, so it is not built.
+
+        ``dls = (threshold, damping)`` adds the singularity policy **(choice)**: with the
+        normalised manipulability w = √det(ĴĴᵀ) / s^m ∈ [0, 1], s² = ‖Ĵ‖_F² / m, the
+        solves use ĴĴᵀ + μ²I with μ² = damping² s² (1 − w/threshold) when w < threshold
+        (damped least squares, finite even at Ĵ = 0) and the exact (15) otherwise.
+        Returns e1, q̇_d and the flag "damped" (0 without ``dls``).
         """
         e1 = x - xd
         J = self.robot.jacobian(q, phi_hat)
         v = xd_dot - K1 * e1
-        if self.sizes["m"] == self.sizes["n"]:
-            return e1, ca.solve(J, v)
+        m, n = self.sizes["m"], self.sizes["n"]
         JJt = ca.mtimes(J, J.T)
-        qd_d = ca.mtimes(J.T, ca.solve(JJt, v))
-        qd_d += lam - ca.mtimes(J.T, ca.solve(JJt, ca.mtimes(J, lam)))
-        return e1, qd_d
+        if dls is not None:
+            threshold, damping = dls
+            s2 = ca.sumsqr(J) / m
+            w = ca.sqrt(ca.fmax(ca.det(JJt), 0)) / ca.fmax(s2 ** (m / 2), 1e-30)
+            mu2 = damping * damping * (s2 + 1e-30) * (1 - w / threshold)
+            damped = w < threshold
+            JJt_d = JJt + ca.if_else(damped, mu2, 0) * ca.DM.eye(m)
+        if m == n:
+            qd_d = ca.solve(J, v)
+            if dls is not None:
+                qd_d = ca.if_else(damped, ca.mtimes(J.T, ca.solve(JJt_d, v)), qd_d)
+            return e1, qd_d, (damped if dls is not None else 0)
+        A = JJt if dls is None else JJt_d
+        qd_d = ca.mtimes(J.T, ca.solve(A, v))
+        qd_d += lam - ca.mtimes(J.T, ca.solve(A, ca.mtimes(J, lam)))
+        return e1, qd_d, (damped if dls is not None else 0)
 
     @staticmethod
     def robust(e2: Sym, delta_M: Sym, epsilon: Sym, k_u: Sym) -> Sym:
         """γ1 = δ_M1 tanh(2 k_u δ_M1 e2 / ε1), elementwise (23)."""
         return delta_M * ca.tanh(2 * k_u * delta_M * e2 / epsilon)
 
-    def torque_terms(self, meas: dict[str, Sym], state: dict[str, Sym], par: dict[str, Sym]) -> TorqueTerms:
-        """τ = F̂1 − K2 e2 − γ1 (18) with F̂1 = Ŵ1 σ(V̂1 Z̄1) (21)."""
-        e1, qd_d = self.desired_joint_velocity(
-            meas["q"], state["phi_hat"], meas["x"], meas["xd"], meas["xd_dot"], par["K1"], par["lambda"]
+    def kinematic_terms(
+        self, meas: dict[str, Sym], phi_hat: Sym, par: dict[str, Sym]
+    ) -> tuple[Sym, Sym, Sym, Sym, Sym]:
+        """e1 (13), q̇_d (15) with the singularity policy, e2 = q̇ − q̇_d, the network input
+        Z̄1 (SPEC §4.5) and the flag "damped"."""
+        e1, qd_d, damped = self.desired_joint_velocity(
+            meas["q"],
+            phi_hat,
+            meas["x"],
+            meas["xd"],
+            meas["xd_dot"],
+            par["K1"],
+            par["lambda"],
+            (par["dls_threshold"], par["dls_damping"]),
         )
         e2 = meas["qd"] - qd_d
         zbar = ca.vertcat(1, e1, e2, meas["xd"], meas["xd_dot"], meas["xd_ddot"])
-        net = network.evaluate(state["W"], state["V"], zbar)
+        return e1, qd_d, e2, zbar, damped
+
+    def torque_from(
+        self, e1: Sym, qd_d: Sym, e2: Sym, zbar: Sym, net: network.NetworkEval, par: dict[str, Sym]
+    ) -> TorqueTerms:
+        """τ = F̂1 − K2 e2 − γ1 (18) with F̂1 = Ŵ1 σ(V̂1 Z̄1) (21) already in ``net``."""
         gamma = self.robust(e2, par["delta_M"], par["epsilon"], par["k_u"])
         tau = net.y - par["K2"] * e2 - gamma
         return TorqueTerms(tau, e1, e2, qd_d, zbar, net, gamma)
 
-    def phi_rate(self, q: Sym, t: TorqueTerms, phi_hat: Sym, par: dict[str, Sym]) -> Sym:
+    def torque_terms(self, meas: dict[str, Sym], state: dict[str, Sym], par: dict[str, Sym]) -> TorqueTerms:
+        """All signals of (13)–(23) at one instant."""
+        e1, qd_d, e2, zbar, _ = self.kinematic_terms(meas, state["phi_hat"], par)
+        return self.torque_from(e1, qd_d, e2, zbar, network.evaluate(state["W"], state["V"], zbar), par)
+
+    def phi_rate(self, q: Sym, qd_d: Sym, e1: Sym, phi_hat: Sym, par: dict[str, Sym]) -> Sym:
         """φ̂̇_J = Γ_β Y_J(q, q̇_d)ᵀ e1, zeroed where φ̂ is at (or past) a bound of its box
         and the law points outwards (25)."""
-        g = par["gamma_beta"] * ca.mtimes(self.robot.regressor(q, t.qd_d).T, t.e1)
+        g = par["gamma_beta"] * ca.mtimes(self.robot.regressor(q, qd_d).T, e1)
         blocked = ca.logic_or(
             ca.logic_and(phi_hat <= par["phi_lo"], g <= 0),
             ca.logic_and(phi_hat >= par["phi_hi"], g > 0),
@@ -114,18 +152,16 @@ class ControllerBuilder:
         active = ca.logic_and(trace >= bound, c <= 0)
         return ca.if_else(active, c / ca.fmax(trace, bound), 0)
 
-    def weight_rates(self, t: TorqueTerms, state: dict[str, Sym], par: dict[str, Sym]) -> dict[str, Sym]:
+    def weight_rates(self, t: TorqueTerms, W: Sym, L_V: Sym, par: dict[str, Sym]) -> dict[str, Sym]:
         """The laws (26)–(27) in rank-one form, shared by the continuous and sampled forms.
 
         Ŵ̇1 = −e2 (s1∘γ_w)ᵀ + κ_W Ŵ1 and V̂̇1 = −u (Z̄1∘γ_v)ᵀ + κ_V V̂1 with
         u = (Ŵ1ᵀ e2)_(2..) ∘ σ′(a) (SPEC §4.6), c_W = e2ᵀŴ1 s1, c_V = uᵀ a, and the
-        traces L_W, L_V of the current weights.
+        traces L_W, L_V of the current weights (L_V given: it needs a pass over V̂1).
         """
-        W, V = state["W"], state["V"]
         net = t.net
         u = ca.mtimes(W[:, 1:].T, t.e2) * net.dsigma
         L_W = self.weighted_trace(W, par["gamma_w"])
-        L_V = self.weighted_trace(V, par["gamma_v"])
         c_W = ca.dot(t.e2, ca.mtimes(W, net.s1))
         c_V = ca.dot(u, net.a)
         return {
@@ -149,7 +185,7 @@ class ControllerBuilder:
         """``qd_desired(q, phi_hat, x, xd, xd_dot, K1, lambda) -> e1, qd_d`` (13), (15)."""
         ins = self._symbols(MEASUREMENT_INPUTS[:1] + STATE_PORTS[:1] + MEASUREMENT_INPUTS[2:5])
         ins.update(self._symbols(PARAM_INPUTS[:1] + PARAM_INPUTS[2:3]))
-        e1, qd_d = self.desired_joint_velocity(*ins.values())
+        e1, qd_d, _ = self.desired_joint_velocity(*ins.values())
         return self._function("qd_desired", ins, {"e1": e1, "qd_d": qd_d})
 
     @cached_property
@@ -181,8 +217,8 @@ class ControllerBuilder:
         tau, e1, e2`` — the continuous laws (25)–(27) with their projection branches."""
         meas, state, par = self._io()
         t = self.torque_terms(meas, state, par)
-        r = self.weight_rates(t, state, par)
-        phi_dot = self.phi_rate(meas["q"], t, state["phi_hat"], par)
+        r = self.weight_rates(t, state["W"], self.weighted_trace(state["V"], par["gamma_v"]), par)
+        phi_dot = self.phi_rate(meas["q"], t.qd_d, t.e1, state["phi_hat"], par)
         W_dot = -ca.mtimes(t.e2, r["w_W"].T) + r["kappa_W"] * state["W"]
         V_dot = -ca.mtimes(r["u"], r["w_V"].T) + r["kappa_V"] * state["V"]
         outs = {"phi_hat_dot": phi_dot, "W_dot": W_dot, "V_dot": V_dot, "tau": t.tau, "e1": t.e1, "e2": t.e2}
@@ -191,41 +227,155 @@ class ControllerBuilder:
     def sampled_update(
         self, meas: dict[str, Sym], state: dict[str, Sym], par: dict[str, Sym], Ts: Sym
     ) -> dict[str, Sym]:
-        """τ and the next adaptive state of SPEC §7 as expressions.
+        """τ and the next adaptive state of SPEC §7 as one expression graph (the reference
+        that :attr:`controller_step`'s staged form is tested against).
 
         One explicit-Euler step of (25)–(27), then the exact projection onto the constraint
-        set: φ̂ clipped to its box; M⁺ = αM − Ts·u wᵀ scaled by √(bound/Tr(M⁺Γ⁻¹M⁺ᵀ)) when
-        that trace exceeds its bound. The trace of the rank-one update is expanded exactly,
-        Tr = α² L − 2αTs c + Ts² ‖u‖² Σ_j γ_j w_j²/γ_j², so it costs O(N_h + N_z) instead
-        of another pass over the matrix; the scale folds into α and u (one pass in all).
+        set: φ̂ clipped to its box; M⁺ = s·(αM − Ts u wᵀ) with s = √(bound/Tr(M⁺Γ⁻¹M⁺ᵀ))
+        when that trace exceeds its bound (see :meth:`update_coefficients`).
         """
-        t = self.torque_terms(meas, state, par)
-        r = self.weight_rates(t, state, par)
-        phi_dot = self.phi_rate(meas["q"], t, state["phi_hat"], par)
-        phi_next = ca.fmin(ca.fmax(state["phi_hat"] + Ts * phi_dot, par["phi_lo"]), par["phi_hi"])
-        W_next = self._scaled_rank_one_step(
-            state["W"], t.e2, r["w_W"], par["gamma_w"], r["L_W"], r["c_W"], r["kappa_W"], par["W_m"], Ts
-        )
-        V_next = self._scaled_rank_one_step(
-            state["V"], r["u"], r["w_V"], par["gamma_v"], r["L_V"], r["c_V"], r["kappa_V"], par["V_m"], Ts
-        )
-        return {"tau": t.tau, "phi_hat_next": phi_next, "W_next": W_next, "V_next": V_next, "e1": t.e1, "e2": t.e2}
+        e1, qd_d, e2, zbar, damped = self.kinematic_terms(meas, state["phi_hat"], par)
+        t = self.torque_from(e1, qd_d, e2, zbar, network.evaluate(state["W"], state["V"], zbar), par)
+        phi_next = self.next_phi(meas["q"], t.qd_d, t.e1, state["phi_hat"], par, Ts)
+        coef = self.update_coefficients(t, state["W"], self.weighted_trace(state["V"], par["gamma_v"]), par, Ts)
+        W_next = self.rank_one(state["W"], coef["alpha_W"], coef["beta_W"], coef["w_W"])
+        V_next = self.rank_one(state["V"], coef["alpha_V"], coef["beta_V"], coef["w_V"])
+        outs = {"tau": t.tau, "phi_hat_next": phi_next, "W_next": W_next, "V_next": V_next, "e1": t.e1, "e2": t.e2}
+        return outs | {"damped": damped}
+
+    def next_phi(self, q: Sym, qd_d: Sym, e1: Sym, phi_hat: Sym, par: dict[str, Sym], Ts: Sym) -> Sym:
+        """φ̂⁺ = clip(φ̂ + Ts φ̂̇, φ⁻, φ⁺): Euler step of (25) and the exact projection."""
+        rate = self.phi_rate(q, qd_d, e1, phi_hat, par)
+        return ca.fmin(ca.fmax(phi_hat + Ts * rate, par["phi_lo"]), par["phi_hi"])
+
+    def update_coefficients(self, t: TorqueTerms, W: Sym, L_V: Sym, par: dict[str, Sym], Ts: Sym) -> dict[str, Sym]:
+        """The sampled weight update as two rank-one steps M⁺ = α M − β wᵀ (SPEC §7).
+
+        Euler step of (26)/(27): αM − Ts u wᵀ with α = 1 + Ts κ. Its trace is expanded
+        exactly, Tr = α² L − 2αTs c + Ts² ‖u‖² Σ_j w_j²/γ_j (O(N_h + N_z), no second pass
+        over the matrix), and the projection scale s = √(bound/Tr) (when Tr > bound) is
+        folded into α and β = s Ts u. Returns alpha_W, beta_W (n), w_W (N_h+1), alpha_V,
+        beta_V (N_h), w_V (N_z).
+        """
+        r = self.weight_rates(t, W, L_V, par)
+        out = {}
+        for key, u, bound, gamma in (
+            ("W", t.e2, par["W_m"], par["gamma_w"]),
+            ("V", r["u"], par["V_m"], par["gamma_v"]),
+        ):
+            w, L, c, kappa = r[f"w_{key}"], r[f"L_{key}"], r[f"c_{key}"], r[f"kappa_{key}"]
+            alpha = 1 + Ts * kappa
+            trace = alpha * alpha * L - 2 * alpha * Ts * c + Ts * Ts * ca.dot(u, u) * ca.dot(w * w, 1 / gamma)
+            scale = ca.if_else(trace > bound, ca.sqrt(bound / ca.fmax(trace, bound)), 1)
+            out |= {f"alpha_{key}": scale * alpha, f"beta_{key}": u * (scale * Ts), f"w_{key}": w}
+        return out
 
     @staticmethod
-    def _scaled_rank_one_step(
-        M: Sym, u: Sym, w: Sym, gamma: Sym, L: Sym, c: Sym, kappa: Sym, bound: Sym, Ts: Sym
-    ) -> Sym:
-        """M⁺ = s·(αM − Ts u wᵀ), α = 1 + Ts κ, s = min(1, √(bound / Tr(M⁺Γ⁻¹M⁺ᵀ)))."""
-        alpha = 1 + Ts * kappa
-        trace = alpha * alpha * L - 2 * alpha * Ts * c + Ts * Ts * ca.dot(u, u) * ca.dot(w * w, 1 / gamma)
-        scale = ca.if_else(trace > bound, ca.sqrt(bound / ca.fmax(trace, bound)), 1)
-        return (scale * alpha) * M - ca.mtimes(u * (scale * Ts), w.T)
+    def rank_one(M: Sym, alpha: Sym, beta: Sym, w: Sym) -> Sym:
+        """α M − β wᵀ."""
+        return alpha * M - ca.mtimes(beta, w.T)
+
+    # --- the staged sampled step ----------------------------------------------------------
+    #
+    # As one expression graph the step keeps every entry of V̂1 (960) and Ŵ1 (183) alive from
+    # the forward pass to the update: a 10 KB stack frame on a Cortex-M4 and most of its
+    # instructions spent on loads, stores and address arithmetic. The staged form calls five
+    # small Functions that each stream over what they need, reading V̂1 from the caller's
+    # memory where it is used: kinematics (e1, e2, Z̄1, φ̂⁺) → hidden (a = V̂1 Z̄1) and trace
+    # (Tr V̂1Γ⁻¹V̂1ᵀ) → output (τ and the update coefficients) → two rank-one updates.
+    # "speed" builds the stages as SX (unrolled); "size" as loops over matrix columns.
+
+    def _stage(self, name: str, ins: dict[str, Sym], outs: dict[str, Sym], cse: bool = False) -> ca.Function:
+        opts = {"cse": True} if cse else {}
+        return ca.Function(name, list(ins.values()), list(outs.values()), list(ins), list(outs), opts)
+
+    @cached_property
+    def stage_kinematics(self) -> ca.Function:
+        """``ctl_kinematics(q, qd, x, xd, xd_dot, xd_ddot, phi_hat, K1, lambda, gamma_beta,
+        phi_lo, phi_hi, Ts) -> e1, e2, zbar, phi_hat_next`` (13), (15), (25) — always SX."""
+        meas = {p.name: ca.SX.sym(p.name, *p.shape(self.sizes)) for p in MEASUREMENT_INPUTS}
+        phi_hat = ca.SX.sym("phi_hat", self.sizes["p"])
+        names = ("K1", "lambda", "gamma_beta", "phi_lo", "phi_hi", "dls_threshold", "dls_damping")
+        par = {p.name: ca.SX.sym(p.name, *p.shape(self.sizes)) for p in PARAM_INPUTS if p.name in names}
+        Ts = ca.SX.sym("Ts")
+        e1, qd_d, e2, zbar, damped = self.kinematic_terms(meas, phi_hat, par)
+        phi_next = self.next_phi(meas["q"], qd_d, e1, phi_hat, par, Ts)
+        ins = meas | {"phi_hat": phi_hat} | par | {"Ts": Ts}
+        outs = {"e1": e1, "e2": e2, "zbar": zbar, "phi_hat_next": phi_next, "damped": damped}
+        return self._stage("ctl_kinematics", ins, outs, True)
+
+    def _matrix_symbol(self, name: str, rows: int, cols: int) -> Sym:
+        return self.sym.sym(name, rows, cols)
+
+    def _stage_hidden(self) -> ca.Function:
+        """``ctl_hidden(V, zbar) -> a``: a = V̂1 Z̄1 (one pass over V̂1)."""
+        N_h, N_z = self.sizes["N_h"], self.sizes["N_z"]
+        V, zbar = self.sym.sym("V", N_h, N_z), self.sym.sym("zbar", N_z)
+        return self._stage("ctl_hidden", {"V": V, "zbar": zbar}, {"a": ca.mtimes(V, zbar)})
+
+    def _stage_trace(self, name: str, rows: int, cols: int) -> ca.Function:
+        """``name(M, gamma) -> L``: Tr(M Γ⁻¹ Mᵀ) (one pass over M)."""
+        if self.sym is ca.SX:
+            M, g = ca.SX.sym("M", rows, cols), ca.SX.sym("gamma", cols)
+            return self._stage(name, {"M": M, "gamma": g}, {"L": self.weighted_trace(M, g)})
+        col, gj, acc = ca.SX.sym("col", rows), ca.SX.sym("gamma_j"), ca.SX.sym("acc")
+        step = ca.Function(f"{name}_col", [acc, col, gj], [acc + ca.sumsqr(col) / gj])
+        M, g = ca.MX.sym("M", rows, cols), ca.MX.sym("gamma", cols)
+        L = step.mapaccum(cols)(0, M, g.T)[-1]
+        return self._stage(name, {"M": M, "gamma": g}, {"L": L})
+
+    def _stage_rank_one(self, name: str, rows: int, cols: int) -> ca.Function:
+        """``name(M, alpha, beta, w) -> M_next``: α M − β wᵀ (one pass over M)."""
+        if self.sym is ca.SX:
+            M, a, b, w = ca.SX.sym("M", rows, cols), ca.SX.sym("alpha"), ca.SX.sym("beta", rows), ca.SX.sym("w", cols)
+            return self._stage(name, {"M": M, "alpha": a, "beta": b, "w": w}, {"M_next": self.rank_one(M, a, b, w)})
+        col, a, b, wj = ca.SX.sym("col", rows), ca.SX.sym("alpha"), ca.SX.sym("beta", rows), ca.SX.sym("w_j")
+        column = ca.Function(f"{name}_col", [col, a, b, wj], [a * col - b * wj])
+        M, a, b, w = ca.MX.sym("M", rows, cols), ca.MX.sym("alpha"), ca.MX.sym("beta", rows), ca.MX.sym("w", cols)
+        mapped = column.map(cols, [False, True, True, False], [False])
+        return self._stage(name, {"M": M, "alpha": a, "beta": b, "w": w}, {"M_next": mapped(M, a, b, w.T)})
+
+    def _stage_output(self) -> ca.Function:
+        """``ctl_output(e1, e2, zbar, a, L_V, W, K2, gamma_w, gamma_v, W_m, V_m, delta_M,
+        epsilon, k_u, Ts) -> tau, alpha_W, beta_W, w_W, alpha_V, beta_V, w_V`` (18)–(27)."""
+        sz, S = self.sizes, self.sym
+        e1, e2, zbar = S.sym("e1", sz["m"]), S.sym("e2", sz["n"]), S.sym("zbar", sz["N_z"])
+        a, L_V, W, Ts = S.sym("a", sz["N_h"]), S.sym("L_V"), S.sym("W", sz["n"], sz["N_h"] + 1), S.sym("Ts")
+        names = ("K2", "gamma_w", "gamma_v", "W_m", "V_m", "delta_M", "epsilon", "k_u")
+        par = {p.name: S.sym(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in names}
+        t = self.torque_from(e1, None, e2, zbar, network.from_preactivation(W, a), par)
+        outs = {"tau": t.tau} | self.update_coefficients(t, W, L_V, par, Ts)
+        ins = {"e1": e1, "e2": e2, "zbar": zbar, "a": a, "L_V": L_V, "W": W} | par | {"Ts": Ts}
+        return self._stage("ctl_output", ins, outs)
 
     @cached_property
     def controller_step(self) -> ca.Function:
         """``controller_step(meas..., state..., params..., Ts) -> tau, phi_hat_next, W_next,
-        V_next, e1, e2`` — one sample of the sampled controller (SPEC §7)."""
+        V_next, e1, e2, damped`` — one sample of the sampled controller (SPEC §7), staged (see above);
+        equal to :meth:`sampled_update`."""
+        sz = self.sizes
+        ins = {p.name: ca.MX.sym(p.name, *p.shape(sz)) for p in MEASUREMENT_INPUTS + STATE_PORTS + PARAM_INPUTS}
+        ins["Ts"] = ca.MX.sym("Ts")
+        kin = self.stage_kinematics.call({k: ins[k] for k in self.stage_kinematics.name_in()})
+        a = self._stage_hidden()(ins["V"], kin["zbar"])
+        L_V = self._stage_trace("ctl_trace_V", sz["N_h"], sz["N_z"])(ins["V"], ins["gamma_v"])
+        out_f = self._stage_output()
+        args = {"e1": kin["e1"], "e2": kin["e2"], "zbar": kin["zbar"], "a": a, "L_V": L_V} | ins
+        out = out_f.call({k: args[k] for k in out_f.name_in()})
+        W_next = self._stage_rank_one("ctl_update_W", sz["n"], sz["N_h"] + 1)(
+            ins["W"], out["alpha_W"], out["beta_W"], out["w_W"]
+        )
+        V_next = self._stage_rank_one("ctl_update_V", sz["N_h"], sz["N_z"])(
+            ins["V"], out["alpha_V"], out["beta_V"], out["w_V"]
+        )
+        outs = {"tau": out["tau"], "phi_hat_next": kin["phi_hat_next"], "W_next": W_next, "V_next": V_next}
+        outs |= {"e1": kin["e1"], "e2": kin["e2"], "damped": kin["damped"]}
+        return self._function("controller_step", ins, outs)
+
+    @cached_property
+    def controller_step_reference(self) -> ca.Function:
+        """The same step as one expression graph (:meth:`sampled_update`), for tests."""
         meas, state, par = self._io()
         Ts = self.sym.sym(SAMPLE_PERIOD.name)
         outs = self.sampled_update(meas, state, par, Ts)
-        return self._function("controller_step", meas | state | par | {"Ts": Ts}, outs)
+        return self._function("controller_step_reference", meas | state | par | {"Ts": Ts}, outs)

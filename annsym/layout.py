@@ -61,6 +61,8 @@ PARAM_INPUTS: tuple[Port, ...] = (
     Port("k_u", 1, doc="k_u (23)"),
     Port("phi_lo", "p", doc="lower bound of phi_hat [m] (25)"),
     Port("phi_hi", "p", doc="upper bound of phi_hat [m] (25)"),
+    Port("dls_threshold", 1, doc="normalised manipulability below which (15) is damped"),
+    Port("dls_damping", 1, doc="largest damping of (15), relative to the Jacobian's size"),
 )
 
 SAMPLE_PERIOD = Port("Ts", 1, doc="sample period [s]")

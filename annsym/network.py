@@ -35,7 +35,11 @@ class NetworkEval(NamedTuple):
 
 def evaluate(W: Sym, V: Sym, zbar: Sym) -> NetworkEval:
     """Network output for weights W (N_o×(N_h+1)), V (N_h×(N_i+1)), input z̄ (N_i+1)."""
-    a = ca.mtimes(V, zbar)
+    return from_preactivation(W, ca.mtimes(V, zbar))
+
+
+def from_preactivation(W: Sym, a: Sym) -> NetworkEval:
+    """The same, given the hidden pre-activations a = V z̄ (N_h) computed elsewhere."""
     sig = sigmoid(a)
     dsig = sig * (1 - sig)
     sigma_hat = ca.vertcat(1, sig)

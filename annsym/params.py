@@ -39,6 +39,10 @@ class ControllerParams:
     N m s/rad at e2 = 0; with K2 and joint 3's inertia (≈ 0.94 kg m²) the held-torque loop
     becomes unstable (a limit cycle of τ3) below ≈ 1.2 kHz — measured: 1 kHz chatters,
     1.5 kHz does not (``python -m sim.rate_study``). 4 kHz leaves a factor 2.7.
+    Singular Ĵ **(choice, not in the paper)**: below a normalised manipulability
+    ``dls_threshold`` q̇_d of (15) is computed by damped least squares with a damping that
+    grows to ``dls_damping`` (relative to the Jacobian's RMS singular value) at Ĵ = 0; see
+    :meth:`annsym.controller.ControllerBuilder.desired_joint_velocity`.
     """
 
     K1: tuple[float, ...] = (5.0, 5.0, 5.0)
@@ -60,6 +64,8 @@ class ControllerParams:
     init_scale: float = 0.5
     seed: int = 0
     sample_rate: float = 4000.0
+    dls_threshold: float = 0.01
+    dls_damping: float = 0.1
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -72,7 +78,9 @@ class ControllerParams:
         _positive_int("N_h", self.N_h)
         for name in ("K1", "K2", "gamma_beta", "gamma_w", "gamma_v"):
             _all_positive(name, getattr(self, name), "positive definite (every entry > 0)")
-        for name in ("W_m", "V_m", "delta_M", "epsilon", "k_u", "init_scale", "sample_rate"):
+        scalars = ("W_m", "V_m", "delta_M", "epsilon", "k_u", "init_scale", "sample_rate")
+        scalars += ("dls_threshold", "dls_damping")
+        for name in scalars:
             _all_positive(name, getattr(self, name), "> 0")
         _all_finite("lambda", self.lambda_)
         lo, hi, phi0 = (np.array(getattr(self, k)) for k in ("phi_lo", "phi_hi", "phi0"))
@@ -141,6 +149,8 @@ class ControllerParams:
             "k_u": np.array([self.k_u]),
             "phi_lo": np.array(self.phi_lo),
             "phi_hi": np.array(self.phi_hi),
+            "dls_threshold": np.array([self.dls_threshold]),
+            "dls_damping": np.array([self.dls_damping]),
         }
 
     def initial_state(self, desc: RobotDescription) -> dict[str, np.ndarray]:

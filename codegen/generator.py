@@ -79,6 +79,8 @@ PARAM_RULES: dict[str, tuple[str, str]] = {
     "k_u": ("positive", "ANNSYM_ERR_PARAM"),
     "phi_lo": ("finite", "ANNSYM_ERR_PARAM"),
     "phi_hi": ("finite", "ANNSYM_ERR_PARAM"),
+    "dls_threshold": ("positive", "ANNSYM_ERR_PARAM"),
+    "dls_damping": ("positive", "ANNSYM_ERR_PARAM"),
 }
 
 #: error codes of the C API: (name, value, message)

@@ -11,7 +11,7 @@
  * Every sample: read (q, qd, x = h(q, phi_J)), x_d(t); annsym_step; hold tau for Ts while
  * the plant advances. A row holds the values at the start of its log interval, tau the
  * torque applied over that sample, traces Tr(W Gw^-1 W^T), Tr(V Gv^-1 V^T).
- * FILE: lines "name v1 v2 ..." for any of K1 K2 lambda gamma_beta gamma_w gamma_v W_m V_m delta_M epsilon k_u phi_lo phi_hi phi0 W0 V0
+ * FILE: lines "name v1 v2 ..." for any of K1 K2 lambda gamma_beta gamma_w gamma_v W_m V_m delta_M epsilon k_u phi_lo phi_hi dls_threshold dls_damping phi0 W0 V0
  * (vectors in order, matrices column-major; '#' starts a comment).
  * Output: CSV on stdout, header = annsym.closed_loop.log_columns. Exit status 0 on success,
  * 2 on bad arguments, 3 when the controller reports an error.
@@ -67,6 +67,8 @@ static int read_params(const char *path, annsym_params *p) {
     {"k_u", &p->k_u, 1},
     {"phi_lo", p->phi_lo, 4},
     {"phi_hi", p->phi_hi, 4},
+    {"dls_threshold", &p->dls_threshold, 1},
+    {"dls_damping", &p->dls_damping, 1},
     {"phi0", p->phi0, ANNSYM_P},
     {"W0", W0_values, NW},
     {"V0", V0_values, NV},

@@ -43,241 +43,59 @@ extern "C" {
 #define casadi_dot CASADI_PREFIX(dot)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
+#define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fill CASADI_PREFIX(fill)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_house CASADI_PREFIX(house)
-#define casadi_if_else CASADI_PREFIX(if_else)
-#define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
-#define casadi_qr CASADI_PREFIX(qr)
-#define casadi_qr_colcomb CASADI_PREFIX(qr_colcomb)
-#define casadi_qr_mv CASADI_PREFIX(qr_mv)
-#define casadi_qr_singular CASADI_PREFIX(qr_singular)
-#define casadi_qr_solve CASADI_PREFIX(qr_solve)
-#define casadi_qr_trs CASADI_PREFIX(qr_trs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s10 CASADI_PREFIX(s10)
-#define casadi_s11 CASADI_PREFIX(s11)
-#define casadi_s12 CASADI_PREFIX(s12)
-#define casadi_s13 CASADI_PREFIX(s13)
-#define casadi_s14 CASADI_PREFIX(s14)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
-#define casadi_s7 CASADI_PREFIX(s7)
-#define casadi_s8 CASADI_PREFIX(s8)
-#define casadi_s9 CASADI_PREFIX(s9)
-#define casadi_scal CASADI_PREFIX(scal)
 #define casadi_sq CASADI_PREFIX(sq)
-#define casadi_trans CASADI_PREFIX(trans)
 #define casadi_zeros CASADI_PREFIX(zeros)
+
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return fmax(x, y);
+#endif
+}
+
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return fmin(x, y);
+#endif
+}
 
 static void casadi_clear(casadi_real* x, casadi_int n) {
   casadi_int i;
   if (x) {
     for (i=0; i<n; ++i) *x++ = 0;
   }
-}
-
-static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = alpha;
-  }
-}
-
-static void casadi_copy(const casadi_real* x, casadi_int n, casadi_real* y) {
-  casadi_int i;
-  if (y) {
-    if (x) {
-      for (i=0; i<n; ++i) *y++ = *x++;
-    } else {
-      for (i=0; i<n; ++i) *y++ = 0.;
-    }
-  }
-}
-
-static casadi_real casadi_if_else(casadi_real c, casadi_real x, casadi_real y) { return c!=0 ? x : y;}
-
-static void casadi_scal(casadi_int n, casadi_real alpha, casadi_real* x) {
-  casadi_int i;
-  if (!x) return;
-  for (i=0; i<n; ++i) *x++ *= alpha;
-}
-
-static casadi_real casadi_dot(casadi_int n, const casadi_real* x, const casadi_real* y) {
-  casadi_int i;
-  casadi_real r = 0;
-  for (i=0; i<n; ++i) r += *x++ * *y++;
-  return r;
-}
-
-static casadi_real casadi_house(casadi_real* v, casadi_real* beta, casadi_int nv) {
-  casadi_int i;
-  casadi_real v0, sigma, s, sigma_is_zero, v0_nonpos;
-  v0 = v[0];
-  sigma=0;
-  for (i=1; i<nv; ++i) sigma += v[i]*v[i];
-  s = sqrt(v0*v0 + sigma);
-  sigma_is_zero = sigma==0;
-  v0_nonpos = v0<=0;
-  v[0] = casadi_if_else(sigma_is_zero, 1,
-                 casadi_if_else(v0_nonpos, v0-s, -sigma/(v0+s)));
-  *beta = casadi_if_else(sigma_is_zero, 2*v0_nonpos, -1/(s*v[0]));
-  return s;
-}
-static void casadi_qr(const casadi_int* sp_a, const casadi_real* nz_a, casadi_real* x,
-               const casadi_int* sp_v, casadi_real* nz_v, const casadi_int* sp_r, casadi_real* nz_r, casadi_real* beta,
-               const casadi_int* prinv, const casadi_int* pc) {
-   casadi_int ncol, nrow, r, c, k, k1;
-   casadi_real alpha;
-   const casadi_int *a_colind, *a_row, *v_colind, *v_row, *r_colind, *r_row;
-   ncol = sp_a[1];
-   a_colind=sp_a+2; a_row=sp_a+2+ncol+1;
-   nrow = sp_v[0];
-   v_colind=sp_v+2; v_row=sp_v+2+ncol+1;
-   r_colind=sp_r+2; r_row=sp_r+2+ncol+1;
-   for (r=0; r<nrow; ++r) x[r] = 0;
-   for (c=0; c<ncol; ++c) {
-     for (k=a_colind[pc[c]]; k<a_colind[pc[c]+1]; ++k) x[prinv[a_row[k]]] = nz_a[k];
-     for (k=r_colind[c]; k<r_colind[c+1] && (r=r_row[k])<c; ++k) {
-       alpha = 0;
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) alpha += nz_v[k1]*x[v_row[k1]];
-       alpha *= beta[r];
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) x[v_row[k1]] -= alpha*nz_v[k1];
-       *nz_r++ = x[r];
-       x[r] = 0;
-     }
-     for (k=v_colind[c]; k<v_colind[c+1]; ++k) {
-       nz_v[k] = x[v_row[k]];
-       x[v_row[k]] = 0;
-     }
-     *nz_r++ = casadi_house(nz_v + v_colind[c], beta + c, v_colind[c+1] - v_colind[c]);
-   }
- }
-static void casadi_qr_mv(const casadi_int* sp_v, const casadi_real* v, const casadi_real* beta, casadi_real* x,
-                  casadi_int tr) {
-  casadi_int ncol, c, c1, k;
-  casadi_real alpha;
-  const casadi_int *colind, *row;
-  ncol=sp_v[1];
-  colind=sp_v+2; row=sp_v+2+ncol+1;
-  for (c1=0; c1<ncol; ++c1) {
-    c = tr ? c1 : ncol-1-c1;
-    alpha=0;
-    for (k=colind[c]; k<colind[c+1]; ++k) alpha += v[k]*x[row[k]];
-    alpha *= beta[c];
-    for (k=colind[c]; k<colind[c+1]; ++k) x[row[k]] -= alpha*v[k];
-  }
-}
-static void casadi_qr_trs(const casadi_int* sp_r, const casadi_real* nz_r, casadi_real* x, casadi_int tr) {
-  casadi_int ncol, r, c, k;
-  const casadi_int *colind, *row;
-  ncol=sp_r[1];
-  colind=sp_r+2; row=sp_r+2+ncol+1;
-  if (tr) {
-    for (c=0; c<ncol; ++c) {
-      for (k=colind[c]; k<colind[c+1]; ++k) {
-        r = row[k];
-        if (r==c) {
-          x[c] /= nz_r[k];
-        } else {
-          x[c] -= nz_r[k]*x[r];
-        }
-      }
-    }
-  } else {
-    for (c=ncol-1; c>=0; --c) {
-      for (k=colind[c+1]-1; k>=colind[c]; --k) {
-        r=row[k];
-        if (r==c) {
-          x[r] /= nz_r[k];
-        } else {
-          x[r] -= nz_r[k]*x[c];
-        }
-      }
-    }
-  }
-}
-static void casadi_qr_solve(casadi_real* x, casadi_int nrhs, casadi_int tr,
-                     const casadi_int* sp_v, const casadi_real* v, const casadi_int* sp_r, const casadi_real* r,
-                     const casadi_real* beta, const casadi_int* prinv, const casadi_int* pc, casadi_real* w) {
-  casadi_int k, c, nrow_ext, ncol;
-  nrow_ext = sp_v[0]; ncol = sp_v[1];
-  for (k=0; k<nrhs; ++k) {
-    if (tr) {
-      for (c=0; c<ncol; ++c) w[c] = x[pc[c]];
-      casadi_qr_trs(sp_r, r, w, 1);
-      casadi_qr_mv(sp_v, v, beta, w, 0);
-      for (c=0; c<ncol; ++c) x[c] = w[prinv[c]];
-    } else {
-      for (c=0; c<nrow_ext; ++c) w[c] = 0;
-      for (c=0; c<ncol; ++c) w[prinv[c]] = x[c];
-      casadi_qr_mv(sp_v, v, beta, w, 1);
-      casadi_qr_trs(sp_r, r, w, 0);
-      for (c=0; c<ncol; ++c) x[pc[c]] = w[c];
-    }
-    x += ncol;
-  }
-}
-static casadi_int casadi_qr_singular(casadi_real* rmin, casadi_int* irmin, const casadi_real* nz_r,
-                             const casadi_int* sp_r, const casadi_int* pc, casadi_real eps) {
-  casadi_real rd, rd_min;
-  casadi_int ncol, c, nullity;
-  const casadi_int* r_colind;
-  nullity = 0;
-  rd_min = 0;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  for (c=0; c<ncol; ++c) {
-    rd = fabs(nz_r[r_colind[c+1]-1]);
-    if (rd<eps) nullity++;
-    if (c==0 || rd < rd_min) {
-      rd_min = rd;
-      if (rmin) *rmin = rd;
-      if (irmin) *irmin = pc[c];
-    }
-  }
-  return nullity;
-}
-static void casadi_qr_colcomb(casadi_real* v, const casadi_real* nz_r, const casadi_int* sp_r,
-                       const casadi_int* pc, casadi_real eps, casadi_int ind) {
-  casadi_int ncol, r, c, k;
-  const casadi_int *r_colind, *r_row;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  r_row = r_colind + ncol + 1;
-  for (c=0; c<ncol; ++c) {
-    if (fabs(nz_r[r_colind[c+1]-1])<eps && 0==ind--) {
-      ind = c;
-      break;
-    }
-  }
-  casadi_clear(v, ncol);
-  v[pc[ind]] = 1.;
-  for (k=r_colind[ind]; k<r_colind[ind+1]-1; ++k) {
-    v[pc[r_row[k]]] = -nz_r[k];
-  }
-  for (c=ind-1; c>=0; --c) {
-    for (k=r_colind[c+1]-1; k>=r_colind[c]; --k) {
-      r=r_row[k];
-      if (r==c) {
-        if (fabs(nz_r[k])<eps) {
-          v[pc[r]] = 0;
-        } else {
-          v[pc[r]] /= nz_r[k];
-        }
-      } else {
-        v[pc[r]] -= nz_r[k]*v[pc[c]];
-      }
-    }
-  }
-  casadi_scal(ncol, 1./sqrt(casadi_dot(ncol, v, v)), v);
 }
 
 static void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
@@ -302,83 +120,30 @@ static void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_
   }
 }
 
-static void casadi_trans(const casadi_real* x, const casadi_int* sp_x, casadi_real* y,
-    const casadi_int* sp_y, casadi_int* tmp) {
-  casadi_int ncol_x, nnz_x, ncol_y, k;
-  const casadi_int* row_x, *colind_y;
-  ncol_x = sp_x[1];
-  nnz_x = sp_x[2 + ncol_x];
-  row_x = sp_x + 2 + ncol_x+1;
-  ncol_y = sp_y[1];
-  colind_y = sp_y+2;
-  for (k=0; k<ncol_y; ++k) tmp[k] = colind_y[k];
-  for (k=0; k<nnz_x; ++k) {
-    y[tmp[row_x[k]]++] = x[k];
-  }
-}
-
-static void casadi_mtimes(const casadi_real* x, const casadi_int* sp_x, const casadi_real* y, const casadi_int* sp_y, casadi_real* z, const casadi_int* sp_z, casadi_real* w, casadi_int tr) {
-  casadi_int ncol_x, ncol_y, ncol_z, cc;
-  const casadi_int *colind_x, *row_x, *colind_y, *row_y, *colind_z, *row_z;
-  ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
-  ncol_y = sp_y[1];
-  colind_y = sp_y+2; row_y = sp_y + 2 + ncol_y+1;
-  ncol_z = sp_z[1];
-  colind_z = sp_z+2; row_z = sp_z + 2 + ncol_z+1;
-  if (tr) {
-    for (cc=0; cc<ncol_z; ++cc) {
-      casadi_int kk;
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        w[row_y[kk]] = y[kk];
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_z[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          z[kk] += x[kk1] * w[row_x[kk1]];
-        }
-      }
-    }
-  } else {
-    for (cc=0; cc<ncol_y; ++cc) {
-      casadi_int kk;
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        w[row_z[kk]] = z[kk];
-      }
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_y[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          w[row_x[kk1]] += x[kk1]*y[kk];
-        }
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        z[kk] = w[row_z[kk]];
-      }
+static void casadi_copy(const casadi_real* x, casadi_int n, casadi_real* y) {
+  casadi_int i;
+  if (y) {
+    if (x) {
+      for (i=0; i<n; ++i) *y++ = *x++;
+    } else {
+      for (i=0; i<n; ++i) *y++ = 0.;
     }
   }
 }
 
-static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
-#endif
+static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
+  casadi_int i;
+  if (x) {
+    for (i=0; i<n; ++i) *x++ = alpha;
+  }
 }
 
-static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return fmin(x, y);
-#endif
+static casadi_real casadi_dot(casadi_int n, const casadi_real* x, const casadi_real* y) {
+  casadi_int i;
+  casadi_real r = 0;
+  for (i=0; i<n; ++i) r += *x++ * *y++;
+  return r;
 }
-
-static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* Configuration this file was compiled with */
 void annsym_ctl_size_double_casadi_version(int* major, int* minor, int* patch) {
@@ -389,529 +154,1654 @@ void annsym_ctl_size_double_casadi_version(int* major, int* minor, int* patch) {
 int annsym_ctl_size_double_casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int annsym_ctl_size_double_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[3] = {0, 1, 2};
-static const casadi_int casadi_s1[14] = 
-  {3, 3, 0, 2, 5, 8, 0, 1,
-  0, 1, 2, 0, 1, 2};
-static const casadi_int casadi_s2[11] = 
-  {3, 3, 0, 2, 4, 5, 0, 1,
-  1, 2, 2};
-static const casadi_int casadi_s3[12] = 
-  {3, 3, 0, 1, 3, 6, 0, 0,
-  1, 0, 1, 2};
-static const casadi_int casadi_s4[17] = 
-  {4, 3, 0, 4, 8, 11, 0, 1,
-  2, 3, 0, 1, 2, 3, 0, 1,
-  3};
-static const casadi_int casadi_s5[18] = 
-  {3, 4, 0, 3, 6, 8, 11, 0,
-  1, 2, 0, 1, 2, 0, 1, 0,
-  1, 2};
-static const casadi_int casadi_s6[8] = {4, 1, 0, 4, 0, 1, 2, 3};
-static const casadi_int casadi_s7[7] = {3, 1, 0, 3, 0, 1, 2};
-static const casadi_int casadi_s8[3] = {3, 1, 1};
-static const casadi_int casadi_s9[3] = {4, 1, 1};
-static const casadi_int casadi_s10[3] = {3, 61, 1};
-static const casadi_int casadi_s11[3] = {60, 16, 1};
-static const casadi_int casadi_s12[3] = {61, 1, 1};
-static const casadi_int casadi_s13[3] = {16, 1, 1};
-static const casadi_int casadi_s14[3] = {1, 1, 1};
+static const casadi_int casadi_s0[3] = {3, 1, 1};
+static const casadi_int casadi_s1[3] = {4, 1, 1};
+static const casadi_int casadi_s2[3] = {3, 61, 1};
+static const casadi_int casadi_s3[3] = {60, 16, 1};
+static const casadi_int casadi_s4[3] = {61, 1, 1};
+static const casadi_int casadi_s5[3] = {16, 1, 1};
+static const casadi_int casadi_s6[3] = {1, 1, 1};
 
 static const casadi_real casadi_zeros[960] = 
   {0.};
 
-/* jacobian:(q[3],phi[4])->(J[3x3,8nz]) */
+/* ctl_kinematics:(q[3],qd[3],x[3],xd[3],xd_dot[3],xd_ddot[3],phi_hat[4],K1[3],lambda[3],gamma_beta[4],phi_lo[4],phi_hi[4],dls_threshold,dls_damping,Ts)->(e1[3],e2[3],zbar[16],phi_hat_next[4],damped) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19;
-  a00=arg[1]? arg[1][1] : 0;
-  a01=arg[0]? arg[0][2] : 0;
-  a02=sin(a01);
-  a03=(a00*a02);
-  a04=arg[0]? arg[0][1] : 0;
-  a05=sin(a04);
-  a06=arg[0]? arg[0][0] : 0;
-  a07=sin(a06);
-  a08=(a05*a07);
-  a09=(a03*a08);
-  a10=cos(a01);
-  a11=(a00*a10);
-  a12=cos(a04);
-  a13=(a12*a07);
-  a14=(a11*a13);
-  a09=(a09-a14);
-  a14=arg[1]? arg[1][2] : 0;
-  a15=cos(a06);
-  a16=(a14*a15);
-  a09=(a09+a16);
-  a16=arg[1]? arg[1][0] : 0;
-  a17=(a16*a12);
-  a18=(a17*a07);
-  a09=(a09-a18);
-  a18=arg[1]? arg[1][3] : 0;
-  a13=(a02*a13);
-  a08=(a10*a08);
-  a13=(a13+a08);
-  a13=(a18*a13);
-  a09=(a09+a13);
-  if (res[0]!=0) res[0][0]=a09;
-  a09=(a12*a15);
-  a13=(a11*a09);
-  a08=(a05*a15);
-  a19=(a03*a08);
-  a13=(a13-a19);
-  a14=(a14*a07);
-  a13=(a13+a14);
-  a17=(a17*a15);
-  a13=(a13+a17);
-  a09=(a02*a09);
-  a08=(a10*a08);
-  a09=(a09+a08);
-  a09=(a18*a09);
-  a13=(a13-a09);
-  if (res[0]!=0) res[0][1]=a13;
-  a13=cos(a06);
-  a09=sin(a04);
-  a08=(a13*a09);
-  a17=(a11*a08);
-  a04=cos(a04);
-  a15=(a13*a04);
-  a14=(a03*a15);
-  a17=(a17+a14);
-  a14=(a16*a09);
-  a07=(a13*a14);
-  a17=(a17+a07);
-  a15=(a10*a15);
-  a08=(a02*a08);
-  a15=(a15-a08);
-  a15=(a18*a15);
-  a17=(a17+a15);
-  a17=(-a17);
-  if (res[0]!=0) res[0][2]=a17;
-  a06=sin(a06);
-  a17=(a06*a09);
-  a15=(a11*a17);
-  a08=(a06*a04);
-  a07=(a03*a08);
-  a15=(a15+a07);
-  a14=(a06*a14);
-  a15=(a15+a14);
-  a08=(a10*a08);
-  a17=(a02*a17);
-  a08=(a08-a17);
-  a08=(a18*a08);
-  a15=(a15+a08);
-  a15=(-a15);
-  if (res[0]!=0) res[0][3]=a15;
-  a11=(a11*a04);
-  a03=(a03*a09);
-  a11=(a11-a03);
-  a16=(a16*a04);
-  a11=(a11+a16);
-  a10=(a10*a09);
-  a02=(a02*a04);
-  a10=(a10+a02);
-  a10=(a18*a10);
-  a11=(a11-a10);
-  if (res[0]!=0) res[0][4]=a11;
-  a11=(a13*a12);
-  a10=sin(a01);
-  a02=(a00*a10);
-  a04=(a11*a02);
-  a13=(a13*a05);
-  a01=cos(a01);
-  a00=(a00*a01);
-  a09=(a13*a00);
-  a04=(a04+a09);
-  a11=(a11*a01);
-  a13=(a13*a10);
-  a11=(a11-a13);
-  a11=(a18*a11);
-  a04=(a04+a11);
-  a04=(-a04);
-  if (res[0]!=0) res[0][5]=a04;
-  a04=(a06*a12);
-  a11=(a04*a02);
-  a06=(a06*a05);
-  a13=(a06*a00);
-  a11=(a11+a13);
-  a04=(a04*a01);
-  a06=(a06*a10);
-  a04=(a04-a06);
-  a04=(a18*a04);
-  a11=(a11+a04);
-  a11=(-a11);
-  if (res[0]!=0) res[0][6]=a11;
-  a00=(a12*a00);
-  a02=(a05*a02);
-  a00=(a00-a02);
-  a12=(a12*a10);
-  a05=(a05*a01);
-  a12=(a12+a05);
-  a18=(a18*a12);
-  a00=(a00-a18);
-  if (res[0]!=0) res[0][7]=a00;
-  return 0;
-}
-
-/* regressor:(q[3],v[3])->(Y[3x4,11nz]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27;
-  a00=arg[1]? arg[1][0] : 0;
-  a01=arg[0]? arg[0][0] : 0;
-  a02=sin(a01);
-  a03=arg[0]? arg[0][1] : 0;
-  a04=cos(a03);
-  a05=(a02*a04);
-  a05=(a00*a05);
-  a06=arg[1]? arg[1][1] : 0;
-  a07=cos(a01);
-  a08=sin(a03);
-  a09=(a07*a08);
-  a09=(a06*a09);
-  a05=(a05+a09);
-  a05=(-a05);
-  if (res[0]!=0) res[0][0]=a05;
-  a05=cos(a01);
-  a09=(a05*a04);
-  a09=(a00*a09);
-  a01=sin(a01);
-  a10=(a01*a08);
-  a10=(a06*a10);
-  a09=(a09-a10);
-  if (res[0]!=0) res[0][1]=a09;
-  a09=cos(a03);
-  a10=(a06*a09);
-  if (res[0]!=0) res[0][2]=a10;
-  a03=sin(a03);
-  a10=(a03*a02);
-  a11=arg[0]? arg[0][2] : 0;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[3]? arg[3][0] : 0;
+  a00=(a00-a01);
+  if (res[0]!=0) res[0][0]=a00;
+  a02=arg[2]? arg[2][1] : 0;
+  a03=arg[3]? arg[3][1] : 0;
+  a02=(a02-a03);
+  if (res[0]!=0) res[0][1]=a02;
+  a04=arg[2]? arg[2][2] : 0;
+  a05=arg[3]? arg[3][2] : 0;
+  a04=(a04-a05);
+  if (res[0]!=0) res[0][2]=a04;
+  a06=arg[1]? arg[1][0] : 0;
+  a07=arg[6]? arg[6][1] : 0;
+  a08=arg[0]? arg[0][2] : 0;
+  a09=sin(a08);
+  a10=(a07*a09);
+  a11=arg[0]? arg[0][1] : 0;
   a12=sin(a11);
-  a13=(a10*a12);
-  a14=(a04*a02);
-  a15=cos(a11);
-  a16=(a14*a15);
-  a13=(a13-a16);
-  a13=(a00*a13);
-  a16=(a07*a08);
-  a17=(a16*a15);
-  a18=(a07*a09);
-  a19=(a18*a12);
-  a17=(a17+a19);
-  a17=(a06*a17);
-  a13=(a13-a17);
-  a17=arg[1]? arg[1][2] : 0;
-  a19=(a07*a04);
-  a20=sin(a11);
-  a21=(a19*a20);
-  a07=(a07*a03);
+  a13=arg[0]? arg[0][0] : 0;
+  a14=sin(a13);
+  a15=(a12*a14);
+  a16=(a10*a15);
+  a08=cos(a08);
+  a17=(a07*a08);
   a11=cos(a11);
-  a22=(a07*a11);
-  a21=(a21+a22);
-  a21=(a17*a21);
-  a13=(a13-a21);
-  if (res[0]!=0) res[0][3]=a13;
-  a13=(a04*a05);
-  a21=(a13*a15);
-  a22=(a03*a05);
-  a23=(a22*a12);
-  a21=(a21-a23);
-  a21=(a00*a21);
-  a23=(a01*a08);
-  a24=(a23*a15);
-  a25=(a01*a09);
-  a26=(a25*a12);
-  a24=(a24+a26);
-  a24=(a06*a24);
-  a21=(a21-a24);
-  a24=(a01*a04);
-  a26=(a24*a20);
-  a01=(a01*a03);
-  a27=(a01*a11);
-  a26=(a26+a27);
-  a26=(a17*a26);
-  a21=(a21-a26);
-  if (res[0]!=0) res[0][4]=a21;
-  a21=(a09*a15);
-  a26=(a08*a12);
-  a21=(a21-a26);
-  a21=(a06*a21);
-  a26=(a04*a11);
-  a27=(a03*a20);
-  a26=(a26-a27);
-  a26=(a17*a26);
-  a21=(a21+a26);
-  if (res[0]!=0) res[0][5]=a21;
-  a05=(a00*a05);
-  if (res[0]!=0) res[0][6]=a05;
-  a02=(a00*a02);
-  if (res[0]!=0) res[0][7]=a02;
-  a14=(a12*a14);
-  a10=(a15*a10);
-  a14=(a14+a10);
-  a14=(a00*a14);
-  a18=(a15*a18);
-  a16=(a12*a16);
-  a18=(a18-a16);
-  a18=(a06*a18);
-  a14=(a14-a18);
-  a19=(a19*a11);
-  a07=(a07*a20);
-  a19=(a19-a07);
-  a19=(a17*a19);
-  a14=(a14-a19);
-  if (res[0]!=0) res[0][8]=a14;
-  a13=(a12*a13);
-  a22=(a15*a22);
-  a13=(a13+a22);
-  a00=(a00*a13);
-  a25=(a15*a25);
-  a23=(a12*a23);
-  a25=(a25-a23);
-  a25=(a06*a25);
-  a00=(a00+a25);
-  a24=(a24*a11);
-  a01=(a01*a20);
-  a24=(a24-a01);
-  a24=(a17*a24);
-  a00=(a00+a24);
-  a00=(-a00);
-  if (res[0]!=0) res[0][9]=a00;
-  a15=(a15*a08);
+  a18=(a11*a14);
+  a19=(a17*a18);
+  a16=(a16-a19);
+  a19=arg[6]? arg[6][2] : 0;
+  a13=cos(a13);
+  a20=(a19*a13);
+  a16=(a16+a20);
+  a20=arg[6]? arg[6][0] : 0;
+  a21=(a20*a11);
+  a22=(a21*a14);
+  a16=(a16-a22);
+  a22=arg[6]? arg[6][3] : 0;
+  a23=(a09*a18);
+  a24=(a08*a15);
+  a23=(a23+a24);
+  a24=(a22*a23);
+  a16=(a16+a24);
+  a24=casadi_sq(a16);
+  a25=(a13*a12);
+  a26=(a17*a25);
+  a27=(a13*a11);
+  a28=(a10*a27);
+  a26=(a26+a28);
+  a28=(a20*a12);
+  a29=(a13*a28);
+  a26=(a26+a29);
+  a29=(a08*a27);
+  a30=(a09*a25);
+  a29=(a29-a30);
+  a30=(a22*a29);
+  a26=(a26+a30);
+  a30=casadi_sq(a26);
+  a31=(a24+a30);
+  a32=(a27*a10);
+  a33=(a25*a17);
+  a32=(a32+a33);
+  a33=(a27*a08);
+  a34=(a25*a09);
+  a33=(a33-a34);
+  a34=(a22*a33);
+  a32=(a32+a34);
+  a34=casadi_sq(a32);
+  a31=(a31+a34);
+  a35=(a11*a13);
+  a36=(a17*a35);
+  a37=(a12*a13);
+  a38=(a10*a37);
+  a36=(a36-a38);
+  a38=(a19*a14);
+  a36=(a36+a38);
+  a38=(a21*a13);
+  a36=(a36+a38);
+  a38=(a09*a35);
+  a39=(a08*a37);
+  a38=(a38+a39);
+  a39=(a22*a38);
+  a36=(a36-a39);
+  a39=casadi_sq(a36);
+  a40=(a14*a12);
+  a41=(a17*a40);
+  a42=(a14*a11);
+  a43=(a10*a42);
+  a41=(a41+a43);
+  a28=(a14*a28);
+  a41=(a41+a28);
+  a28=(a08*a42);
+  a43=(a09*a40);
+  a28=(a28-a43);
+  a43=(a22*a28);
+  a41=(a41+a43);
+  a43=casadi_sq(a41);
+  a44=(a39+a43);
+  a45=(a42*a10);
+  a46=(a40*a17);
+  a45=(a45+a46);
+  a46=(a42*a08);
+  a47=(a40*a09);
+  a46=(a46-a47);
+  a47=(a22*a46);
+  a45=(a45+a47);
+  a47=casadi_sq(a45);
+  a44=(a44+a47);
+  a48=(a17*a11);
+  a49=(a10*a12);
+  a48=(a48-a49);
+  a48=(a48+a21);
+  a21=(a08*a12);
+  a49=(a09*a11);
+  a21=(a21+a49);
+  a49=(a22*a21);
+  a48=(a48-a49);
+  a49=casadi_sq(a48);
+  a17=(a11*a17);
+  a10=(a12*a10);
+  a17=(a17-a10);
+  a10=(a11*a09);
+  a50=(a12*a08);
+  a10=(a10+a50);
+  a50=(a22*a10);
+  a17=(a17-a50);
+  a50=casadi_sq(a17);
+  a51=(a49+a50);
+  a52=(a44*a51);
+  a53=(a41*a48);
+  a54=(a45*a17);
+  a53=(a53+a54);
+  a54=(a48*a41);
+  a55=(a17*a45);
+  a54=(a54+a55);
+  a55=(a53*a54);
+  a52=(a52-a55);
+  a52=(a31*a52);
+  a56=(a16*a36);
+  a57=(a26*a41);
+  a56=(a56+a57);
+  a57=(a32*a45);
+  a56=(a56+a57);
+  a57=(a36*a16);
+  a58=(a41*a26);
+  a57=(a57+a58);
+  a58=(a45*a32);
+  a57=(a57+a58);
+  a58=(a57*a51);
+  a59=(a48*a26);
+  a60=(a17*a32);
+  a59=(a59+a60);
+  a60=(a53*a59);
+  a58=(a58-a60);
+  a58=(a56*a58);
+  a52=(a52-a58);
+  a58=(a26*a48);
+  a61=(a32*a17);
+  a58=(a58+a61);
+  a61=(a44*a59);
+  a62=(a57*a54);
+  a61=(a61-a62);
+  a61=(a58*a61);
+  a52=(a52-a61);
+  a61=0.;
+  a52=casadi_fmax(a52,a61);
+  a52=sqrt(a52);
+  a24=(a24+a39);
+  a24=(a24+a30);
+  a24=(a24+a43);
+  a24=(a24+a49);
+  a24=(a24+a34);
+  a24=(a24+a47);
+  a24=(a24+a50);
+  a50=3.;
+  a24=(a24/a50);
+  a50=1.5000000000000000e+00;
+  a50=pow(a24,a50);
+  a47=1.0000000000000001e-30;
+  a50=casadi_fmax(a50,a47);
+  a52=(a52/a50);
+  a50=arg[12]? arg[12][0] : 0;
+  a34=(a52<a50);
+  a49=arg[13]? arg[13][0] : 0;
+  a49=casadi_sq(a49);
+  a24=(a24+a47);
+  a49=(a49*a24);
+  a24=1.;
+  a52=(a52/a50);
+  a52=(a24-a52);
+  a49=(a49*a52);
+  a49=(a34?a49:0);
+  a44=(a44+a49);
+  a51=(a51+a49);
+  a52=(a44*a51);
+  a52=(a52-a55);
+  a31=(a31+a49);
+  a49=(a31*a52);
+  a55=(a57*a51);
+  a55=(a55-a60);
+  a60=(a56*a55);
+  a49=(a49-a60);
+  a60=(a44*a59);
+  a60=(a60-a62);
+  a62=(a58*a60);
+  a49=(a49-a62);
+  a52=(a52/a49);
+  a62=arg[4]? arg[4][0] : 0;
+  a50=arg[7]? arg[7][0] : 0;
+  a50=(a50*a00);
+  a50=(a62-a50);
+  a52=(a52*a50);
+  a47=(a56*a51);
+  a43=(a58*a54);
+  a47=(a47-a43);
+  a47=(a47/a49);
+  a43=arg[4]? arg[4][1] : 0;
+  a30=arg[7]? arg[7][1] : 0;
+  a30=(a30*a02);
+  a30=(a43-a30);
+  a47=(a47*a30);
+  a52=(a52-a47);
+  a47=(a58*a44);
+  a39=(a56*a53);
+  a47=(a47-a39);
+  a47=(a47/a49);
+  a39=arg[4]? arg[4][2] : 0;
+  a63=arg[7]? arg[7][2] : 0;
+  a63=(a63*a04);
+  a63=(a39-a63);
+  a47=(a47*a63);
+  a52=(a52+a47);
+  a47=(a16*a52);
+  a51=(a31*a51);
+  a64=(a58*a59);
+  a51=(a51-a64);
+  a51=(a51/a49);
+  a51=(a51*a30);
+  a55=(a55/a49);
+  a55=(a55*a50);
+  a51=(a51-a55);
+  a58=(a58*a57);
+  a53=(a31*a53);
+  a58=(a58-a53);
+  a58=(a58/a49);
+  a58=(a58*a63);
+  a51=(a51-a58);
+  a58=(a36*a51);
+  a47=(a47+a58);
+  a47=(a34?a47:0);
+  a58=(!a34);
+  a53=(a45*a48);
+  a55=(a41*a17);
+  a53=(a53-a55);
+  a55=(a16*a53);
+  a64=(a32*a48);
+  a65=(a26*a17);
+  a64=(a64-a65);
+  a65=(a36*a64);
+  a55=(a55-a65);
+  a53=(a53/a55);
+  a53=(a53*a50);
+  a64=(a64/a55);
+  a64=(a64*a30);
+  a53=(a53-a64);
+  a64=(a26*a45);
+  a65=(a32*a41);
+  a64=(a64-a65);
+  a64=(a64/a55);
+  a64=(a64*a63);
+  a53=(a53+a64);
+  a53=(a58?a53:0);
+  a47=(a47+a53);
+  a06=(a06-a47);
+  if (res[1]!=0) res[1][0]=a06;
+  a53=arg[1]? arg[1][1] : 0;
+  a60=(a60/a49);
+  a60=(a60*a50);
+  a59=(a56*a59);
+  a54=(a31*a54);
+  a59=(a59-a54);
+  a59=(a59/a49);
+  a59=(a59*a30);
+  a60=(a60-a59);
+  a31=(a31*a44);
+  a56=(a56*a57);
+  a31=(a31-a56);
+  a31=(a31/a49);
+  a31=(a31*a63);
+  a60=(a60+a31);
+  a31=(a48*a60);
+  a49=(a26*a52);
+  a56=(a41*a51);
+  a49=(a49+a56);
+  a31=(a31-a49);
+  a31=(a34?a31:0);
+  a49=(a16*a17);
+  a49=(a49/a55);
+  a49=(a49*a30);
+  a56=(a36*a17);
+  a56=(a56/a55);
+  a56=(a56*a50);
+  a49=(a49-a56);
+  a56=(a32*a36);
+  a57=(a16*a45);
+  a56=(a56-a57);
+  a56=(a56/a55);
+  a56=(a56*a63);
+  a49=(a49-a56);
+  a49=(a58?a49:0);
+  a31=(a31+a49);
+  a53=(a53-a31);
+  if (res[1]!=0) res[1][1]=a53;
+  a49=arg[1]? arg[1][2] : 0;
+  a17=(a17*a60);
+  a32=(a32*a52);
+  a45=(a45*a51);
+  a32=(a32+a45);
+  a17=(a17-a32);
+  a17=(a34?a17:0);
+  a32=(a36*a48);
+  a32=(a32/a55);
+  a32=(a32*a50);
+  a48=(a16*a48);
+  a48=(a48/a55);
+  a48=(a48*a30);
+  a32=(a32-a48);
+  a26=(a26*a36);
+  a16=(a16*a41);
+  a26=(a26-a16);
+  a26=(a26/a55);
+  a26=(a26*a63);
+  a32=(a32+a26);
+  a58=(a58?a32:0);
+  a17=(a17+a58);
+  a49=(a49-a17);
+  if (res[1]!=0) res[1][2]=a49;
+  if (res[2]!=0) res[2][0]=a24;
+  if (res[2]!=0) res[2][1]=a00;
+  if (res[2]!=0) res[2][2]=a02;
+  if (res[2]!=0) res[2][3]=a04;
+  if (res[2]!=0) res[2][4]=a06;
+  if (res[2]!=0) res[2][5]=a53;
+  if (res[2]!=0) res[2][6]=a49;
+  if (res[2]!=0) res[2][7]=a01;
+  if (res[2]!=0) res[2][8]=a03;
+  if (res[2]!=0) res[2][9]=a05;
+  if (res[2]!=0) res[2][10]=a62;
+  if (res[2]!=0) res[2][11]=a43;
+  if (res[2]!=0) res[2][12]=a39;
+  a39=arg[5]? arg[5][0] : 0;
+  if (res[2]!=0) res[2][13]=a39;
+  a39=arg[5]? arg[5][1] : 0;
+  if (res[2]!=0) res[2][14]=a39;
+  a39=arg[5]? arg[5][2] : 0;
+  if (res[2]!=0) res[2][15]=a39;
+  a39=arg[10]? arg[10][0] : 0;
+  a43=(a20<=a39);
+  a62=arg[9]? arg[9][0] : 0;
+  a05=(a47*a27);
+  a03=(a31*a40);
+  a05=(a05-a03);
+  a05=(a05*a02);
+  a03=(a47*a42);
+  a01=(a31*a25);
+  a03=(a03+a01);
+  a03=(a03*a00);
+  a05=(a05-a03);
+  a03=(a31*a11);
+  a03=(a03*a04);
+  a05=(a05+a03);
+  a62=(a62*a05);
+  a05=(a62<=a61);
+  a43=(a43&&a05);
+  a05=arg[11]? arg[11][0] : 0;
+  a03=(a05<=a20);
+  a01=(a61<a62);
+  a03=(a03&&a01);
+  a43=(a43||a03);
+  a43=(!a43);
+  a03=arg[14]? arg[14][0] : 0;
+  a62=(a03*a62);
+  a43=(a43?a62:0);
+  a20=(a20+a43);
+  a20=casadi_fmax(a20,a39);
+  a20=casadi_fmin(a20,a05);
+  if (res[3]!=0) res[3][0]=a20;
+  a20=arg[10]? arg[10][1] : 0;
+  a05=(a07<=a20);
+  a39=arg[9]? arg[9][1] : 0;
+  a15=(a15*a09);
+  a18=(a18*a08);
+  a15=(a15-a18);
+  a15=(a47*a15);
+  a25=(a25*a08);
+  a27=(a27*a09);
+  a18=(a25+a27);
+  a18=(a31*a18);
+  a15=(a15-a18);
+  a27=(a27+a25);
+  a27=(a17*a27);
+  a15=(a15-a27);
+  a15=(a15*a00);
+  a35=(a35*a08);
+  a37=(a37*a09);
+  a35=(a35-a37);
+  a35=(a47*a35);
+  a40=(a40*a08);
+  a42=(a42*a09);
+  a37=(a40+a42);
+  a37=(a31*a37);
+  a35=(a35-a37);
+  a42=(a42+a40);
+  a42=(a17*a42);
+  a35=(a35-a42);
+  a35=(a35*a02);
+  a15=(a15+a35);
+  a11=(a11*a08);
   a12=(a12*a09);
+  a11=(a11-a12);
+  a12=(a31*a11);
+  a11=(a17*a11);
+  a12=(a12+a11);
+  a12=(a12*a04);
   a15=(a15+a12);
-  a06=(a06*a15);
-  a04=(a04*a20);
-  a03=(a03*a11);
-  a04=(a04+a03);
-  a17=(a17*a04);
-  a06=(a06+a17);
-  a06=(-a06);
-  if (res[0]!=0) res[0][10]=a06;
+  a39=(a39*a15);
+  a15=(a39<=a61);
+  a05=(a05&&a15);
+  a15=arg[11]? arg[11][1] : 0;
+  a12=(a15<=a07);
+  a11=(a61<a39);
+  a12=(a12&&a11);
+  a05=(a05||a12);
+  a05=(!a05);
+  a39=(a03*a39);
+  a05=(a05?a39:0);
+  a07=(a07+a05);
+  a07=casadi_fmax(a07,a20);
+  a07=casadi_fmin(a07,a15);
+  if (res[3]!=0) res[3][1]=a07;
+  a07=arg[10]? arg[10][2] : 0;
+  a15=(a19<=a07);
+  a20=arg[9]? arg[9][2] : 0;
+  a13=(a47*a13);
+  a13=(a13*a00);
+  a14=(a47*a14);
+  a14=(a14*a02);
+  a13=(a13+a14);
+  a20=(a20*a13);
+  a13=(a20<=a61);
+  a15=(a15&&a13);
+  a13=arg[11]? arg[11][2] : 0;
+  a14=(a13<=a19);
+  a05=(a61<a20);
+  a14=(a14&&a05);
+  a15=(a15||a14);
+  a15=(!a15);
+  a20=(a03*a20);
+  a15=(a15?a20:0);
+  a19=(a19+a15);
+  a19=casadi_fmax(a19,a07);
+  a19=casadi_fmin(a19,a13);
+  if (res[3]!=0) res[3][2]=a19;
+  a19=arg[10]? arg[10][3] : 0;
+  a13=(a22<=a19);
+  a07=arg[9]? arg[9][3] : 0;
+  a23=(a47*a23);
+  a29=(a31*a29);
+  a23=(a23-a29);
+  a33=(a17*a33);
+  a23=(a23-a33);
+  a23=(a23*a00);
+  a47=(a47*a38);
+  a28=(a31*a28);
+  a47=(a47+a28);
+  a46=(a17*a46);
+  a47=(a47+a46);
+  a47=(a47*a02);
+  a23=(a23-a47);
+  a31=(a31*a21);
+  a17=(a17*a10);
+  a31=(a31+a17);
+  a31=(a31*a04);
+  a23=(a23-a31);
+  a07=(a07*a23);
+  a23=(a07<=a61);
+  a13=(a13&&a23);
+  a23=arg[11]? arg[11][3] : 0;
+  a31=(a23<=a22);
+  a61=(a61<a07);
+  a31=(a31&&a61);
+  a13=(a13||a31);
+  a13=(!a13);
+  a03=(a03*a07);
+  a13=(a13?a03:0);
+  a22=(a22+a13);
+  a22=casadi_fmax(a22,a19);
+  a22=casadi_fmin(a22,a23);
+  if (res[3]!=0) res[3][3]=a22;
+  if (res[4]!=0) res[4][0]=a34;
   return 0;
 }
 
-/* annsym_controller_step:(q[3],qd[3],x[3],xd[3],xd_dot[3],xd_ddot[3],phi_hat[4],W[3x61],V[60x16],K1[3],K2[3],lambda[3],gamma_beta[4],gamma_w[61],gamma_v[16],W_m,V_m,delta_M,epsilon,k_u,phi_lo[4],phi_hi[4],Ts)->(tau[3],phi_hat_next[4],W_next[3x61],V_next[60x16],e1[3],e2[3]) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* ctl_hidden:(V[60x16],zbar[16])->(a[60]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real *w0=w+60;
+  const casadi_real *wr1, *wr2;
+  casadi_clear(w0, 60);
+  wr1 = arg[0] ? arg[0] : casadi_zeros;
+  wr2 = arg[1] ? arg[1] : casadi_zeros;
+  casadi_mtimes_dense(wr1, 60, 16, wr2, 1, w0, 0);
+  casadi_copy(w0, 60, res[0]);
+  return 0;
+}
+
+/* ctl_trace_V_col:(i0,i1[60],i2)->(o0) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a1=casadi_sq(a1);
+  a2=arg[1]? arg[1][1] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][2] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][3] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][4] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][5] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][6] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][7] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][8] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][9] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][10] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][11] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][12] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][13] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][14] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][15] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][16] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][17] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][18] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][19] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][20] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][21] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][22] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][23] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][24] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][25] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][26] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][27] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][28] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][29] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][30] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][31] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][32] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][33] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][34] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][35] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][36] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][37] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][38] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][39] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][40] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][41] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][42] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][43] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][44] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][45] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][46] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][47] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][48] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][49] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][50] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][51] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][52] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][53] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][54] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][55] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][56] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][57] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][58] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[1]? arg[1][59] : 0;
+  a2=casadi_sq(a2);
+  a1=(a1+a2);
+  a2=arg[2]? arg[2][0] : 0;
+  a1=(a1/a2);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][0]=a0;
+  return 0;
+}
+
+/* ctl_trace_V_col_acc10:(i0,i1[60x10],i2[1x10])->(o0[1x10]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+1, w0, w2, w3;
+  const casadi_real **arg1=arg+3, *wr1;
+  w0 = arg[0] ? arg[0][0] : 0;
+  wr1 = arg[1] ? arg[1] : casadi_zeros;
+  w2 = arg[2] ? arg[2][0] : 0;
+  arg1[0]=(&w0);
+  arg1[1]=wr1;
+  arg1[2]=(&w2);
+  res1[0]=(&w3);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][0] = w3;
+  wr1 = arg[1] ? arg[1]+60 : casadi_zeros;
+  w0 = arg[2] ? arg[2][1] : 0;
+  arg1[0]=(&w3);
+  arg1[1]=wr1;
+  arg1[2]=(&w0);
+  res1[0]=(&w2);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][1] = w2;
+  wr1 = arg[1] ? arg[1]+120 : casadi_zeros;
+  w3 = arg[2] ? arg[2][2] : 0;
+  arg1[0]=(&w2);
+  arg1[1]=wr1;
+  arg1[2]=(&w3);
+  res1[0]=(&w0);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][2] = w0;
+  wr1 = arg[1] ? arg[1]+180 : casadi_zeros;
+  w2 = arg[2] ? arg[2][3] : 0;
+  arg1[0]=(&w0);
+  arg1[1]=wr1;
+  arg1[2]=(&w2);
+  res1[0]=(&w3);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][3] = w3;
+  wr1 = arg[1] ? arg[1]+240 : casadi_zeros;
+  w0 = arg[2] ? arg[2][4] : 0;
+  arg1[0]=(&w3);
+  arg1[1]=wr1;
+  arg1[2]=(&w0);
+  res1[0]=(&w2);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][4] = w2;
+  wr1 = arg[1] ? arg[1]+300 : casadi_zeros;
+  w3 = arg[2] ? arg[2][5] : 0;
+  arg1[0]=(&w2);
+  arg1[1]=wr1;
+  arg1[2]=(&w3);
+  res1[0]=(&w0);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][5] = w0;
+  wr1 = arg[1] ? arg[1]+360 : casadi_zeros;
+  w2 = arg[2] ? arg[2][6] : 0;
+  arg1[0]=(&w0);
+  arg1[1]=wr1;
+  arg1[2]=(&w2);
+  res1[0]=(&w3);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][6] = w3;
+  wr1 = arg[1] ? arg[1]+420 : casadi_zeros;
+  w0 = arg[2] ? arg[2][7] : 0;
+  arg1[0]=(&w3);
+  arg1[1]=wr1;
+  arg1[2]=(&w0);
+  res1[0]=(&w2);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][7] = w2;
+  wr1 = arg[1] ? arg[1]+480 : casadi_zeros;
+  w3 = arg[2] ? arg[2][8] : 0;
+  arg1[0]=(&w2);
+  arg1[1]=wr1;
+  arg1[2]=(&w3);
+  res1[0]=(&w0);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][8] = w0;
+  wr1 = arg[1] ? arg[1]+540 : casadi_zeros;
+  w2 = arg[2] ? arg[2][9] : 0;
+  arg1[0]=(&w0);
+  arg1[1]=wr1;
+  arg1[2]=(&w2);
+  res1[0]=(&w3);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][9] = w3;
+  return 0;
+}
+
+/* mapaccum_ctl_trace_V_col:(i0,i1[60x16],i2[1x16])->(o0[1x16]) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+1, w0, w2, w3, *w6=w+66;
+  const casadi_real **arg1=arg+3, *wr1, *wr4, *wr5;
+  w0 = arg[0] ? arg[0][0] : 0;
+  wr1 = arg[1] ? arg[1] : casadi_zeros;
+  w2 = arg[2] ? arg[2][0] : 0;
+  arg1[0]=(&w0);
+  arg1[1]=wr1;
+  arg1[2]=(&w2);
+  res1[0]=(&w3);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][0] = w3;
+  wr1 = arg[1] ? arg[1]+60 : casadi_zeros;
+  w0 = arg[2] ? arg[2][1] : 0;
+  arg1[0]=(&w3);
+  arg1[1]=wr1;
+  arg1[2]=(&w0);
+  res1[0]=(&w2);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][1] = w2;
+  wr1 = arg[1] ? arg[1]+120 : casadi_zeros;
+  w3 = arg[2] ? arg[2][2] : 0;
+  arg1[0]=(&w2);
+  arg1[1]=wr1;
+  arg1[2]=(&w3);
+  res1[0]=(&w0);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][2] = w0;
+  wr1 = arg[1] ? arg[1]+180 : casadi_zeros;
+  w2 = arg[2] ? arg[2][3] : 0;
+  arg1[0]=(&w0);
+  arg1[1]=wr1;
+  arg1[2]=(&w2);
+  res1[0]=(&w3);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][3] = w3;
+  wr1 = arg[1] ? arg[1]+240 : casadi_zeros;
+  w0 = arg[2] ? arg[2][4] : 0;
+  arg1[0]=(&w3);
+  arg1[1]=wr1;
+  arg1[2]=(&w0);
+  res1[0]=(&w2);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][4] = w2;
+  wr1 = arg[1] ? arg[1]+300 : casadi_zeros;
+  w3 = arg[2] ? arg[2][5] : 0;
+  arg1[0]=(&w2);
+  arg1[1]=wr1;
+  arg1[2]=(&w3);
+  res1[0]=(&w0);
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) res[0][5] = w0;
+  wr4 = arg[1] ? arg[1]+360 : casadi_zeros;
+  wr5 = arg[2] ? arg[2]+6 : casadi_zeros;
+  arg1[0]=(&w0);
+  arg1[1]=wr4;
+  arg1[2]=wr5;
+  res1[0]=w6;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w6, 10, res[0]+6);
+  return 0;
+}
+
+/* ctl_trace_V:(M[60x16],gamma[16])->(L) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+1, *rr, w0, *w3=w+749;
+  const casadi_real **arg1=arg+2, *cs, *wr1, *wr2;
+  w0 = 0.;
+  wr1 = arg[0] ? arg[0] : casadi_zeros;
+  wr2 = arg[1] ? arg[1] : casadi_zeros;
+  arg1[0]=(&w0);
+  arg1[1]=wr1;
+  arg1[2]=wr2;
+  res1[0]=w3;
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
+  for (rr=(&w0), cs=w3+15; cs!=w3+16; cs+=1) *rr++ = *cs;
+  if (res[0]) res[0][0] = w0;
+  return 0;
+}
+
+/* ctl_output:(e1[3],e2[3],zbar[16],a[60],L_V,W[3x61],K2[3],gamma_w[61],gamma_v[16],W_m,V_m,delta_M,epsilon,k_u,Ts)->(tau[3],alpha_W,beta_W[3],w_W[61],alpha_V,beta_V[60],w_V[16]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
-  casadi_real *qr_beta, *qr_r, *qr_v, *qr_w, **res1=res+6, *rr, *w00=w+60, w02, *w03=w+63, *w04=w+123, *w05=w+183, w06;
-  casadi_real *w07=w+1143, *w08=w+1146, *w09=w+1149, *w10=w+1152, *w11=w+1155, *w12=w+1158, *w13=w+1161, *w14=w+1165, *w15=w+1173, *w16=w+1176, *w17=w+1192, *w18=w+1252;
-  casadi_real *w19=w+1313, *w20=w+1317, *w21=w+1321, *w22=w+1325, *w23=w+1329, *w24=w+1340, *w25=w+1351, *w26=w+1355, w27, w28, *w29=w+1359, *w30=w+1542;
-  casadi_real *w31=w+1603, w32, w33, *w34=w+1664, w35, *w36=w+1724, *w37=w+1907, *w38=w+1923, *w39=w+2883, *w40=w+2899, *w42=w+2915;
-  const casadi_real **arg1=arg+23, *cr, *cs, *ss, *wr01, *wr05, *wr30, *wr39, *wr41;
+  casadi_real *rr, *w00=w+60, w02, *w03=w+63, *w05=w+123, *w06=w+183, *w07=w+244, *w08=w+247, w09, w10, *w11=w+250, *w12=w+433;
+  casadi_real *w13=w+494, w14, w15, *w16=w+555, w17, w18, *w20=w+615, *w21=w+795, *w22=w+811, *w23=w+827;
+  const casadi_real *cr, *cs, *wr01, *wr04, *wr12, *wr19, *wr21, *wr22;
   casadi_clear(w00, 3);
-  wr01 = arg[7] ? arg[7] : casadi_zeros;
+  wr01 = arg[5] ? arg[5] : casadi_zeros;
   w02 = 1.;
   casadi_fill(w03, 60, 1.);
-  casadi_clear(w04, 60);
-  wr05 = arg[8] ? arg[8] : casadi_zeros;
-  w06 = 1.;
-  casadi_copy(arg[2], 3, w07);
-  casadi_copy(arg[3], 3, w08);
-  for (i=0, rr=w07, cs=w08; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_copy(arg[1], 3, w09);
-  casadi_copy(arg[4], 3, w10);
-  casadi_copy(arg[9], 3, w11);
-  for (i=0, rr=w11, cs=w07; i<3; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w11, cr=w10, cs=w11; i<3; ++i) (*rr++)  = ((*cr++)-(*cs++));
-  casadi_copy(arg[0], 3, w12);
-  casadi_copy(arg[6], 4, w13);
-  arg1[0]=w12;
-  arg1[1]=w13;
-  res1[0]=w14;
-  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
-  rr = w11;
-  ss = w14;
-  qr_v = w;
-  qr_r = w+5;
-  qr_beta = w+11;
-  qr_w = w+14;
-  casadi_qr(casadi_s1, ss, qr_w, casadi_s2, qr_v, casadi_s3, qr_r, qr_beta, casadi_s0, casadi_s0);
-  casadi_qr_solve(rr, 1, 0, casadi_s2, qr_v, casadi_s3, qr_r, qr_beta, casadi_s0, casadi_s0, qr_w);
-  for (i=0, rr=w09, cs=w11; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_copy(arg[5], 3, w15);
-  rr=w16;
-  *rr++ = w06;
-  for (i=0, cs=w07; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w09; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w08; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w10; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w15; i<3; ++i) *rr++ = *cs++;
-  casadi_mtimes_dense(wr05, 60, 16, w16, 1, w04, 0);
-  for (i=0, rr=w17, cs=w04; i<60; ++i) *rr++ = (- *cs++ );
-  for (i=0, rr=w17, cs=w17; i<60; ++i) *rr++ = exp( *cs++ );
-  for (i=0, rr=w03, cs=w17; i<60; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w17, cs=w03; i<60; ++i) *rr++ = (1./ *cs++ );
-  rr=w18;
+  wr04 = arg[3] ? arg[3] : casadi_zeros;
+  for (i=0, rr=w05, cs=wr04; i<60; ++i) *rr++ = (- *cs++ );
+  for (i=0, rr=w05, cs=w05; i<60; ++i) *rr++ = exp( *cs++ );
+  for (i=0, rr=w03, cs=w05; i<60; ++i) (*rr++) += (*cs++);
+  for (i=0, rr=w05, cs=w03; i<60; ++i) *rr++ = (1./ *cs++ );
+  rr=w06;
   *rr++ = w02;
-  for (i=0, cs=w17; i<60; ++i) *rr++ = *cs++;
-  casadi_mtimes_dense(wr01, 3, 61, w18, 1, w00, 0);
-  casadi_copy(arg[10], 3, w08);
-  for (i=0, rr=w08, cs=w09; i<3; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w00, cs=w08; i<3; ++i) (*rr++) -= (*cs++);
-  w02 = arg[17] ? arg[17][0] : 0;
-  w06 = arg[19] ? arg[19][0] : 0;
-  w06 = (2.* w06 );
-  w06 *= w02;
-  for (i=0, rr=w08, cs=w09; i<3; ++i) (*rr++)  = (w06*(*cs++));
-  w06 = arg[18] ? arg[18][0] : 0;
-  for (i=0, rr=w08; i<3; ++i) (*rr++) /= w06;
-  for (i=0, rr=w08, cs=w08; i<3; ++i) *rr++ = tanh( *cs++ );
-  for (i=0, rr=w08, cs=w08; i<3; ++i) (*rr++)  = (w02*(*cs++));
-  for (i=0, rr=w00, cs=w08; i<3; ++i) (*rr++) -= (*cs++);
+  for (i=0, cs=w05; i<60; ++i) *rr++ = *cs++;
+  casadi_mtimes_dense(wr01, 3, 61, w06, 1, w00, 0);
+  casadi_copy(arg[6], 3, w07);
+  casadi_copy(arg[1], 3, w08);
+  for (i=0, rr=w07, cs=w08; i<3; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w00, cs=w07; i<3; ++i) (*rr++) -= (*cs++);
+  w02 = arg[11] ? arg[11][0] : 0;
+  w09 = arg[13] ? arg[13][0] : 0;
+  w09 = (2.* w09 );
+  w09 *= w02;
+  for (i=0, rr=w07, cs=w08; i<3; ++i) (*rr++)  = (w09*(*cs++));
+  w09 = arg[12] ? arg[12][0] : 0;
+  for (i=0, rr=w07; i<3; ++i) (*rr++) /= w09;
+  for (i=0, rr=w07, cs=w07; i<3; ++i) *rr++ = tanh( *cs++ );
+  for (i=0, rr=w07, cs=w07; i<3; ++i) (*rr++)  = (w02*(*cs++));
+  for (i=0, rr=w00, cs=w07; i<3; ++i) (*rr++) -= (*cs++);
   casadi_copy(w00, 3, res[0]);
-  casadi_copy(arg[20], 4, w19);
-  for (i=0, rr=w20, cr=w13, cs=w19; i<4; ++i) (*rr++)  = ((*cr++)<=(*cs++));
-  casadi_copy(arg[12], 4, w21);
-  casadi_clear(w22, 4);
-  arg1[0]=w12;
-  arg1[1]=w11;
-  res1[0]=w23;
+  w02 = arg[9] ? arg[9][0] : 0;
+  w09 = 1.;
+  w10 = 0.;
+  casadi_clear(w06, 61);
+  casadi_fill(w00, 3, 1.);
+  for (i=0, rr=w11, cs=wr01; i<183; ++i) *rr++ = casadi_sq( *cs++ );
+  casadi_mtimes_dense(w00, 1, 3, w11, 61, w06, 0);
+  wr12 = arg[7] ? arg[7] : casadi_zeros;
+  for (i=0, rr=w13, cs=wr12; i<61; ++i) *rr++ = (1./ *cs++ );
+  casadi_mtimes_dense(w06, 1, 61, w13, 1, (&w10), 0);
+  w14  = (w02<=w10);
+  casadi_clear(w00, 3);
+  w15 = 1.;
+  casadi_fill(w16, 60, 1.);
+  for (i=0, rr=w16, cs=w05; i<60; ++i) (*rr++) -= (*cs++);
+  for (i=0, rr=w16, cs=w03; i<60; ++i) (*rr++) /= (*cs++);
+  for (i=0, rr=w03, cr=w16, cs=wr04; i<60; ++i) (*rr++)  = ((*cr++)*(*cs++));
+  for (i=0, rr=w05, cs=w03; i<60; ++i) (*rr++) -= (*cs++);
+  rr=w06;
+  *rr++ = w15;
+  for (i=0, cs=w05; i<60; ++i) *rr++ = *cs++;
+  casadi_mtimes_dense(wr01, 3, 61, w06, 1, w00, 0);
+  w15 = casadi_dot(3, w08, w00);
+  w17 = 0.;
+  w17  = (w15<=w17);
+  w14  = (w14&&w17);
+  w17 = arg[14] ? arg[14][0] : 0;
+  w18  = casadi_fmax(w10,w02);
+  w18  = (w15/w18);
+  w18  = (w17*w18);
+  w14  = (w14?w18:0);
+  w09 += w14;
+  w14 = casadi_sq( w09 );
+  w14 *= w10;
+  w10 = (2.* w09 );
+  w10 *= w17;
+  w10 *= w15;
+  w14 -= w10;
+  w10 = casadi_sq( w17 );
+  w15 = casadi_dot(3, w08, w08);
+  w10 *= w15;
+  for (i=0, rr=w06, cs=wr12; i<61; ++i) (*rr++) *= (*cs++);
+  for (i=0, rr=w13, cs=w06; i<61; ++i) *rr++ = casadi_sq( *cs++ );
+  for (i=0, rr=w12, cs=wr12; i<61; ++i) *rr++ = (1./ *cs++ );
+  w15 = casadi_dot(61, w13, w12);
+  w10 *= w15;
+  w14 += w10;
+  w10  = (w02<w14);
+  w14  = casadi_fmax(w14,w02);
+  w02 /= w14;
+  w02 = sqrt( w02 );
+  w02  = (w10?w02:0);
+  w10 = (! w10 );
+  w14 = 1.;
+  w10  = (w10?w14:0);
+  w02 += w10;
+  w09  = (w02*w09);
+  if (res[1]) res[1][0] = w09;
+  w02 *= w17;
+  for (i=0, rr=w00, cr=w08; i<3; ++i) (*rr++)  = ((*cr++)*w02);
+  casadi_copy(w00, 3, res[2]);
+  casadi_copy(w06, 61, res[3]);
+  w02 = arg[10] ? arg[10][0] : 0;
+  w09 = 1.;
+  w10 = arg[4] ? arg[4][0] : 0;
+  w14  = (w02<=w10);
+  casadi_clear(w05, 60);
+  wr19 = wr01+3;
+  for (i=0, rr=w20, cs=wr19; i<60; ++i) for (j=0; j<3; ++j) rr[i+j*60] = *cs++;
+  casadi_mtimes_dense(w20, 60, 3, w08, 1, w05, 0);
+  for (i=0, rr=w05, cs=w16; i<60; ++i) (*rr++) *= (*cs++);
+  w15 = casadi_dot(60, w05, wr04);
+  w18 = 0.;
+  w18  = (w15<=w18);
+  w14  = (w14&&w18);
+  w18  = casadi_fmax(w10,w02);
+  w18  = (w15/w18);
+  w18  = (w17*w18);
+  w14  = (w14?w18:0);
+  w09 += w14;
+  w14 = casadi_sq( w09 );
+  w14 *= w10;
+  w10 = (2.* w09 );
+  w10 *= w17;
+  w10 *= w15;
+  w14 -= w10;
+  w10 = casadi_sq( w17 );
+  w15 = casadi_dot(60, w05, w05);
+  w10 *= w15;
+  wr21 = arg[2] ? arg[2] : casadi_zeros;
+  wr22 = arg[8] ? arg[8] : casadi_zeros;
+  for (i=0, rr=w21, cr=wr21, cs=wr22; i<16; ++i) (*rr++)  = ((*cr++)*(*cs++));
+  for (i=0, rr=w23, cs=w21; i<16; ++i) *rr++ = casadi_sq( *cs++ );
+  for (i=0, rr=w22, cs=wr22; i<16; ++i) *rr++ = (1./ *cs++ );
+  w15 = casadi_dot(16, w23, w22);
+  w10 *= w15;
+  w14 += w10;
+  w10  = (w02<w14);
+  w14  = casadi_fmax(w14,w02);
+  w02 /= w14;
+  w02 = sqrt( w02 );
+  w02  = (w10?w02:0);
+  w10 = (! w10 );
+  w14 = 1.;
+  w10  = (w10?w14:0);
+  w02 += w10;
+  w09  = (w02*w09);
+  if (res[4]) res[4][0] = w09;
+  w02 *= w17;
+  for (i=0, rr=w05; i<60; ++i) (*rr++) *= w02;
+  casadi_copy(w05, 60, res[5]);
+  casadi_copy(w21, 16, res[6]);
+  return 0;
+}
+
+/* ctl_update_W_col:(i0[3],i1,i2[3],i3)->(o0[3]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=arg[0]? arg[0][0] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[3]? arg[3][0] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[0]? arg[0][1] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][1] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][1]=a1;
+  a1=arg[0]? arg[0][2] : 0;
+  a0=(a0*a1);
+  a1=arg[2]? arg[2][2] : 0;
+  a1=(a1*a3);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][2]=a0;
+  return 0;
+}
+
+/* mapsum_61_ctl_update_W_col:(i0[3x61],i1,i2[3],i3[1x61])->(o0[3x61]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_int i;
+  casadi_real* *res1, *w_scratch;
+  const casadi_real* *arg1;
+  arg1 = arg+4;
+  for (i=0; i<4; ++i) arg1[i]=arg[i];
+  res1 = res+1;
+  w_scratch = w+4;
+  res1[0] = res[0];
+  for (i=0; i<61; ++i) {
+    if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
+    if (arg1[0]) arg1[0]+=3;
+    if (arg1[3]) arg1[3]+=1;
+    if (res1[0]) res1[0]+=3;
+  }
+  return 0;
+}
+
+/* wrap_mapsum_61_ctl_update_W_col:(i0[3x61],i1,i2[3],i3[1x61])->(o0[3x61]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+1, w1, *w2=w+4, *w4=w+7;
+  const casadi_real **arg1=arg+4, *wr0, *wr3;
+  wr0 = arg[0] ? arg[0] : casadi_zeros;
+  w1 = arg[1] ? arg[1][0] : 0;
+  casadi_copy(arg[2], 3, w2);
+  wr3 = arg[3] ? arg[3] : casadi_zeros;
+  arg1[0]=wr0;
+  arg1[1]=(&w1);
+  arg1[2]=w2;
+  arg1[3]=wr3;
+  res1[0]=w4;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w4, 183, res[0]);
+  return 0;
+}
+
+/* ctl_update_W:(M[3x61],alpha,beta[3],w[61])->(M_next[3x61]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+1, w1, *w2=w+435, *w4=w+438;
+  const casadi_real **arg1=arg+4, *wr0, *wr3;
+  wr0 = arg[0] ? arg[0] : casadi_zeros;
+  w1 = arg[1] ? arg[1][0] : 0;
+  casadi_copy(arg[2], 3, w2);
+  wr3 = arg[3] ? arg[3] : casadi_zeros;
+  arg1[0]=wr0;
+  arg1[1]=(&w1);
+  arg1[2]=w2;
+  arg1[3]=wr3;
+  res1[0]=w4;
+  if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w4, 183, res[0]);
+  return 0;
+}
+
+/* ctl_update_V_col:(i0[60],i1,i2[60],i3)->(o0[60]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=arg[0]? arg[0][0] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][0] : 0;
+  a3=arg[3]? arg[3][0] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[0]? arg[0][1] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][1] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][1]=a1;
+  a1=arg[0]? arg[0][2] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][2] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][2]=a1;
+  a1=arg[0]? arg[0][3] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][3] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][3]=a1;
+  a1=arg[0]? arg[0][4] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][4] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][4]=a1;
+  a1=arg[0]? arg[0][5] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][5] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][5]=a1;
+  a1=arg[0]? arg[0][6] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][6] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][6]=a1;
+  a1=arg[0]? arg[0][7] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][7] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][7]=a1;
+  a1=arg[0]? arg[0][8] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][8] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][8]=a1;
+  a1=arg[0]? arg[0][9] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][9] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][9]=a1;
+  a1=arg[0]? arg[0][10] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][10] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][10]=a1;
+  a1=arg[0]? arg[0][11] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][11] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][11]=a1;
+  a1=arg[0]? arg[0][12] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][12] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][12]=a1;
+  a1=arg[0]? arg[0][13] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][13] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][13]=a1;
+  a1=arg[0]? arg[0][14] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][14] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][14]=a1;
+  a1=arg[0]? arg[0][15] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][15] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][15]=a1;
+  a1=arg[0]? arg[0][16] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][16] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][16]=a1;
+  a1=arg[0]? arg[0][17] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][17] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][17]=a1;
+  a1=arg[0]? arg[0][18] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][18] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][18]=a1;
+  a1=arg[0]? arg[0][19] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][19] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][19]=a1;
+  a1=arg[0]? arg[0][20] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][20] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][20]=a1;
+  a1=arg[0]? arg[0][21] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][21] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][21]=a1;
+  a1=arg[0]? arg[0][22] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][22] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][22]=a1;
+  a1=arg[0]? arg[0][23] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][23] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][23]=a1;
+  a1=arg[0]? arg[0][24] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][24] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][24]=a1;
+  a1=arg[0]? arg[0][25] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][25] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][25]=a1;
+  a1=arg[0]? arg[0][26] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][26] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][26]=a1;
+  a1=arg[0]? arg[0][27] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][27] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][27]=a1;
+  a1=arg[0]? arg[0][28] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][28] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][28]=a1;
+  a1=arg[0]? arg[0][29] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][29] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][29]=a1;
+  a1=arg[0]? arg[0][30] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][30] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][30]=a1;
+  a1=arg[0]? arg[0][31] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][31] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][31]=a1;
+  a1=arg[0]? arg[0][32] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][32] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][32]=a1;
+  a1=arg[0]? arg[0][33] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][33] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][33]=a1;
+  a1=arg[0]? arg[0][34] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][34] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][34]=a1;
+  a1=arg[0]? arg[0][35] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][35] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][35]=a1;
+  a1=arg[0]? arg[0][36] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][36] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][36]=a1;
+  a1=arg[0]? arg[0][37] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][37] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][37]=a1;
+  a1=arg[0]? arg[0][38] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][38] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][38]=a1;
+  a1=arg[0]? arg[0][39] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][39] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][39]=a1;
+  a1=arg[0]? arg[0][40] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][40] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][40]=a1;
+  a1=arg[0]? arg[0][41] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][41] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][41]=a1;
+  a1=arg[0]? arg[0][42] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][42] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][42]=a1;
+  a1=arg[0]? arg[0][43] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][43] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][43]=a1;
+  a1=arg[0]? arg[0][44] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][44] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][44]=a1;
+  a1=arg[0]? arg[0][45] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][45] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][45]=a1;
+  a1=arg[0]? arg[0][46] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][46] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][46]=a1;
+  a1=arg[0]? arg[0][47] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][47] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][47]=a1;
+  a1=arg[0]? arg[0][48] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][48] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][48]=a1;
+  a1=arg[0]? arg[0][49] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][49] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][49]=a1;
+  a1=arg[0]? arg[0][50] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][50] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][50]=a1;
+  a1=arg[0]? arg[0][51] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][51] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][51]=a1;
+  a1=arg[0]? arg[0][52] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][52] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][52]=a1;
+  a1=arg[0]? arg[0][53] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][53] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][53]=a1;
+  a1=arg[0]? arg[0][54] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][54] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][54]=a1;
+  a1=arg[0]? arg[0][55] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][55] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][55]=a1;
+  a1=arg[0]? arg[0][56] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][56] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][56]=a1;
+  a1=arg[0]? arg[0][57] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][57] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][57]=a1;
+  a1=arg[0]? arg[0][58] : 0;
+  a1=(a0*a1);
+  a2=arg[2]? arg[2][58] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  if (res[0]!=0) res[0][58]=a1;
+  a1=arg[0]? arg[0][59] : 0;
+  a0=(a0*a1);
+  a1=arg[2]? arg[2][59] : 0;
+  a1=(a1*a3);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][59]=a0;
+  return 0;
+}
+
+/* mapsum_16_ctl_update_V_col:(i0[60x16],i1,i2[60],i3[1x16])->(o0[60x16]) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_int i;
+  casadi_real* *res1, *w_scratch;
+  const casadi_real* *arg1;
+  arg1 = arg+4;
+  for (i=0; i<4; ++i) arg1[i]=arg[i];
+  res1 = res+1;
+  w_scratch = w+4;
+  res1[0] = res[0];
+  for (i=0; i<16; ++i) {
+    if (casadi_f15(arg1, res1, iw, w, 0)) return 1;
+    if (arg1[0]) arg1[0]+=60;
+    if (arg1[3]) arg1[3]+=1;
+    if (res1[0]) res1[0]+=60;
+  }
+  return 0;
+}
+
+/* wrap_mapsum_16_ctl_update_V_col:(i0[60x16],i1,i2[60],i3[1x16])->(o0[60x16]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+1, w1, *w4=w+4;
+  const casadi_real **arg1=arg+4, *wr0, *wr2, *wr3;
+  wr0 = arg[0] ? arg[0] : casadi_zeros;
+  w1 = arg[1] ? arg[1][0] : 0;
+  wr2 = arg[2] ? arg[2] : casadi_zeros;
+  wr3 = arg[3] ? arg[3] : casadi_zeros;
+  arg1[0]=wr0;
+  arg1[1]=(&w1);
+  arg1[2]=wr2;
+  arg1[3]=wr3;
+  res1[0]=w4;
+  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w4, 960, res[0]);
+  return 0;
+}
+
+/* ctl_update_V:(M[60x16],alpha,beta[60],w[16])->(M_next[60x16]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+1, w1, *w4=w+2001;
+  const casadi_real **arg1=arg+4, *wr0, *wr2, *wr3;
+  wr0 = arg[0] ? arg[0] : casadi_zeros;
+  w1 = arg[1] ? arg[1][0] : 0;
+  wr2 = arg[2] ? arg[2] : casadi_zeros;
+  wr3 = arg[3] ? arg[3] : casadi_zeros;
+  arg1[0]=wr0;
+  arg1[1]=(&w1);
+  arg1[2]=wr2;
+  arg1[3]=wr3;
+  res1[0]=w4;
+  if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w4, 960, res[0]);
+  return 0;
+}
+
+/* annsym_controller_step:(q[3],qd[3],x[3],xd[3],xd_dot[3],xd_ddot[3],phi_hat[4],W[3x61],V[60x16],K1[3],K2[3],lambda[3],gamma_beta[4],gamma_w[61],gamma_v[16],W_m,V_m,delta_M,epsilon,k_u,phi_lo[4],phi_hi[4],dls_threshold,dls_damping,Ts)->(tau[3],phi_hat_next[4],W_next[3x61],V_next[60x16],e1[3],e2[3],damped) */
+static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real **res1=res+7, *w00=w+3998, *w01=w+4001, *w02=w+4004, *w03=w+4007, *w04=w+4010, *w05=w+4013, *w06=w+4016, *w07=w+4020, *w08=w+4023, *w09=w+4026, *w10=w+4030;
+  casadi_real *w11=w+4034, w12, w13, w14, *w15=w+4038, *w16=w+4041, *w17=w+4044, *w18=w+4060, w19, *w21=w+4064, w25, w26;
+  casadi_real w27, w28, w29, *w30=w+4124, w31, *w32=w+4185, *w33=w+4245, *w34=w+4261, *w35=w+4444;
+  const casadi_real **arg1=arg+25, *wr20, *wr22, *wr23, *wr24;
+  casadi_copy(arg[0], 3, w00);
+  casadi_copy(arg[1], 3, w01);
+  casadi_copy(arg[2], 3, w02);
+  casadi_copy(arg[3], 3, w03);
+  casadi_copy(arg[4], 3, w04);
+  casadi_copy(arg[5], 3, w05);
+  casadi_copy(arg[6], 4, w06);
+  casadi_copy(arg[9], 3, w07);
+  casadi_copy(arg[11], 3, w08);
+  casadi_copy(arg[12], 4, w09);
+  casadi_copy(arg[20], 4, w10);
+  casadi_copy(arg[21], 4, w11);
+  w12 = arg[22] ? arg[22][0] : 0;
+  w13 = arg[23] ? arg[23][0] : 0;
+  w14 = arg[24] ? arg[24][0] : 0;
+  arg1[0]=w00;
+  arg1[1]=w01;
+  arg1[2]=w02;
+  arg1[3]=w03;
+  arg1[4]=w04;
+  arg1[5]=w05;
+  arg1[6]=w06;
+  arg1[7]=w07;
+  arg1[8]=w08;
+  arg1[9]=w09;
+  arg1[10]=w10;
+  arg1[11]=w11;
+  arg1[12]=(&w12);
+  arg1[13]=(&w13);
+  arg1[14]=(&w14);
+  res1[0]=w15;
+  res1[1]=w16;
+  res1[2]=w17;
+  res1[3]=w18;
+  res1[4]=(&w19);
+  if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
+  wr20 = arg[8] ? arg[8] : casadi_zeros;
+  arg1[0]=wr20;
+  arg1[1]=w17;
+  res1[0]=w21;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  casadi_trans(w23,casadi_s5, w24, casadi_s4, iw);
-  casadi_mtimes(w24, casadi_s4, w07, casadi_s7, w22, casadi_s6, w, 0);
-  for (i=0, rr=w21, cs=w22; i<4; ++i) (*rr++) *= (*cs++);
-  w02 = 0.;
-  for (i=0, rr=w22, cr=w21; i<4; ++i) (*rr++)  = ((*cr++)<=w02);
-  for (i=0, rr=w20, cr=w20, cs=w22; i<4; ++i) (*rr++)  = (cr[i]&&cs[i]);
-  casadi_copy(arg[21], 4, w22);
-  for (i=0, rr=w25, cr=w22, cs=w13; i<4; ++i) (*rr++)  = ((*cr++)<=(*cs++));
-  w02 = 0.;
-  for (i=0, rr=w26, cs=w21; i<4; ++i) (*rr++)  = (w02<(*cs++));
-  for (i=0, rr=w25, cr=w25, cs=w26; i<4; ++i) (*rr++)  = (cr[i]&&cs[i]);
-  for (i=0, rr=w20, cr=w20, cs=w25; i<4; ++i) (*rr++)  = (cr[i]||cs[i]);
-  for (i=0, rr=w20, cs=w20; i<4; ++i) *rr++ = (! *cs++ );
-  w02 = arg[22] ? arg[22][0] : 0;
-  for (i=0, rr=w21, cs=w21; i<4; ++i) (*rr++)  = (w02*(*cs++));
-  for (i=0, rr=w20, cr=w20, cs=w21; i<4; ++i) (*rr++)  = ((*cr++)?cs[i]:0);
-  for (i=0, rr=w13, cs=w20; i<4; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w13, cr=w13, cs=w19; i<4; ++i) (*rr++)  = casadi_fmax((*cr++),(*cs++));
-  for (i=0, rr=w13, cr=w13, cs=w22; i<4; ++i) (*rr++)  = casadi_fmin((*cr++),(*cs++));
-  casadi_copy(w13, 4, res[1]);
-  w06 = arg[15] ? arg[15][0] : 0;
-  w27 = 1.;
-  w28 = 0.;
-  casadi_clear(w18, 61);
-  casadi_fill(w12, 3, 1.);
-  for (i=0, rr=w29, cs=wr01; i<183; ++i) *rr++ = casadi_sq( *cs++ );
-  casadi_mtimes_dense(w12, 1, 3, w29, 61, w18, 0);
-  wr30 = arg[13] ? arg[13] : casadi_zeros;
-  for (i=0, rr=w31, cs=wr30; i<61; ++i) *rr++ = (1./ *cs++ );
-  casadi_mtimes_dense(w18, 1, 61, w31, 1, (&w28), 0);
-  w32  = (w06<=w28);
-  casadi_clear(w12, 3);
-  w33 = 1.;
-  casadi_fill(w34, 60, 1.);
-  for (i=0, rr=w34, cs=w17; i<60; ++i) (*rr++) -= (*cs++);
-  for (i=0, rr=w34, cs=w03; i<60; ++i) (*rr++) /= (*cs++);
-  for (i=0, rr=w03, cr=w34, cs=w04; i<60; ++i) (*rr++)  = ((*cr++)*(*cs++));
-  for (i=0, rr=w17, cs=w03; i<60; ++i) (*rr++) -= (*cs++);
-  rr=w18;
-  *rr++ = w33;
-  for (i=0, cs=w17; i<60; ++i) *rr++ = *cs++;
-  casadi_mtimes_dense(wr01, 3, 61, w18, 1, w12, 0);
-  w33 = casadi_dot(3, w09, w12);
-  w35 = 0.;
-  w35  = (w33<=w35);
-  w32  = (w32&&w35);
-  w35  = casadi_fmax(w28,w06);
-  w35  = (w33/w35);
-  w35  = (w02*w35);
-  w32  = (w32?w35:0);
-  w27 += w32;
-  w32 = casadi_sq( w27 );
-  w32 *= w28;
-  w28 = (2.* w27 );
-  w28 *= w02;
-  w28 *= w33;
-  w32 -= w28;
-  w28 = casadi_sq( w02 );
-  w33 = casadi_dot(3, w09, w09);
-  w28 *= w33;
-  for (i=0, rr=w18, cs=wr30; i<61; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w31, cs=w18; i<61; ++i) *rr++ = casadi_sq( *cs++ );
-  for (i=0, rr=w30, cs=wr30; i<61; ++i) *rr++ = (1./ *cs++ );
-  w33 = casadi_dot(61, w31, w30);
-  w28 *= w33;
-  w32 += w28;
-  w28  = (w06<w32);
-  w32  = casadi_fmax(w32,w06);
-  w06 /= w32;
-  w06 = sqrt( w06 );
-  w06  = (w28?w06:0);
-  w28 = (! w28 );
-  w32 = 1.;
-  w28  = (w28?w32:0);
-  w06 += w28;
-  w27  = (w06*w27);
-  for (i=0, rr=w29, cs=wr01; i<183; ++i) (*rr++)  = (w27*(*cs++));
-  casadi_clear(w36, 183);
-  w06 *= w02;
-  for (i=0, rr=w12, cr=w09; i<3; ++i) (*rr++)  = ((*cr++)*w06);
-  casadi_mtimes_dense(w12, 3, 1, w18, 61, w36, 0);
-  for (i=0, rr=w29, cs=w36; i<183; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w29, 183, res[2]);
-  w06 = arg[16] ? arg[16][0] : 0;
-  w27 = 1.;
-  w28 = 0.;
-  casadi_clear(w37, 16);
-  casadi_fill(w17, 60, 1.);
-  for (i=0, rr=w38, cs=wr05; i<960; ++i) *rr++ = casadi_sq( *cs++ );
-  casadi_mtimes_dense(w17, 1, 60, w38, 16, w37, 0);
-  wr39 = arg[14] ? arg[14] : casadi_zeros;
-  for (i=0, rr=w40, cs=wr39; i<16; ++i) *rr++ = (1./ *cs++ );
-  casadi_mtimes_dense(w37, 1, 16, w40, 1, (&w28), 0);
-  w32  = (w06<=w28);
-  casadi_clear(w17, 60);
-  wr41 = wr01+3;
-  for (i=0, rr=w42, cs=wr41; i<60; ++i) for (j=0; j<3; ++j) rr[i+j*60] = *cs++;
-  casadi_mtimes_dense(w42, 60, 3, w09, 1, w17, 0);
-  for (i=0, rr=w17, cs=w34; i<60; ++i) (*rr++) *= (*cs++);
-  w33 = casadi_dot(60, w17, w04);
-  w35 = 0.;
-  w35  = (w33<=w35);
-  w32  = (w32&&w35);
-  w35  = casadi_fmax(w28,w06);
-  w35  = (w33/w35);
-  w35  = (w02*w35);
-  w32  = (w32?w35:0);
-  w27 += w32;
-  w32 = casadi_sq( w27 );
-  w32 *= w28;
-  w28 = (2.* w27 );
-  w28 *= w02;
-  w28 *= w33;
-  w32 -= w28;
-  w28 = casadi_sq( w02 );
-  w33 = casadi_dot(60, w17, w17);
-  w28 *= w33;
-  for (i=0, rr=w16, cs=wr39; i<16; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w37, cs=w16; i<16; ++i) *rr++ = casadi_sq( *cs++ );
-  for (i=0, rr=w39, cs=wr39; i<16; ++i) *rr++ = (1./ *cs++ );
-  w33 = casadi_dot(16, w37, w39);
-  w28 *= w33;
-  w32 += w28;
-  w28  = (w06<w32);
-  w32  = casadi_fmax(w32,w06);
-  w06 /= w32;
-  w06 = sqrt( w06 );
-  w06  = (w28?w06:0);
-  w28 = (! w28 );
-  w32 = 1.;
-  w28  = (w28?w32:0);
-  w06 += w28;
-  w27  = (w06*w27);
-  for (i=0, rr=w05, cs=wr05; i<960; ++i) (*rr++)  = (w27*(*cs++));
-  casadi_clear(w38, 960);
-  w06 *= w02;
-  for (i=0, rr=w17; i<60; ++i) (*rr++) *= w06;
-  casadi_mtimes_dense(w17, 60, 1, w16, 16, w38, 0);
-  for (i=0, rr=w05, cs=w38; i<960; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w05, 960, res[3]);
-  casadi_copy(w07, 3, res[4]);
-  casadi_copy(w09, 3, res[5]);
+  wr22 = arg[14] ? arg[14] : casadi_zeros;
+  arg1[0]=wr20;
+  arg1[1]=wr22;
+  res1[0]=(&w12);
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  wr23 = arg[7] ? arg[7] : casadi_zeros;
+  casadi_copy(arg[10], 3, w00);
+  wr24 = arg[13] ? arg[13] : casadi_zeros;
+  w13 = arg[15] ? arg[15][0] : 0;
+  w25 = arg[16] ? arg[16][0] : 0;
+  w26 = arg[17] ? arg[17][0] : 0;
+  w27 = arg[18] ? arg[18][0] : 0;
+  w28 = arg[19] ? arg[19][0] : 0;
+  arg1[0]=w15;
+  arg1[1]=w16;
+  arg1[2]=w17;
+  arg1[3]=w21;
+  arg1[4]=(&w12);
+  arg1[5]=wr23;
+  arg1[6]=w00;
+  arg1[7]=wr24;
+  arg1[8]=wr22;
+  arg1[9]=(&w13);
+  arg1[10]=(&w25);
+  arg1[11]=(&w26);
+  arg1[12]=(&w27);
+  arg1[13]=(&w28);
+  arg1[14]=(&w14);
+  res1[0]=w01;
+  res1[1]=(&w29);
+  res1[2]=w02;
+  res1[3]=w30;
+  res1[4]=(&w31);
+  res1[5]=w32;
+  res1[6]=w33;
+  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w01, 3, res[0]);
+  casadi_copy(w18, 4, res[1]);
+  arg1[0]=wr23;
+  arg1[1]=(&w29);
+  arg1[2]=w02;
+  arg1[3]=w30;
+  res1[0]=w34;
+  if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w34, 183, res[2]);
+  arg1[0]=wr20;
+  arg1[1]=(&w31);
+  arg1[2]=w32;
+  arg1[3]=w33;
+  res1[0]=w35;
+  if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w35, 960, res[3]);
+  casadi_copy(w15, 3, res[4]);
+  casadi_copy(w16, 3, res[5]);
+  if (res[6]) res[6][0] = w19;
   return 0;
 }
 
@@ -932,9 +1822,9 @@ void annsym_controller_step_incref(void) {
 void annsym_controller_step_decref(void) {
 }
 
-casadi_int annsym_controller_step_n_in(void) { return 23;}
+casadi_int annsym_controller_step_n_in(void) { return 25;}
 
-casadi_int annsym_controller_step_n_out(void) { return 6;}
+casadi_int annsym_controller_step_n_out(void) { return 7;}
 
 casadi_real annsym_controller_step_default_in(casadi_int i) {
   switch (i) {
@@ -966,7 +1856,9 @@ const char* annsym_controller_step_name_in(casadi_int i) {
     case 19: return "k_u";
     case 20: return "phi_lo";
     case 21: return "phi_hi";
-    case 22: return "Ts";
+    case 22: return "dls_threshold";
+    case 23: return "dls_damping";
+    case 24: return "Ts";
     default: return 0;
   }
 }
@@ -979,64 +1871,68 @@ const char* annsym_controller_step_name_out(casadi_int i) {
     case 3: return "V_next";
     case 4: return "e1";
     case 5: return "e2";
+    case 6: return "damped";
     default: return 0;
   }
 }
 
 const casadi_int* annsym_controller_step_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s8;
-    case 1: return casadi_s8;
-    case 2: return casadi_s8;
-    case 3: return casadi_s8;
-    case 4: return casadi_s8;
-    case 5: return casadi_s8;
-    case 6: return casadi_s9;
-    case 7: return casadi_s10;
-    case 8: return casadi_s11;
-    case 9: return casadi_s8;
-    case 10: return casadi_s8;
-    case 11: return casadi_s8;
-    case 12: return casadi_s9;
-    case 13: return casadi_s12;
-    case 14: return casadi_s13;
-    case 15: return casadi_s14;
-    case 16: return casadi_s14;
-    case 17: return casadi_s14;
-    case 18: return casadi_s14;
-    case 19: return casadi_s14;
-    case 20: return casadi_s9;
-    case 21: return casadi_s9;
-    case 22: return casadi_s14;
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    case 3: return casadi_s0;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s1;
+    case 7: return casadi_s2;
+    case 8: return casadi_s3;
+    case 9: return casadi_s0;
+    case 10: return casadi_s0;
+    case 11: return casadi_s0;
+    case 12: return casadi_s1;
+    case 13: return casadi_s4;
+    case 14: return casadi_s5;
+    case 15: return casadi_s6;
+    case 16: return casadi_s6;
+    case 17: return casadi_s6;
+    case 18: return casadi_s6;
+    case 19: return casadi_s6;
+    case 20: return casadi_s1;
+    case 21: return casadi_s1;
+    case 22: return casadi_s6;
+    case 23: return casadi_s6;
+    case 24: return casadi_s6;
     default: return 0;
   }
 }
 
 const casadi_int* annsym_controller_step_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s8;
-    case 1: return casadi_s9;
-    case 2: return casadi_s10;
-    case 3: return casadi_s11;
-    case 4: return casadi_s8;
-    case 5: return casadi_s8;
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s0;
+    case 5: return casadi_s0;
+    case 6: return casadi_s6;
     default: return 0;
   }
 }
 
 int annsym_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 29;
-  if (sz_res) *sz_res = 7;
-  if (sz_iw) *sz_iw = 4;
-  if (sz_w) *sz_w = 3095;
+  if (sz_arg) *sz_arg = 43;
+  if (sz_res) *sz_res = 15;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 5404;
   return 0;
 }
 
 int annsym_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 29*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 7*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 4*sizeof(casadi_int);
-  if (sz_w) *sz_w = 3095*sizeof(casadi_real);
+  if (sz_arg) *sz_arg = 43*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 15*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 5404*sizeof(casadi_real);
   return 0;
 }
 

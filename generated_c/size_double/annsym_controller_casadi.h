@@ -33,10 +33,10 @@ const casadi_int* annsym_controller_step_sparsity_in(casadi_int i);
 const casadi_int* annsym_controller_step_sparsity_out(casadi_int i);
 int annsym_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int annsym_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define annsym_controller_step_SZ_ARG 29
-#define annsym_controller_step_SZ_RES 7
-#define annsym_controller_step_SZ_IW 4
-#define annsym_controller_step_SZ_W 3095
+#define annsym_controller_step_SZ_ARG 43
+#define annsym_controller_step_SZ_RES 15
+#define annsym_controller_step_SZ_IW 0
+#define annsym_controller_step_SZ_W 5404
 void annsym_ctl_size_double_casadi_version(int* major, int* minor, int* patch);
 int annsym_ctl_size_double_casadi_int_size(void);
 int annsym_ctl_size_double_casadi_real_size(void);

@@ -36,10 +36,10 @@ typedef float annsym_real;
 #define ANNSYM_NZ 16    /* network input size N_i + 1 */
 
 /* work arrays of the generated controller_step (CasADi sz_arg, sz_res, sz_iw, sz_w) */
-#define ANNSYM_SZ_ARG 29
-#define ANNSYM_SZ_RES 7
-#define ANNSYM_SZ_IW 4
-#define ANNSYM_SZ_W 3095
+#define ANNSYM_SZ_ARG 43
+#define ANNSYM_SZ_RES 15
+#define ANNSYM_SZ_IW 0
+#define ANNSYM_SZ_W 5404
 
 /** Relative tolerance on the weighted traces in annsym_check_state / annsym_init:
  *  Tr <= bound * (1 + ANNSYM_TRACE_RTOL) counts as within the bound (rounding). */
@@ -91,6 +91,8 @@ typedef struct {
   annsym_real k_u; /* k_u (23) */
   annsym_real phi_lo[4]; /* lower bound of phi_hat [m] (25) */
   annsym_real phi_hi[4]; /* upper bound of phi_hat [m] (25) */
+  annsym_real dls_threshold; /* normalised manipulability below which (15) is damped */
+  annsym_real dls_damping; /* largest damping of (15), relative to the Jacobian's size */
   annsym_real Ts; /* sample period [s] */
   annsym_real phi0[4]; /* initial estimate phi_hat(0) [m] (28) */
   /* Optional initial weights, column-major; NULL = zero (the paper's choice).
@@ -107,6 +109,7 @@ typedef struct {
   annsym_real V[960];
   annsym_real e1[3];
   annsym_real e2[3];
+  annsym_real damped[1];
 } annsym_buffer;
 
 /** Controller state: two buffers (the current one and the scratch the next sample is
@@ -150,6 +153,7 @@ const annsym_real *annsym_W(const annsym_state *s); /* 183 */
 const annsym_real *annsym_V(const annsym_state *s); /* 960 */
 const annsym_real *annsym_last_e1(const annsym_state *s); /* 3 */
 const annsym_real *annsym_last_e2(const annsym_state *s); /* 3 */
+const annsym_real *annsym_last_damped(const annsym_state *s); /* 1 */
 
 /** Message of an error code (a static string; never NULL). */
 const char *annsym_strerror(int code);

@@ -33,6 +33,8 @@ static const annsym_params annsym_default_params = {
   0.2785f, /* k_u */
   { 0.0f, 0.0f, 0.0f, 0.0f }, /* phi_lo */
   { 0.5f, 0.5f, 0.5f, 0.5f }, /* phi_hi */
+  0.01f, /* dls_threshold */
+  0.1f, /* dls_damping */
   0.00025f, /* Ts = 1 / 4000.0 Hz */
   { 0.1f, 0.1f, 0.1f, 0.1f }, /* phi0 */
   NULL, /* W0 = 0 */
@@ -103,6 +105,8 @@ int annsym_check_params(const annsym_params *p) {
   if (!annsym_all_positive(&p->k_u, 1)) return ANNSYM_ERR_PARAM; /* k_u > 0 */
   if (!annsym_all_finite(p->phi_lo, 4)) return ANNSYM_ERR_PARAM; /* phi_lo finite */
   if (!annsym_all_finite(p->phi_hi, 4)) return ANNSYM_ERR_PARAM; /* phi_hi finite */
+  if (!annsym_all_positive(&p->dls_threshold, 1)) return ANNSYM_ERR_PARAM; /* dls_threshold > 0 */
+  if (!annsym_all_positive(&p->dls_damping, 1)) return ANNSYM_ERR_PARAM; /* dls_damping > 0 */
   for (k = 0; k < ANNSYM_P; ++k) {
     if (!(p->phi_lo[k] <= p->phi_hi[k])) return ANNSYM_ERR_PARAM;
   }
@@ -135,6 +139,7 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
     for (k = 0; k < 960; ++k) b->V[k] = 0;
     for (k = 0; k < 3; ++k) b->e1[k] = 0;
     for (k = 0; k < 3; ++k) b->e2[k] = 0;
+    for (k = 0; k < 1; ++k) b->damped[k] = 0;
   }
   for (k = 0; k < (ANNSYM_SZ_W > 0 ? ANNSYM_SZ_W : 1); ++k) s->w[k] = 0;
   for (k = 0; k < (ANNSYM_SZ_IW > 0 ? ANNSYM_SZ_IW : 1); ++k) s->iw[k] = 0;
@@ -223,13 +228,16 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   arg[19] = &p->k_u;
   arg[20] = p->phi_lo;
   arg[21] = p->phi_hi;
-  arg[22] = &p->Ts;
+  arg[22] = &p->dls_threshold;
+  arg[23] = &p->dls_damping;
+  arg[24] = &p->Ts;
   res[0] = nb->tau;
   res[1] = nb->phi_hat;
   res[2] = nb->W;
   res[3] = nb->V;
   res[4] = nb->e1;
   res[5] = nb->e2;
+  res[6] = nb->damped;
   if (annsym_controller_step(arg, res, s->iw, s->w, 0) != 0
       || !annsym_all_finite(nb->tau, 3)
       || !annsym_all_finite(nb->phi_hat, 4)
@@ -237,6 +245,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
       || !annsym_all_finite(nb->V, 960)
       || !annsym_all_finite(nb->e1, 3)
       || !annsym_all_finite(nb->e2, 3)
+      || !annsym_all_finite(nb->damped, 1)
   ) {
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_NUMERIC;
@@ -295,6 +304,10 @@ const annsym_real *annsym_last_e1(const annsym_state *s) {
 
 const annsym_real *annsym_last_e2(const annsym_state *s) {
   return s == NULL ? NULL : s->buf[s->cur].e2;
+}
+
+const annsym_real *annsym_last_damped(const annsym_state *s) {
+  return s == NULL ? NULL : s->buf[s->cur].damped;
 }
 
 const char *annsym_strerror(int code) {

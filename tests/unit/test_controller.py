@@ -329,3 +329,39 @@ def test_paper_box_admits_singular_jacobian_estimates(puma):
     rng = np.random.default_rng(11)
     for q in puma.sample_joints(rng, 20):
         assert abs(np.linalg.det(np.array(puma.jacobian(q, [0.0, 0.0, 0.3, 0.0])))) < 1e-15
+
+
+@pytest.mark.parametrize("sym", [ca.SX, ca.MX], ids=["speed", "size"])
+def test_staged_step_equals_single_graph(sym):
+    """The staged controller_step (five streaming Functions) equals the one-graph reference
+    sampled_update (SPEC §7) on random inputs, including the projection branches."""
+    b = ControllerBuilder(Puma560(), N_H, sym=sym)
+    staged, ref = b.controller_step, b.controller_step_reference
+    rng = np.random.default_rng(12)
+    for _ in range(20):
+        p = random_point(ControllerBuilder(Puma560(), N_H), rng) | {"Ts": 10 ** rng.uniform(-4, -2)}
+        p["W_m"] = np.array([weighted_trace(p["W"], p["gamma_w"]) * rng.choice([0.9, 2.0])])
+        p["V_m"] = np.array([weighted_trace(p["V"], p["gamma_v"]) * rng.choice([0.9, 2.0])])
+        a, r = staged.call({k: p[k] for k in staged.name_in()}), ref.call({k: p[k] for k in ref.name_in()})
+        for name in ref.name_out():
+            np.testing.assert_allclose(np.array(a[name]), np.array(r[name]), rtol=1e-13, atol=1e-13)
+
+
+def test_singular_jacobian_is_damped(puma):
+    """Singularity policy (our choice): where Ĵ is singular (here at every q) q̇_d comes from
+    damped least squares — finite, flagged — and where it is well conditioned (Section 5's
+    start) the exact (15) is used, unflagged."""
+    b = ControllerBuilder(puma, N_H)
+    f = b.stage_kinematics
+    p = random_point(b, np.random.default_rng(13)) | {"Ts": 2.5e-4}
+    p["phi_hat"] = np.array([0.0, 0.0, 0.3, 0.0])
+    out = f.call({k: p[k] for k in f.name_in()})
+    assert float(out["damped"]) == 1.0
+    assert np.all(np.isfinite(np.array(out["e2"]))) and np.all(np.isfinite(np.array(out["phi_hat_next"])))
+    p["q"], p["phi_hat"] = np.zeros(3), np.full(4, 0.1)
+    out = f.call({k: p[k] for k in f.name_in()})
+    assert float(out["damped"]) == 0.0
+    exact = b.qd_desired(
+        q=p["q"], phi_hat=p["phi_hat"], x=p["x"], xd=p["xd"], xd_dot=p["xd_dot"], K1=p["K1"], **{"lambda": p["lambda"]}
+    )
+    np.testing.assert_allclose(np.array(out["e2"]).ravel(), p["qd"] - np.array(exact["qd_d"]).ravel(), rtol=1e-12)
