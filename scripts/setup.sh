@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 
 missing=()
 for pair in gcc:gcc arm-none-eabi-gcc:gcc-arm-none-eabi qemu-system-arm:qemu-system-arm \
-            valgrind:valgrind clang:clang make:make; do
+            valgrind:valgrind clang:clang make:make cmake:cmake; do
   tool=${pair%%:*} pkg=${pair##*:}
   command -v "$tool" >/dev/null 2>&1 || missing+=("$pkg")
 done

@@ -11,6 +11,7 @@ import numpy as np
 
 from annsym.cli import UserError
 from annsym.params import ControllerParams, ParameterError
+from annsym.robots import PUMA560
 from annsym.trajectory import TRAJECTORIES
 from sim.outputs import summary, write_csv, write_summary
 from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
@@ -68,7 +69,7 @@ def load_params(args: argparse.Namespace) -> ControllerParams:
     if args.seed is not None:
         changes["seed"] = args.seed
     params = params.with_values(**changes) if changes else params
-    params.initial_state(__import__("annsym.robots", fromlist=["PUMA560"]).PUMA560)  # checks (28)-(29)
+    params.initial_state(PUMA560)  # checks (28)-(29)
     return params
 
 
@@ -88,7 +89,7 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, params: Cont
         return simulate(config, params, quiet=args.quiet)
     if config.mode != "sampled":
         raise UserError(f"--backend {args.backend} runs the sampled controller: add --mode sampled")
-    if args.trajectory != "line" or args.no_disturbance or args.no_friction:
+    if args.trajectory != "line" or args.no_friction or (args.no_disturbance and args.backend == "c"):
         raise UserError(f"--backend {args.backend} runs the paper's scenario only (line, disturbance, friction)")
     rate = config.rate if config.rate is not None else params.sample_rate
     import time
@@ -104,7 +105,9 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, params: Cont
         else:
             from codegen.qemu import run_closed_loop_qemu
 
-            columns, rows = run_closed_loop_qemu(config.duration, rate, Path(tmp), config.log_period)
+            columns, rows = run_closed_loop_qemu(
+                config.duration, rate, Path(tmp), config.log_period, params=params, disturbance=config.disturbance
+            )
     timing = config.timing(params)
     backend = f"c-{args.precision}" if args.backend == "c" else "qemu-float"
     return SimulationResult(

@@ -11,6 +11,8 @@ TOOLS: dict[str, str] = {
     "gcc": "apt-get install -y gcc",
     "clang": "apt-get install -y clang",
     "valgrind": "apt-get install -y valgrind",
+    "make": "apt-get install -y make",
+    "cmake": "apt-get install -y cmake",
     "arm-none-eabi-gcc": "apt-get install -y gcc-arm-none-eabi libnewlib-arm-none-eabi",
     "qemu-system-arm": "apt-get install -y qemu-system-arm",
 }
