@@ -25,11 +25,20 @@ from sim.simulate import SimulationConfig, SimulationResult, simulate
 C_DOUBLE_REL = 1e-9
 #: C float against C double: e1 [m].
 C_FLOAT_E1_ABS = 1e-4
+#: QEMU (newlib's libm) against the host float build (glibc's libm): τ relative to max |τ|.
+QEMU_TAU_REL = 1e-3
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
     p.add_argument("--duration", type=float, default=10.0, metavar="S")
+    p.add_argument(
+        "--qemu-seconds",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="simulated time of the Cortex-M4 run under QEMU (0: skip; skipped without the tools)",
+    )
 
 
 def max_rel_deviation(a: np.ndarray, b: np.ndarray) -> float:
@@ -97,6 +106,28 @@ def run(args: argparse.Namespace) -> int:
         max(checks["c_double_vs_python"]["tau_max_rel"], checks["c_double_vs_python"]["e1_max_rel"]) <= C_DOUBLE_REL
     )
     checks["c_float_vs_c_double"]["passes"] = checks["c_float_vs_c_double"]["e1_max_abs_m"] <= C_FLOAT_E1_ABS
+    if args.qemu_seconds > 0 and shutil.which("qemu-system-arm") and shutil.which("arm-none-eabi-gcc"):
+        print(f"[3b] the same controller on an emulated Cortex-M4 (QEMU, {args.qemu_seconds:g} s) ...", flush=True)
+        from codegen.qemu import run_closed_loop_qemu
+
+        cfg = SimulationConfig(mode="sampled", duration=args.qemu_seconds)
+        t0 = time.perf_counter()
+        cols, rows = run_closed_loop_qemu(
+            args.qemu_seconds, params.sample_rate, out / "qemu" / "build", cfg.log_period, params=params
+        )
+        qemu = SimulationResult(
+            list(cols),
+            np.asarray(rows),
+            cfg,
+            params,
+            cfg.timing(params),
+            time.perf_counter() - t0,
+            False,
+            backend="qemu-float",
+        )
+        report["steps"]["qemu_float"] = write_outputs(qemu, out / "qemu")
+        checks["qemu_float_vs_c_float"] = compare(qemu, c_runs["float"])
+        checks["qemu_float_vs_c_float"]["passes"] = checks["qemu_float_vs_c_float"]["tau_max_rel"] <= QEMU_TAU_REL
     report["checks"] = checks
 
     print("[4/4] writing the report ...", flush=True)
@@ -113,14 +144,16 @@ def render_report(report: dict) -> str:
     lines = [
         "# annsym main job",
         "",
-        "| run | max abs e1, t >= 1 s [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
-        "|---|---|---|---|---|",
+        "| run | simulated [s] | max abs e1, t >= 1 s [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
+        "|---|---|---|---|---|---|",
     ]
-    for key in ("python_continuous", "python_sampled", "c_double", "c_float"):
+    for key in ("python_continuous", "python_sampled", "c_double", "c_float", "qemu_float"):
+        if key not in s:
+            continue
         r = s[key]
         lines.append(
-            f"| {key} | {1e3 * r['max_abs_e1_after_1s']:.3f} | {1e3 * r['final_e1_norm']:.3f} | "
-            f"{r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
+            f"| {key} | {r['duration_s']:.1f} | {1e3 * r['max_abs_e1_after_1s']:.3f} | "
+            f"{1e3 * r['final_e1_norm']:.3f} | {r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
         )
     lines += ["", "| check | tau max rel | e1 max rel | e1 max abs [m] | passes |", "|---|---|---|---|---|"]
     for name, c in report["checks"].items():
