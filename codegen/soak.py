@@ -1,0 +1,308 @@
+"""``python -m codegen.soak``: hours of closed loop with the generated C, float and double.
+
+One C program (``codegen/soak/soak.c``) runs, in lockstep at the controller rate (default
+4 kHz): A, the double controller (``speed_double``) in closed loop with its own double plant
+(``generated_c/host``: RK4 of eq. 4, the paper's disturbance); B, the float controller
+(``speed_float``) in closed loop with its own plant; C, a float controller fed A's
+measurements (a shadow whose torque is never applied). Every sample every controller's
+state is checked with ``annsym_check_state`` (φ̂ in its box (28), both traces within (29)).
+
+The desired trajectory is the paper's line driven back and forth
+(:func:`annsym.trajectory.back_and_forth_line`), exported by CasADi code generation into
+the build folder at build time: the C evaluates the same expressions as the Python.
+
+Both builds export the same ``annsym_*`` names; the float build's objects get theirs
+renamed (``objcopy --redefine-syms``) so the two link into one program, each behind a
+precision-neutral face (``codegen/soak/soak_controller.c``, compiled once per build).
+
+Why both B and C: B answers "does the float controller track as well as the double one
+over an hour" (e1 and τ of two closed loops), C isolates the controller's own rounding
+(same inputs, so τ_C − τ_A and φ̂_C − φ̂_A are float rounding accumulated in the adaptive
+state, with no plant feedback to damp or amplify it).
+
+    python -m codegen.soak --minutes 60        # the issue's hour: 14.4 M samples x 3
+    python -m codegen.soak --seconds 20 --report-period 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from annsym.trajectory import back_and_forth_line
+from codegen.compile import OPT_FLAGS, STRICT_FLAGS, compiler
+from codegen.generator import DEFAULT_OUT
+from codegen.host import plant_substeps
+
+ROOT = Path(__file__).resolve().parents[1]
+SOAK_SRC = Path(__file__).resolve().parent / "soak"
+DEFAULT_WORKDIR = ROOT / "build" / "soak"
+#: the controller builds run side by side (the unrolled ones, as on the robot)
+DOUBLE_BUILD, FLOAT_BUILD = "speed_double", "speed_float"
+#: period of the back-and-forth line [s]: 10 s out along the paper's line, 10 s back
+TRAJECTORY_PERIOD = 20.0
+#: default controller rate [Hz] (annsym.h ANNSYM_DEFAULT_SAMPLE_RATE)
+DEFAULT_RATE = 4000.0
+#: CasADi options of the trajectory code (int indices as the generated tree; static helpers)
+TRAJECTORY_OPTIONS: dict[str, object] = {
+    "casadi_int": "int",
+    "casadi_real": "double",
+    "static_aux": True,
+    "with_header": True,
+    "with_export": False,
+    "verbose": False,
+    "prefix": "soak_",
+}
+#: CSV columns of the soak program, in order
+COLUMNS = (
+    "period",
+    "t_end",
+    "e1_A_max",
+    "e1_B_max",
+    "tau_A_max",
+    "tau_B_max",
+    "de1_AB_max",
+    "dtau_AB_max",
+    "dtau_AC_max",
+    "dphi_AC_end",
+    "trace_W_ratio_max",
+    "trace_V_ratio_max",
+    "phi_margin_min",
+    "errors",
+    "warnings",
+    "check_failures",
+    "wall_s",
+)
+
+
+class SoakBuildError(RuntimeError):
+    """A compiler, objcopy or nm call failed; the message holds the command and output."""
+
+
+def _run(cmd: Sequence[str]) -> str:
+    proc = subprocess.run(list(cmd), capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise SoakBuildError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
+    return proc.stdout
+
+
+def _digest(paths: Sequence[Path], extra: Sequence[str]) -> str:
+    h = hashlib.sha256()
+    for item in extra:
+        h.update(item.encode() + b"\0")
+    for path in paths:
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def _compile(source: Path, includes: Sequence[Path], flags: Sequence[str], out_dir: Path) -> Path:
+    headers = sorted(p for d in includes for p in Path(d).glob("*.h"))
+    obj = out_dir / f"{source.stem}-{_digest([source, *headers], [compiler(), *flags])}.o"
+    if not obj.is_file():
+        out_dir.mkdir(parents=True, exist_ok=True)
+        tmp = obj.with_name(f"{obj.name}.tmp{os.getpid()}")
+        _run([compiler(), *flags, *(f"-I{d}" for d in includes), "-c", str(source), "-o", str(tmp)])
+        tmp.replace(obj)
+    return obj
+
+
+def trajectory_function(period: float = TRAJECTORY_PERIOD) -> ca.Function:
+    """``soak_trajectory(t) -> xd, xd_dot, xd_ddot``: the expressions of
+    :func:`annsym.trajectory.back_and_forth_line` under the C name of the soak."""
+    f = back_and_forth_line(period)
+    ins = f.sx_in()
+    return ca.Function("soak_trajectory", ins, f.call(ins), f.name_in(), f.name_out())
+
+
+def write_trajectory(directory: Path, period: float = TRAJECTORY_PERIOD) -> Path:
+    """``soak_trajectory.c`` / ``.h`` generated by CasADi into ``directory``; returns the .c."""
+    directory.mkdir(parents=True, exist_ok=True)
+    cg = ca.CodeGenerator("soak_trajectory", TRAJECTORY_OPTIONS)
+    cg.add(trajectory_function(period))
+    cg.generate(str(directory) + "/")
+    return directory / "soak_trajectory.c"
+
+
+def _defined_annsym_symbols(objects: Sequence[Path]) -> list[str]:
+    names = set()
+    for obj in objects:
+        for line in _run(["nm", "--defined-only", "--extern-only", str(obj)]).splitlines():
+            parts = line.split()
+            if len(parts) == 3 and parts[2].startswith("annsym_"):
+                names.add(parts[2])
+    return sorted(names)
+
+
+def _renamed(objects: Sequence[Path], mapping: Path, out_dir: Path) -> list[Path]:
+    out = []
+    for obj in objects:
+        target = out_dir / f"{obj.stem}-f.o"
+        _run(["objcopy", f"--redefine-syms={mapping}", str(obj), str(target)])
+        out.append(target)
+    return out
+
+
+def build_soak(workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT, period: float = TRAJECTORY_PERIOD) -> Path:
+    """The soak executable, built in ``workdir`` from the generated ``tree`` (cached)."""
+    workdir, tree = Path(workdir), Path(tree)
+    for tool in ("nm", "objcopy"):
+        if shutil.which(tool) is None:
+            raise SoakBuildError(f"{tool} not found; install with: apt-get install -y binutils")
+    host = tree / "host"
+    gen = workdir / "gen"
+    traj_c = write_trajectory(gen, period)
+    obj = workdir / "obj"
+    strict = (*STRICT_FLAGS, *OPT_FLAGS)
+    loose = ("-std=c99", *OPT_FLAGS)  # CasADi output (unused-parameter warnings)
+    objects = [
+        _compile(SOAK_SRC / "soak.c", [SOAK_SRC, host, gen], strict, obj),
+        _compile(traj_c, [gen], loose, obj / "gen"),
+        _compile(host / "annsym_plant.c", [host], strict, obj / "host"),
+        _compile(host / "annsym_plant_casadi.c", [host], strict, obj / "host"),
+    ]
+    per_build = {}
+    for build, prefix in ((DOUBLE_BUILD, "soak_double_"), (FLOAT_BUILD, "soak_float_")):
+        ctl = tree / build
+        if not (ctl / "annsym.h").is_file():
+            raise FileNotFoundError(f"{ctl} holds no generated build (annsym.h missing)")
+        flags = (*strict, f"-DSOAK_PREFIX={prefix}")
+        per_build[build] = [
+            _compile(SOAK_SRC / "soak_controller.c", [ctl, SOAK_SRC], flags, obj / build),
+            _compile(ctl / "annsym.c", [ctl], strict, obj / build),
+            _compile(ctl / "annsym_controller_casadi.c", [ctl], strict, obj / build),
+        ]
+    objects += per_build[DOUBLE_BUILD]
+    float_objects = per_build[FLOAT_BUILD]
+    symbols = _defined_annsym_symbols(float_objects)
+    mapping = obj / FLOAT_BUILD / "rename.txt"
+    mapping.write_text("".join(f"{s} annsymf{s[len('annsym') :]}\n" for s in symbols))
+    objects += _renamed(float_objects, mapping, obj / FLOAT_BUILD)
+    exe = workdir / f"soak-{_digest(objects, [compiler()])}"
+    if not exe.is_file():
+        tmp = exe.with_name(f"{exe.name}.tmp{os.getpid()}")
+        _run([compiler(), *OPT_FLAGS, "-o", str(tmp), *map(str, objects), "-lm"])
+        tmp.replace(exe)
+    return exe
+
+
+@dataclass(frozen=True)
+class SoakResult:
+    """Rows of the soak (one per report period, :data:`COLUMNS`), and the run's figures."""
+
+    rows: np.ndarray
+    steps: int
+    rate: float
+    wall_seconds: float
+    returncode: int
+    stderr: str
+
+    def column(self, name: str) -> np.ndarray:
+        return self.rows[:, COLUMNS.index(name)] if len(self.rows) else np.zeros(0)
+
+    @property
+    def simulated_hours(self) -> float:
+        return self.steps / self.rate / 3600.0
+
+
+def run_soak(
+    seconds: float,
+    rate: float = DEFAULT_RATE,
+    report_period: float = 60.0,
+    workdir: Path = DEFAULT_WORKDIR,
+    tree: Path = DEFAULT_OUT,
+    disturbance_gain: float = 1.0,
+) -> SoakResult:
+    """Build and run the soak for ``seconds`` of simulated time at ``rate`` [Hz], plant RK4
+    steps of at most 1e-4 s (:func:`codegen.host.plant_substeps`, as the Python simulation),
+    one row per ``report_period`` [s]."""
+    for name, v in (("seconds", seconds), ("rate", rate), ("report_period", report_period)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {v}")
+    exe = build_soak(workdir, tree)
+    cmd = [
+        str(exe),
+        "--seconds",
+        repr(float(seconds)),
+        "--rate",
+        repr(float(rate)),
+        "--report-period",
+        repr(float(report_period)),
+        "--substeps",
+        str(plant_substeps(rate)),
+        "--disturbance",
+        repr(float(disturbance_gain)),
+    ]
+    started = time.monotonic()
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    wall = time.monotonic() - started
+    lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
+    if not lines or lines[0].split(",") != list(COLUMNS):
+        raise SoakBuildError(f"soak printed no table (exit {proc.returncode}): {proc.stderr.strip()}")
+    rows = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]], dtype=float).reshape(-1, len(COLUMNS))
+    return SoakResult(rows, round(seconds * rate), rate, wall, proc.returncode, proc.stderr)
+
+
+def format_table(result: SoakResult, period_label: str = "min") -> str:
+    """The per-period table (Markdown) and a summary line."""
+    head = (
+        f"| {period_label} | max ‖e1‖ A double [mm] | max ‖e1‖ B float [mm] | max ‖τ‖ A [N m] "
+        "| max ‖e1_B − e1_A‖ [m] | max ‖τ_B − τ_A‖ [N m] | max ‖τ_C − τ_A‖ [N m] | max |φ̂_C − φ̂_A| [m] "
+        "| max Tr W / W_m | max Tr V / V_m | min φ̂ margin [m] | errors | warnings | check fails |"
+    )
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in result.rows:
+        c = dict(zip(COLUMNS, r, strict=True))
+        lines.append(
+            f"| {int(c['period'])} | {1e3 * c['e1_A_max']:.3f} | {1e3 * c['e1_B_max']:.3f} | {c['tau_A_max']:.1f} "
+            f"| {c['de1_AB_max']:.2e} | {c['dtau_AB_max']:.2e} | {c['dtau_AC_max']:.2e} | {c['dphi_AC_end']:.2e} "
+            f"| {c['trace_W_ratio_max']:.6f} | {c['trace_V_ratio_max']:.6f} | {c['phi_margin_min']:.4f} "
+            f"| {int(c['errors'])} | {int(c['warnings'])} | {int(c['check_failures'])} |"
+        )
+    col = result.column
+    lines.append("")
+    lines.append(
+        f"{result.steps} samples x 3 controllers ({result.simulated_hours:.4f} h simulated at {result.rate:g} Hz) "
+        f"in {result.wall_seconds:.0f} s wall; max ‖e1‖ {1e3 * col('e1_A_max').max():.3f} mm (double), "
+        f"{1e3 * col('e1_B_max').max():.3f} mm (float); errors {int(col('errors').sum())}, "
+        f"warnings {int(col('warnings').sum())}, check_state failures {int(col('check_failures').sum())}; "
+        f"exit status {result.returncode}"
+    )
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m codegen.soak", description=__doc__.splitlines()[0])
+    length = parser.add_mutually_exclusive_group()
+    length.add_argument("--minutes", type=float, help="simulated time [min] (default 60)")
+    length.add_argument("--seconds", type=float, help="simulated time [s]")
+    parser.add_argument("--rate", type=float, default=DEFAULT_RATE, help="controller rate [Hz] (default 4000)")
+    parser.add_argument("--report-period", type=float, default=60.0, help="seconds per table row (default 60)")
+    parser.add_argument("--tree", type=Path, default=DEFAULT_OUT, help="generated tree (default: generated_c/)")
+    parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR, help="build folder (default build/soak)")
+    args = parser.parse_args(argv)
+    seconds = args.seconds if args.seconds is not None else 60.0 * (args.minutes if args.minutes is not None else 60)
+    try:
+        result = run_soak(seconds, args.rate, args.report_period, args.workdir, args.tree)
+    except (SoakBuildError, FileNotFoundError, ValueError) as exc:
+        print(f"codegen.soak: {exc}", file=sys.stderr)
+        return 2
+    label = "min" if args.report_period == 60.0 else f"{args.report_period:g} s"
+    print(format_table(result, label))
+    if result.stderr.strip():
+        print(result.stderr.strip(), file=sys.stderr)
+    return result.returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,209 @@
+"""Seed corpus of the libFuzzer harness ``tests/fuzz/annsym_fuzz.c``.
+
+Each seed is a byte program in the harness's input format (see the comment at the top of
+the C file); :class:`Program` writes it with named operations so that a seed says what it
+exercises. ``python tests/fuzz/corpus.py DIR`` writes the seeds into DIR.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+#: parameter fields in the order of the harness's ``fields`` table
+FIELDS = (
+    "K1",
+    "K2",
+    "lambda",
+    "gamma_beta",
+    "gamma_w",
+    "gamma_v",
+    "W_m",
+    "V_m",
+    "delta_M",
+    "epsilon",
+    "k_u",
+    "phi_lo",
+    "phi_hi",
+    "dls_threshold",
+    "dls_damping",
+    "Ts",
+    "phi0",
+)
+#: input vectors in the order of the step mask bits
+VECTORS = ("q", "qd", "x", "xd", "xd_dot", "xd_ddot")
+
+
+class Value:
+    """Encoders of one value (selector byte and payload) of the harness's ``decode_value``."""
+
+    NOMINAL = b"\x00"
+    NAN = b"\x03"
+    POS_INF = b"\x04"
+    NEG_INF = b"\x05"
+    ZERO = b"\x06"
+    NEG_ZERO = b"\x07"
+
+    @staticmethod
+    def small(step: int) -> bytes:
+        """Nominal plus ``step`` (−128…127) thousandths of (1 + |nominal|)."""
+        return b"\x01" + struct.pack("b", step)
+
+    @staticmethod
+    def subnormal(k: int = 1, negative: bool = False) -> bytes:
+        """``k`` (1…255) times the smallest subnormal of the build's real type."""
+        return b"\x08" + bytes([(k - 1) % 255, int(negative)])
+
+    @staticmethod
+    def smallest_normal(negative: bool = False) -> bytes:
+        return b"\x09" + bytes([int(negative)])
+
+    @staticmethod
+    def largest(negative: bool = False) -> bytes:
+        """± the largest finite value of the build's real type."""
+        return b"\x0a" + bytes([int(negative)])
+
+    @staticmethod
+    def power(k: int, negative: bool = False) -> bytes:
+        """±10^k, −30 ≤ k ≤ 30."""
+        if not -30 <= k <= 30:
+            raise ValueError(f"exponent {k} outside [-30, 30]")
+        return b"\x0b" + bytes([(k + 30) | (0x80 if negative else 0)])
+
+    @staticmethod
+    def raw_double(v: float) -> bytes:
+        """The 8 bytes of ``v`` (a double build reads them as ``v``)."""
+        return b"\x0c" + struct.pack("<d", v)
+
+    @staticmethod
+    def offset(k: int, negative: bool = False) -> bytes:
+        """Nominal ± 10^k."""
+        return b"\x0d" + Value.power(k, negative)[1:]
+
+
+@dataclass
+class Program:
+    """A fuzz input: header (initial weights, parameter edits) and a list of operations."""
+
+    W0: bytes | None = None
+    V0: bytes | None = None
+    edits: list[tuple[str, int, bytes]] = field(default_factory=list)
+    ops: list[bytes] = field(default_factory=list)
+
+    def step(self, **vectors: tuple[bytes, bytes, bytes]) -> Program:
+        """One annsym_step; each keyword (``q``, ``qd``, …) edits that input vector."""
+        mask = 0
+        payload = b""
+        for i, name in enumerate(VECTORS):
+            if name in vectors:
+                mask |= 1 << i
+                payload += b"".join(vectors[name])
+        unknown = set(vectors) - set(VECTORS)
+        if unknown:
+            raise ValueError(f"unknown input vectors {sorted(unknown)}")
+        self.ops.append(bytes([0, mask]) + payload)
+        return self
+
+    def repeat(self, n: int) -> Program:
+        """The last input again, ``n`` times (1…64)."""
+        if not 1 <= n <= 64:
+            raise ValueError("repeat count must be within 1..64")
+        self.ops.append(bytes([15, n - 1]))
+        return self
+
+    def param(self, name: str, element: int, value: bytes) -> Program:
+        """Change one parameter entry between steps."""
+        self.ops.append(bytes([10, FIELDS.index(name), element]) + value)
+        return self
+
+    def restore(self) -> Program:
+        self.ops.append(bytes([11]))
+        return self
+
+    def init(self) -> Program:
+        self.ops.append(bytes([12]))
+        return self
+
+    def null_calls(self) -> Program:
+        self.ops.append(bytes([13]))
+        return self
+
+    def uninitialised(self) -> Program:
+        self.ops.append(bytes([14]))
+        return self
+
+    def encode(self) -> bytes:
+        if len(self.edits) > 3:
+            raise ValueError("at most 3 parameter edits in the header")
+        flags = (1 if self.W0 is not None else 0) | (2 if self.V0 is not None else 0)
+        out = bytes([flags]) + (self.W0 or b"") + (self.V0 or b"")
+        out += bytes([len(self.edits)])
+        out += b"".join(bytes([FIELDS.index(n), e]) + v for n, e, v in self.edits)
+        return out + b"".join(self.ops)
+
+
+def _long(p: Program, samples: int) -> Program:
+    while samples > 0:
+        k = min(64, samples)
+        p.repeat(k)
+        samples -= k
+    return p
+
+
+def seeds() -> dict[str, bytes]:
+    """Named seed programs: nominal samples, every kind of bad value in every input, bad
+    parameters between steps, initial weights near their bounds, singular Jacobians."""
+    v = Value
+    out: dict[str, Program] = {}
+    out["nominal"] = _long(Program().step(), 256)
+    out["tracking_error"] = _long(Program().step(x=(v.small(50), v.small(-40), v.small(30))), 200)
+    for name in VECTORS:
+        out[f"nan_{name}"] = Program().step().step(**{name: (v.NAN, v.NOMINAL, v.NOMINAL)}).step()
+        out[f"inf_{name}"] = Program().step(**{name: (v.NOMINAL, v.NEG_INF, v.POS_INF)}).step()
+        out[f"huge_{name}"] = _long(Program().step(**{name: (v.power(6), v.power(3, True), v.largest())}), 64)
+        out[f"tiny_{name}"] = _long(Program().step(**{name: (v.subnormal(3), v.smallest_normal(True), v.NEG_ZERO)}), 8)
+    out["absurd_q_x"] = _long(Program().step(q=(v.power(6),) * 3, x=(v.power(3), v.power(3, True), v.power(3))), 64)
+    out["large_e2"] = _long(Program().step(qd=(v.power(4), v.power(4, True), v.power(3))), 64)
+    out["stretched_arm"] = _long(Program().step(q=(v.NOMINAL, v.raw_double(0.0), v.raw_double(1.5208))), 32)
+    out["phi_zero"] = _long(Program(edits=[("phi0", k, v.ZERO) for k in range(3)]).step(), 32)
+    out["phi_small"] = _long(
+        Program().param("phi_hi", 0, v.power(-20)).param("phi_hi", 1, v.power(-20)).step().init().step(), 32
+    )
+    out["W0_V0_on_bound"] = _long(Program(W0=v.power(1) + b"\x07", V0=v.power(0) + b"\x03").step(), 64)
+    out["W0_too_large"] = Program(W0=v.power(3) + b"\x05").step()
+    out["V0_nan"] = Program(V0=v.NAN + b"\x01").step()
+    for name, value in (
+        ("epsilon", v.NEG_ZERO),
+        ("Ts", v.NAN),
+        ("K2", v.power(30)),
+        ("W_m", v.subnormal()),
+        ("gamma_w", v.largest()),
+        ("dls_damping", v.ZERO),
+        ("phi_lo", v.power(1)),
+    ):
+        out[f"param_{name}"] = Program().step().param(name, 0, value).step().restore().step()
+    out["params_tightened"] = _long(
+        _long(Program().step(qd=(v.power(3),) * 3), 64).param("W_m", 0, v.power(-3)).param("V_m", 0, v.power(-6)), 16
+    )
+    out["null_and_uninit"] = Program().null_calls().uninitialised().step().null_calls()
+    return {name: p.encode() for name, p in out.items()}
+
+
+def write_corpus(directory: Path) -> list[Path]:
+    """Write :func:`seeds` into ``directory`` (created), one file per seed; returns them."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, data in seeds().items():
+        path = directory / f"seed_{name}"
+        path.write_bytes(data)
+        paths.append(path)
+    return paths
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit("usage: python tests/fuzz/corpus.py DIR")
+    print(f"{len(write_corpus(Path(sys.argv[1])))} seeds written to {sys.argv[1]}")
