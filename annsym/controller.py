@@ -255,7 +255,8 @@ class ControllerBuilder:
         exactly, Tr = α² L − 2αTs c + Ts² ‖u‖² Σ_j w_j²/γ_j (O(N_h + N_z), no second pass
         over the matrix), and the projection scale s = √(bound/Tr) (when Tr > bound) is
         folded into α and β = s Ts u. Returns alpha_W, beta_W (n), w_W (N_h+1), alpha_V,
-        beta_V (N_h), w_V (N_z).
+        beta_V (N_h), w_V (N_z), and for checking a step before it is committed the expanded
+        trace before the projection (trace_W, trace_V) and the current trace L_W (L_V is given).
         """
         r = self.weight_rates(t, W, L_V, par)
         out = {}
@@ -268,7 +269,8 @@ class ControllerBuilder:
             trace = alpha * alpha * L - 2 * alpha * Ts * c + Ts * Ts * ca.dot(u, u) * ca.dot(w * w, 1 / gamma)
             scale = ca.if_else(trace > bound, ca.sqrt(bound / ca.fmax(trace, bound)), 1)
             out |= {f"alpha_{key}": scale * alpha, f"beta_{key}": u * (scale * Ts), f"w_{key}": w}
-        return out
+            out[f"trace_{key}"] = trace
+        return out | {"L_W": r["L_W"]}
 
     @staticmethod
     def rank_one(M: Sym, alpha: Sym, beta: Sym, w: Sym) -> Sym:
@@ -337,7 +339,8 @@ class ControllerBuilder:
 
     def _stage_output(self) -> ca.Function:
         """``ctl_output(e1, e2, zbar, a, L_V, W, K2, gamma_w, gamma_v, W_m, V_m, delta_M,
-        epsilon, k_u, Ts) -> tau, alpha_W, beta_W, w_W, alpha_V, beta_V, w_V`` (18)–(27)."""
+        epsilon, k_u, Ts) -> tau, alpha_W, beta_W, w_W, trace_W, alpha_V, beta_V, w_V, trace_V,
+        L_W`` (18)–(27), see :meth:`update_coefficients`."""
         sz, S = self.sizes, self.sym
         e1, e2, zbar = S.sym("e1", sz["m"]), S.sym("e2", sz["n"]), S.sym("zbar", sz["N_z"])
         a, L_V, W, Ts = S.sym("a", sz["N_h"]), S.sym("L_V"), S.sym("W", sz["n"], sz["N_h"] + 1), S.sym("Ts")
@@ -349,25 +352,62 @@ class ControllerBuilder:
         return self._stage("ctl_output", ins, outs)
 
     @cached_property
+    def stages(self) -> dict[str, ca.Function]:
+        """The stage Functions of :attr:`controller_step`, by name, in calling order:
+        ``ctl_kinematics``, ``ctl_hidden``, ``ctl_trace_V``, ``ctl_output``,
+        ``ctl_update_W``, ``ctl_update_V`` (SX for "speed", column loops for "size")."""
+        sz = self.sizes
+        return {
+            "ctl_kinematics": self.stage_kinematics,
+            "ctl_hidden": self._stage_hidden(),
+            "ctl_trace_V": self._stage_trace("ctl_trace_V", sz["N_h"], sz["N_z"]),
+            "ctl_output": self._stage_output(),
+            "ctl_update_W": self._stage_rank_one("ctl_update_W", sz["n"], sz["N_h"] + 1),
+            "ctl_update_V": self._stage_rank_one("ctl_update_V", sz["N_h"], sz["N_z"]),
+        }
+
+    @cached_property
+    def entry_kernels(self) -> dict[str, ca.Function]:
+        """Scalar kernels of the passes over V̂1 and Ŵ1, for loops over their entries in the
+        generated C (matrices column-major: a column is contiguous). Each is the 1×1 case of
+        the stage expression it stands for, so a loop over rows i and columns j in the stage's
+        order of summation evaluates exactly the same operations:
+
+        - ``ctl_update_entry(m, alpha, beta, w) -> m_next``: (α M − β wᵀ)_ij of
+          :meth:`rank_one` with m = M_ij, β = β_i, w = w_j (in place: M_ij only);
+        - ``ctl_hidden_entry(acc, v, z) -> acc``: acc + V̂_ij z̄_j, the terms of a = V̂1 Z̄1
+          (summed over j = 0 … N_z − 1 from acc = 0);
+        - ``ctl_sumsq_entry(acc, m) -> acc``: acc + M_ij², the column sums Σ_i M_ij² of
+          :meth:`weighted_trace` (over i from acc = 0);
+        - ``ctl_trace_entry(acc, colsq, gamma) -> acc``: acc + colsq_j · (1/γ_j), its
+          weighting (over j from acc = 0).
+        """
+        S = ca.SX.sym
+        m, alpha, beta, w, acc, v, z, g = S("m"), S("alpha"), S("beta"), S("w"), S("acc"), S("v"), S("z"), S("gamma")
+        kernels = {
+            "ctl_update_entry": ({"m": m, "alpha": alpha, "beta": beta, "w": w}, self.rank_one(m, alpha, beta, w)),
+            "ctl_hidden_entry": ({"acc": acc, "v": v, "z": z}, acc + ca.mtimes(v, z)),
+            "ctl_sumsq_entry": ({"acc": acc, "m": m}, acc + ca.sum1(m * m)),
+            "ctl_trace_entry": ({"acc": acc, "colsq": v, "gamma": g}, acc + ca.mtimes(v, 1 / g)),
+        }
+        return {name: self._stage(name, ins, {"out": out}) for name, (ins, out) in kernels.items()}
+
+    @cached_property
     def controller_step(self) -> ca.Function:
         """``controller_step(meas..., state..., params..., Ts) -> tau, phi_hat_next, W_next,
         V_next, e1, e2, damped`` — one sample of the sampled controller (SPEC §7), staged (see above);
         equal to :meth:`sampled_update`."""
-        sz = self.sizes
+        sz, st = self.sizes, self.stages
         ins = {p.name: ca.MX.sym(p.name, *p.shape(sz)) for p in MEASUREMENT_INPUTS + STATE_PORTS + PARAM_INPUTS}
         ins["Ts"] = ca.MX.sym("Ts")
-        kin = self.stage_kinematics.call({k: ins[k] for k in self.stage_kinematics.name_in()})
-        a = self._stage_hidden()(ins["V"], kin["zbar"])
-        L_V = self._stage_trace("ctl_trace_V", sz["N_h"], sz["N_z"])(ins["V"], ins["gamma_v"])
-        out_f = self._stage_output()
+        kin = st["ctl_kinematics"].call({k: ins[k] for k in st["ctl_kinematics"].name_in()})
+        a = st["ctl_hidden"](ins["V"], kin["zbar"])
+        L_V = st["ctl_trace_V"](ins["V"], ins["gamma_v"])
+        out_f = st["ctl_output"]
         args = {"e1": kin["e1"], "e2": kin["e2"], "zbar": kin["zbar"], "a": a, "L_V": L_V} | ins
         out = out_f.call({k: args[k] for k in out_f.name_in()})
-        W_next = self._stage_rank_one("ctl_update_W", sz["n"], sz["N_h"] + 1)(
-            ins["W"], out["alpha_W"], out["beta_W"], out["w_W"]
-        )
-        V_next = self._stage_rank_one("ctl_update_V", sz["N_h"], sz["N_z"])(
-            ins["V"], out["alpha_V"], out["beta_V"], out["w_V"]
-        )
+        W_next = st["ctl_update_W"](ins["W"], out["alpha_W"], out["beta_W"], out["w_W"])
+        V_next = st["ctl_update_V"](ins["V"], out["alpha_V"], out["beta_V"], out["w_V"])
         outs = {"tau": out["tau"], "phi_hat_next": kin["phi_hat_next"], "W_next": W_next, "V_next": V_next}
         outs |= {"e1": kin["e1"], "e2": kin["e2"], "damped": kin["damped"]}
         return self._function("controller_step", ins, outs)

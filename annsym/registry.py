@@ -3,7 +3,15 @@
 ``registry(variant)`` returns, for the PUMA 560 with N_h hidden neurons, every Function by
 name, grouped:
 
-- ``controller`` — what runs on the microcontroller: ``controller_step`` (SPEC §7);
+- ``controller`` — the sampled step ``controller_step`` (SPEC §7) that the simulation
+  evaluates;
+- ``stages`` — what the generated ``annsym_step`` calls, in order, to compute that same step
+  (its stage Functions, :attr:`annsym.controller.ControllerBuilder.stages`): for "speed"
+  every stage but the rank-one updates as unrolled SX, for "size" the kinematics and output
+  stages only;
+- ``kernels`` — the scalar kernels of the loops over the entries of V̂1 and Ŵ1 that
+  ``annsym_step`` runs for the remaining passes (rank-one updates in place; for "size" also
+  a = V̂1 Z̄1 and Tr(V̂1 Γ⁻¹ V̂1ᵀ)), :attr:`~annsym.controller.ControllerBuilder.entry_kernels`;
 - ``plant`` — host-side testing only: ``plant_step`` (RK4 of eq. 4) and ``disturbance``;
 - ``model`` — the symbolic robot and controller pieces, exported for checking.
 
@@ -26,12 +34,20 @@ from annsym.trajectory import paper_disturbance, straight_line
 
 VARIANTS = ("speed", "size")
 
+#: per variant, the stages exported as CasADi C; the other passes are kernel loops in C
+EXPORTED_STAGES: dict[str, tuple[str, ...]] = {
+    "speed": ("ctl_kinematics", "ctl_hidden", "ctl_trace_V", "ctl_output"),
+    "size": ("ctl_kinematics", "ctl_output"),
+}
+
 
 @dataclass(frozen=True)
 class Registry:
     """Exported Functions by group; ``sizes`` are the structural sizes they were built with."""
 
     controller: dict[str, ca.Function]
+    stages: dict[str, ca.Function]
+    kernels: dict[str, ca.Function]
     plant: dict[str, ca.Function]
     model: dict[str, ca.Function]
     sizes: dict[str, int]
@@ -53,6 +69,8 @@ def registry(variant: str = "speed", n_hidden: int = 60) -> Registry:
     loop = ClosedLoop(robot, scalar, straight_line(), paper_disturbance(), Timing("sampled", 1e-3))
     return Registry(
         controller={"controller_step": builder.controller_step},
+        stages={name: builder.stages[name] for name in EXPORTED_STAGES[variant]},
+        kernels=dict(builder.entry_kernels),
         plant={"plant_step": loop.plant_step, "disturbance": paper_disturbance()},
         model={
             "fk": robot.fk,

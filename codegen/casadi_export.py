@@ -1,4 +1,5 @@
-"""C text of a set of ``casadi.Function``s from ``casadi.CodeGenerator``, made project-ready.
+"""C text of a set of ``casadi.Function``s from ``casadi.CodeGenerator``, made project-ready,
+and scalar SX kernels as ``static inline`` C functions (:func:`inline_kernels`).
 
 One job: turn Functions into a ``(c_text, h_text)`` pair with
 
@@ -45,11 +46,35 @@ CASADI_DIAGNOSTICS = """\
 #if defined(__clang__)
 #pragma clang diagnostic ignored "-Wunused-parameter"
 #pragma clang diagnostic ignored "-Wunused-function"
+#pragma clang diagnostic ignored "-Wunused-but-set-variable"
 #elif defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wunused-parameter"
 #pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wunused-but-set-variable"
 #endif
 """
+
+
+#: CasADi's helpers casadi_fmax/casadi_fmin call fmax/fmin (a library call of ~35
+#: instructions on a Cortex-M4, a call on x86 too). Every use in the controller has a bound
+#: or a constant as its second argument (fmax(det, 0), fmax(trace, bound), the clip of
+#: φ̂ to [φ⁻, φ⁺], …), never NaN: for such y, "x > y ? x : y" is fmax(x, y) (NaN x gives
+#: y, as fmax does) up to the sign of a zero.
+_MIN_MAX = {
+    "fmax": ("x>y ? x : y", "x is NaN: y, as fmax; y is never NaN in this code"),
+    "fmin": ("x<y ? x : y", "x is NaN: y, as fmin; y is never NaN in this code"),
+}
+
+
+def inline_min_max(c_text: str) -> str:
+    """``c_text`` with the bodies of CasADi's ``casadi_fmax``/``casadi_fmin`` helpers replaced
+    by comparisons (see :data:`_MIN_MAX`); unchanged if it has none."""
+    for name, (expr, note) in _MIN_MAX.items():
+        pattern = re.compile(
+            rf"(static casadi_real casadi_{name}\(casadi_real x, casadi_real y\) \{{\n).*?(\n\}}\n)", re.DOTALL
+        )
+        c_text = pattern.sub(lambda m, e=expr, n=note: f"{m.group(1)}  return {e}; /* {n} */{m.group(2)}", c_text)
+    return c_text
 
 
 def renamed(f: ca.Function, name: str) -> ca.Function:
@@ -103,9 +128,70 @@ def export(
         h_text = (Path(tmp) / f"{file_stem}.h").read_text()
     if direct:
         c_text = direct_io(c_text)
+    c_text = inline_min_max(c_text)
     if precision == "float":
         c_text, h_text = to_single_precision(c_text), to_single_precision(h_text)
     return banner + CASADI_DIAGNOSTICS + c_text, banner + h_text
+
+
+#: C operator or function of each SX operation a kernel may use: (arity, format)
+_KERNEL_OPS: dict[int, tuple[int, str]] = {
+    ca.OP_ADD: (2, "({0}+{1})"),
+    ca.OP_SUB: (2, "({0}-{1})"),
+    ca.OP_MUL: (2, "({0}*{1})"),
+    ca.OP_DIV: (2, "({0}/{1})"),
+    ca.OP_NEG: (1, "(-{0})"),
+    ca.OP_SQ: (1, "({0}*{0})"),
+    ca.OP_TWICE: (1, "(2.*{0})"),
+}
+
+
+class KernelError(ValueError):
+    """A kernel Function is not a scalar SX function of the operations C kernels support."""
+
+
+def inline_kernel(f: ca.Function, name: str) -> str:
+    """``f`` (SX, scalar inputs, one scalar output) as a ``static inline`` C function
+    ``casadi_real name(casadi_real <input names>)``, operation by operation in the order of
+    the SX algorithm (so the compiler evaluates exactly what CasADi's code would), for a
+    loop over the entries of a matrix in the caller (see
+    :attr:`annsym.controller.ControllerBuilder.entry_kernels`)."""
+    if not f.is_a("SXFunction") or f.n_out() != 1 or f.numel_out(0) != 1:
+        raise KernelError(f"{f.name()}: a kernel is an SX Function with one scalar output")
+    if any(f.numel_in(k) != 1 for k in range(f.n_in())):
+        raise KernelError(f"{f.name()}: kernel inputs must be scalars")
+    slots: dict[int, str] = {}
+    lines: list[str] = []
+    result = None
+    for k in range(f.n_instructions()):
+        op, ins, outs = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            slots[outs[0]] = f.name_in(ins[0])
+        elif op == ca.OP_CONST:
+            slots[outs[0]] = repr(float(f.instruction_constant(k)))
+        elif op == ca.OP_OUTPUT:
+            result = slots[ins[0]]
+        elif op in _KERNEL_OPS:
+            arity, fmt = _KERNEL_OPS[op]
+            var = f"t{len(lines)}"
+            lines.append(f"  const casadi_real {var} = {fmt.format(*(slots[i] for i in ins[:arity]))};")
+            slots[outs[0]] = var
+        else:
+            raise KernelError(f"{f.name()}: operation {op} is not supported in a C kernel")
+    if result is None:
+        raise KernelError(f"{f.name()}: no output")
+    params = ", ".join(f"casadi_real {f.name_in(k)}" for k in range(f.n_in()))
+    body = "\n".join([*lines, f"  return {result};"])
+    return f"/* {f} */\nstatic inline casadi_real {name}({params}) {{\n{body}\n}}\n"
+
+
+def inline_kernels(kernels: Mapping[str, ca.Function], precision: str, banner: str, guard: str) -> str:
+    """A header of :func:`inline_kernel` functions (``name -> Function``), in ``precision``."""
+    text = "\n".join(inline_kernel(f, name) for name, f in kernels.items())
+    text = f"#ifndef {guard}\n#define {guard}\n\n{text}\n#endif /* {guard} */\n"
+    if precision == "float":
+        text = to_single_precision(text)
+    return banner + text
 
 
 def work_sizes(h_text: str, name: str) -> dict[str, int]:
@@ -125,4 +211,13 @@ def work_sizes(h_text: str, name: str) -> dict[str, int]:
     return sizes
 
 
-__all__ = ["BASE_OPTIONS", "export", "options", "renamed", "work_sizes"]
+__all__ = [
+    "BASE_OPTIONS",
+    "KernelError",
+    "export",
+    "inline_kernel",
+    "inline_kernels",
+    "options",
+    "renamed",
+    "work_sizes",
+]

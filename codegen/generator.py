@@ -4,8 +4,11 @@ Public API (used by ``annsym generate``, the tests and the embedded tooling):
 
 - :func:`generate` ``(out_dir, precision, variant) -> dict`` — one self-contained
   controller build in ``out_dir``: ``annsym.h`` (the C API), ``annsym.c`` (its
-  implementation), ``annsym_controller_casadi.{c,h}`` (CasADi's C of ``controller_step``)
-  and ``manifest.json``. Returns the build's manifest dict.
+  implementation: ``annsym_step`` calls the stages of ``controller_step`` in order, with
+  pointers into the caller's memory, and updates the weights in place),
+  ``annsym_controller_casadi.{c,h}`` (CasADi's C of the registry's stages),
+  ``annsym_kernels.h`` (the scalar kernels of the loops over the weights) and
+  ``manifest.json``. Returns the build's manifest dict.
 - :func:`generate_tree` ``(out_dir, builds) -> dict`` — the whole tree: one directory per
   build (named ``<variant>_<precision>``), ``host/`` (plant, model Functions and the
   closed-loop example, always double), ``Makefile``, ``CMakeLists.txt``, ``README.md`` and
@@ -53,7 +56,14 @@ DEFAULT_OUT = REPO_ROOT / "generated_c"
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 #: C file names of one controller build
-BUILD_FILES = ("annsym.h", "annsym.c", "annsym_controller_casadi.c", "annsym_controller_casadi.h")
+BUILD_FILES = ("annsym.h", "annsym.c", "annsym_controller_casadi.c", "annsym_controller_casadi.h", "annsym_kernels.h")
+#: C name of each entry kernel of the registry (annsym_kernels.h)
+KERNEL_NAMES = {
+    "ctl_update_entry": "annsym_k_update",
+    "ctl_hidden_entry": "annsym_k_hidden",
+    "ctl_sumsq_entry": "annsym_k_sumsq",
+    "ctl_trace_entry": "annsym_k_trace",
+}
 HOST_DIR = "host"
 
 #: Relative tolerance on the weighted traces of (29) in ``annsym_check_state`` and
@@ -85,6 +95,7 @@ PARAM_RULES: dict[str, tuple[str, str]] = {
 
 #: error codes of the C API: (name, value, message)
 ERRORS: tuple[tuple[str, int, str], ...] = (
+    ("ANNSYM_WARN_DAMPED", 1, "success; the Jacobian estimate was near-singular: qd_d came from damped least squares"),
     ("ANNSYM_OK", 0, "success"),
     ("ANNSYM_ERR_NULL", -1, "a required pointer argument is NULL"),
     ("ANNSYM_ERR_UNINIT", -2, "the state was not initialised by annsym_init"),
@@ -100,7 +111,11 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
     ("ANNSYM_ERR_W0", -7, "the initial weights W0 are not finite or Tr(W0 Gw^-1 W0^T) > W_m (eq. 29a)"),
     ("ANNSYM_ERR_V0", -8, "the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b)"),
     ("ANNSYM_ERR_INPUT", -9, "an input is not finite: state unchanged, safe torque returned"),
-    ("ANNSYM_ERR_NUMERIC", -10, "the controller produced a non-finite value: state unchanged, safe torque returned"),
+    (
+        "ANNSYM_ERR_NUMERIC",
+        -10,
+        "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned",
+    ),
     ("ANNSYM_ERR_STATE", -11, "a state entry is not finite"),
     ("ANNSYM_ERR_STATE_PHI", -12, "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)"),
     ("ANNSYM_ERR_STATE_TRACE", -13, "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)"),
@@ -110,10 +125,10 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
 LOG_GROUPS = ("t", "x", "xd", "e1", "q", "qd", "tau", "e2", "phi_hat")
 LOG_SCALARS = ("e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V")
 
-#: per variant: rewrite CasADi's unrolled controller for direct input/output access
-#: (codegen.direct_io; annsym_step always passes every argument). The size variant's loops
-#: are left as CasADi writes them.
-DIRECT_IO = {"speed": True, "size": False}
+#: per variant: rewrite CasADi's unrolled stages for direct input/output access
+#: (codegen.direct_io; annsym_step always passes every argument, outputs never overlap
+#: inputs). MX bodies (the size variant's output stage) are left as CasADi writes them.
+DIRECT_IO = {"speed": True, "size": True}
 
 #: the paper's scenario run by the example (SPEC §2–3, §6)
 SCENARIO = {"duration": 10.0, "log_period": 1e-3, "disturbance_gain": 1.0, "n_sub": 1}
@@ -194,29 +209,119 @@ def _log_layout(n: int, m: int, p: int) -> list[dict[str, Any]]:
     return groups
 
 
-def _sizeof_state(counts: dict[str, int], precision: str, sz_w: int, sz_iw: int) -> dict[str, int]:
-    """Bytes of the C structs (the layout of annsym.h: reals first, then ints), padded to
-    the alignment of annsym_real as C compilers do; checked against sizeof by the tests."""
+def _sizeof_state(counts: dict[str, int], precision: str) -> dict[str, int]:
+    """Bytes of annsym_state (the layout of annsym.h: the adaptive state and the signals of
+    the last sample, then the magic number), padded to the alignment of annsym_real as C
+    compilers do; checked against sizeof by the tests."""
     r = REAL_SIZE[precision]
-    buffer = r * counts["buffer"]
-    work_w = r * max(sz_w, 1)
-    work_iw = INT_SIZE * max(sz_iw, 1)
-    raw = 2 * buffer + work_w + work_iw + 2 * INT_SIZE
+    raw = r * counts["buffer"] + INT_SIZE
     align = max(r, INT_SIZE)
     state = -(-raw // align) * align
-    return {"buffer": buffer, "work_w": work_w, "work_iw": work_iw, "state": state, "adaptive": r * counts["adaptive"]}
+    return {"state": state, "adaptive": r * counts["adaptive"], "signals": r * (counts["buffer"] - counts["adaptive"])}
 
 
 def _controller_export(variant: str, precision: str, n_hidden: int, banner: str) -> tuple[str, str]:
     reg = registry(variant, n_hidden)
     return casadi_export.export(
-        {"controller_step": reg.controller["controller_step"]},
+        {name: f for name, f in reg.stages.items()},
         "annsym_controller_casadi",
         precision,
         f"annsym_ctl_{variant}_{precision}",
         banner,
         direct=DIRECT_IO[variant],
     )
+
+
+def _kernels_export(variant: str, precision: str, n_hidden: int, banner: str) -> str:
+    reg = registry(variant, n_hidden)
+    if set(reg.kernels) != set(KERNEL_NAMES):
+        raise GenerationError(f"registry kernels {sorted(reg.kernels)} are not {sorted(KERNEL_NAMES)}")
+    kernels = {KERNEL_NAMES[name]: f for name, f in reg.kernels.items()}
+    return casadi_export.inline_kernels(kernels, precision, banner, "ANNSYM_KERNELS_H")
+
+
+#: where annsym_step finds each stage input that is not a stage output (C expressions)
+def _sources(base: dict[str, Any]) -> dict[str, str]:
+    src = {p["name"]: f"in->{p['name']}" for p in base["ports"]["measurement"]}
+    src |= {p["name"]: f"s->{p['name']}" for p in base["ports"]["state"]}
+    src |= {p["name"]: (f"&p->{p['name']}" if p["scalar"] else f"p->{p['name']}") for p in base["ports"]["params"]}
+    src[base["ports"]["sample_period"]["name"]] = f"&p->{base['ports']['sample_period']['name']}"
+    return src
+
+
+#: stage outputs that annsym_step checks (finite) before it commits anything, in the order
+#: of its scratch array; the others (zbar, a) follow unchecked
+CHECKED = (
+    "tau",
+    "e1",
+    "e2",
+    "damped",
+    "phi_hat_next",
+    "alpha_W",
+    "trace_W",
+    "L_W",
+    "alpha_V",
+    "trace_V",
+    "L_V",
+)
+#: rank-one coefficients checked through their sums of squares (finite and no overflow)
+SQUARED = ("beta_W", "w_W", "beta_V", "w_V")
+
+
+#: stage port -> the name annsym_step knows it by (generic stages name their ports M, gamma, L)
+STAGE_ALIASES: dict[str, dict[str, str]] = {"ctl_trace_V": {"M": "V", "gamma": "gamma_v", "L": "L_V"}}
+
+
+def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, Any]:
+    """The calls of annsym_step: per exported stage its C name, the C expression of every
+    input and the scratch slot of every output; the scratch array layout; work sizes."""
+    reg = registry(variant, base["sizes"]["N_h"])
+    sizes = {}
+    for name, f in reg.stages.items():
+        for k in range(f.n_out()):
+            sizes[STAGE_ALIASES.get(name, {}).get(f.name_out(k), f.name_out(k))] = int(f.numel_out(k))
+    sz = base["sizes"]
+    sizes.setdefault("a", sz["N_h"])
+    sizes.setdefault("L_V", 1)
+    order = [*CHECKED, *SQUARED, "zbar", "a"]
+    if set(order) != set(sizes):
+        raise GenerationError(f"stage outputs {sorted(sizes)} differ from annsym_step's scratch {sorted(order)}")
+    slots, offset = {}, 0
+    for name in order:
+        slots[name] = {"name": name, "offset": offset, "numel": sizes[name]}
+        offset += sizes[name]
+    src = _sources(base)
+    calls = []
+    for name, f in reg.stages.items():
+        alias = STAGE_ALIASES.get(name, {})
+        args = []
+        for k in range(f.n_in()):
+            arg = alias.get(f.name_in(k), f.name_in(k))
+            if arg in slots:
+                args.append(f"x + {slots[arg]['offset']}")
+            elif arg in src:
+                args.append(src[arg])
+            else:
+                raise GenerationError(f"{name}: input {arg} has no source in annsym_step")
+        res = [f"x + {slots[alias.get(f.name_out(k), f.name_out(k))]['offset']}" for k in range(f.n_out())]
+        calls.append(
+            {
+                "name": name,
+                "c_name": f"annsym_{name}",
+                "args": args,
+                "res": res,
+                "work": casadi_export.work_sizes(texts_h, f"annsym_{name}"),
+            }
+        )
+    work = {key: max([c["work"][key] for c in calls]) for key in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
+    return {
+        "calls": calls,
+        "slots": slots,
+        "scratch": offset,
+        "checked": sum(sizes[n] for n in CHECKED),
+        "work": work,
+        "loops": {"hidden": "ctl_hidden" not in reg.stages, "trace_V": "ctl_trace_V" not in reg.stages},
+    }
 
 
 def _build_context(variant: str, precision: str, base: dict[str, Any], texts: dict[str, str]) -> dict[str, Any]:
@@ -236,12 +341,22 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
     if state_fields != [p.name for p in STATE_PORTS]:
         raise GenerationError(f"controller_step state outputs {state_fields} out of the layout's order")
     name = f"{variant}_{precision}"
-    c_text, h_text = _controller_export(variant, precision, base["sizes"]["N_h"], _banner("c", base["command"]))
+    banner = _banner("c", base["command"])
+    c_text, h_text = _controller_export(variant, precision, base["sizes"]["N_h"], banner)
     texts[f"{name}/annsym_controller_casadi.c"] = c_text
     texts[f"{name}/annsym_controller_casadi.h"] = h_text
-    work = casadi_export.work_sizes(h_text, "annsym_controller_step")
+    texts[f"{name}/annsym_kernels.h"] = _kernels_export(variant, precision, base["sizes"]["N_h"], banner)
+    plan = _stage_plan(variant, base, h_text)
+    work = plan["work"]
     adaptive = sum(p["numel"] for p in base["ports"]["state"])
     counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs)}
+    r = REAL_SIZE[precision]
+    stack = {
+        "scratch": r * plan["scratch"],
+        "work_w": r * work["sz_w"],
+        "work_iw": INT_SIZE * work["sz_iw"],
+        "pointers_host": 8 * (work["sz_arg"] + work["sz_res"]),
+    }
     return {
         "name": name,
         "variant": variant,
@@ -250,11 +365,12 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
         "casadi_options": casadi_export.options(precision, f"annsym_ctl_{name}"),
         "direct_io": DIRECT_IO[variant],
         "graph": "SX (scalar, unrolled)" if variant == "speed" else "MX (matrix, loops)",
-        "n_instructions": int(step.n_instructions()),
+        "stages": plan,
         "outputs": outputs,
         "work": work,
         "trace_rtol": TRACE_RTOL[precision],
-        "memory": _sizeof_state(counts, precision, work["sz_w"], work["sz_iw"]),
+        "memory": _sizeof_state(counts, precision),
+        "stack": stack,
         "params_bytes": _sizeof_params(base, precision),
         "files": list(BUILD_FILES),
     }
@@ -419,6 +535,7 @@ def _build_files(
         "annsym.c": _render(env, "annsym.c.j2", ctx, build=build, banner=banner),
         "annsym_controller_casadi.c": texts[f"{name}/annsym_controller_casadi.c"],
         "annsym_controller_casadi.h": texts[f"{name}/annsym_controller_casadi.h"],
+        "annsym_kernels.h": texts[f"{name}/annsym_kernels.h"],
     }
 
 

@@ -22,7 +22,7 @@ $(OUT)/host/%.o: host/%.c host/annsym_plant.h host/annsym_plant_casadi.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -Ihost -c $< -o $@
 
-$(OUT)/speed_double/%.o: speed_double/%.c speed_double/annsym.h speed_double/annsym_controller_casadi.h
+$(OUT)/speed_double/%.o: speed_double/%.c speed_double/annsym.h speed_double/annsym_controller_casadi.h speed_double/annsym_kernels.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -Ispeed_double -c $< -o $@
 
@@ -36,7 +36,7 @@ $(OUT)/annsym_example_speed_double: $(OUT)/speed_double/annsym_example.o $(OUT)/
 run-speed_double: $(OUT)/annsym_example_speed_double
 	./$(OUT)/annsym_example_speed_double
 
-$(OUT)/speed_float/%.o: speed_float/%.c speed_float/annsym.h speed_float/annsym_controller_casadi.h
+$(OUT)/speed_float/%.o: speed_float/%.c speed_float/annsym.h speed_float/annsym_controller_casadi.h speed_float/annsym_kernels.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -Ispeed_float -c $< -o $@
 
@@ -50,7 +50,7 @@ $(OUT)/annsym_example_speed_float: $(OUT)/speed_float/annsym_example.o $(OUT)/sp
 run-speed_float: $(OUT)/annsym_example_speed_float
 	./$(OUT)/annsym_example_speed_float
 
-$(OUT)/size_double/%.o: size_double/%.c size_double/annsym.h size_double/annsym_controller_casadi.h
+$(OUT)/size_double/%.o: size_double/%.c size_double/annsym.h size_double/annsym_controller_casadi.h size_double/annsym_kernels.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -Isize_double -c $< -o $@
 
@@ -64,7 +64,7 @@ $(OUT)/annsym_example_size_double: $(OUT)/size_double/annsym_example.o $(OUT)/si
 run-size_double: $(OUT)/annsym_example_size_double
 	./$(OUT)/annsym_example_size_double
 
-$(OUT)/size_float/%.o: size_float/%.c size_float/annsym.h size_float/annsym_controller_casadi.h
+$(OUT)/size_float/%.o: size_float/%.c size_float/annsym.h size_float/annsym_controller_casadi.h size_float/annsym_kernels.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -Isize_float -c $< -o $@
 

@@ -275,7 +275,7 @@ int main(int argc, char **argv)
         tick_sum += dt;
         tick_min = dt < tick_min ? dt : tick_min;
         tick_max = dt > tick_max ? dt : tick_max;
-        if (status != 0) {
+        if (status < 0) { /* ANNSYM_WARN_DAMPED (> 0) is a success */
             put_text("X");
             put_uint((uint64_t)status);
             put_text(" ");

@@ -244,7 +244,7 @@ int main(int argc, char **argv) {
         print_vec(qd, N);
       }
       rc = annsym_step(s, &p, &in, tau);
-      if (rc != ANNSYM_OK) {
+      if (rc < 0) { /* ANNSYM_WARN_DAMPED (> 0) is a success */
         fflush(stdout);
         fprintf(stderr, "annsym_example: annsym_step at t = %.9g s: %s\n", t, annsym_strerror(rc));
         free(s);

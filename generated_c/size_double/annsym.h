@@ -11,9 +11,26 @@
  *   rc = annsym_init(&s, &p);           validates p and the initial state (28)-(29)
  *   every Ts:  fill in;  rc = annsym_step(&s, &p, &in, tau);  apply tau until the next sample
  *   now and then: rc = annsym_check_state(&s, &p);
- * Every function returns ANNSYM_OK (0) or a negative ANNSYM_ERR_* code (annsym_strerror).
+ * Every function returns ANNSYM_OK (0), a positive ANNSYM_WARN_* code (success, with a
+ * note) or a negative ANNSYM_ERR_* code (annsym_strerror). Test failure with rc < 0.
  * Two annsym_state objects are fully independent. Matrices are column-major.
  * Do not compile with -ffast-math / -ffinite-math-only: the NaN/Inf checks rely on IEEE.
+ *
+ * annsym_step on bad input (the state is never left half updated):
+ *   - s, p, in or tau NULL: ANNSYM_ERR_NULL; s not initialised: ANNSYM_ERR_UNINIT;
+ *   - p invalid (checked every step, e.g. changed since annsym_init): the code of
+ *     annsym_check_params (ANNSYM_ERR_GAIN, _PARAM, _SAMPLE_PERIOD); state untouched;
+ *   - q, qd, x, xd, xd_dot or xd_ddot not finite: ANNSYM_ERR_INPUT; state untouched;
+ *   - a step whose results (tau, phi_hat, the rank-one coefficients of the weight update,
+ *     the traces of (29)) would not be finite or could overflow: ANNSYM_ERR_NUMERIC; state
+ *     untouched. This is checked before the weights are updated in place;
+ *   - Jhat(q, phi_hat) singular or badly conditioned (normalised manipulability below
+ *     dls_threshold): qd_d of (15) by damped least squares, the step succeeds and
+ *     returns ANNSYM_WARN_DAMPED (1); the state is advanced and stays finite;
+ *   - finite but absurd inputs: tau is finite (or the step fails as above) and the state
+ *     stays within (28)-(29).
+ *   On every error tau is the safe torque tau_i = -K2_i * qd_i where K2_i is finite and > 0
+ *   and qd_i and the product are finite, else 0 (see annsym_step).
  */
 #ifndef ANNSYM_H
 #define ANNSYM_H
@@ -35,11 +52,13 @@ typedef double annsym_real;
 #define ANNSYM_NH 60    /* hidden neurons N_h */
 #define ANNSYM_NZ 16    /* network input size N_i + 1 */
 
-/* work arrays of the generated controller_step (CasADi sz_arg, sz_res, sz_iw, sz_w) */
-#define ANNSYM_SZ_ARG 43
-#define ANNSYM_SZ_RES 15
+/* work arrays annsym_step keeps on its stack for the generated stages (the largest CasADi
+ * sz_arg, sz_res, sz_iw, sz_w among them) and its scratch of stage outputs (reals) */
+#define ANNSYM_SZ_ARG 18
+#define ANNSYM_SZ_RES 11
 #define ANNSYM_SZ_IW 0
-#define ANNSYM_SZ_W 5404
+#define ANNSYM_SZ_W 843
+#define ANNSYM_SZ_SCRATCH 236
 
 /** Relative tolerance on the weighted traces in annsym_check_state / annsym_init:
  *  Tr <= bound * (1 + ANNSYM_TRACE_RTOL) counts as within the bound (rounding). */
@@ -50,6 +69,7 @@ typedef double annsym_real;
 
 /** Error codes (annsym_strerror gives the message). */
 enum annsym_error {
+  ANNSYM_WARN_DAMPED = 1, /* success; the Jacobian estimate was near-singular: qd_d came from damped least squares */
   ANNSYM_OK = 0, /* success */
   ANNSYM_ERR_NULL = -1, /* a required pointer argument is NULL */
   ANNSYM_ERR_UNINIT = -2, /* the state was not initialised by annsym_init */
@@ -60,7 +80,7 @@ enum annsym_error {
   ANNSYM_ERR_W0 = -7, /* the initial weights W0 are not finite or Tr(W0 Gw^-1 W0^T) > W_m (eq. 29a) */
   ANNSYM_ERR_V0 = -8, /* the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b) */
   ANNSYM_ERR_INPUT = -9, /* an input is not finite: state unchanged, safe torque returned */
-  ANNSYM_ERR_NUMERIC = -10, /* the controller produced a non-finite value: state unchanged, safe torque returned */
+  ANNSYM_ERR_NUMERIC = -10, /* the step would produce a non-finite or overflowing value: state unchanged, safe torque returned */
   ANNSYM_ERR_STATE = -11, /* a state entry is not finite */
   ANNSYM_ERR_STATE_PHI = -12, /* the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28) */
   ANNSYM_ERR_STATE_TRACE = -13 /* a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29) */
@@ -101,25 +121,17 @@ typedef struct {
   const annsym_real *V0;
 } annsym_params;
 
-/** One copy of the adaptive state and the outputs of the sample that produced it. */
+/** Controller state: the adaptive state (phi_hat, W, V: updated in place by annsym_step
+ *  once a sample has been checked), the signals of the last successful sample, and
+ *  bookkeeping. Contents are private: use the accessors below. Copyable by value. */
 typedef struct {
-  annsym_real tau[3];
   annsym_real phi_hat[4];
   annsym_real W[183];
   annsym_real V[960];
+  annsym_real tau[3];
   annsym_real e1[3];
   annsym_real e2[3];
   annsym_real damped[1];
-} annsym_buffer;
-
-/** Controller state: two buffers (the current one and the scratch the next sample is
- *  computed into; committed by switching), the work arrays of controller_step, and
- *  bookkeeping. Contents are private: use the accessors below. Copyable by value. */
-typedef struct {
-  annsym_buffer buf[2];
-  annsym_real w[ANNSYM_SZ_W > 0 ? ANNSYM_SZ_W : 1];
-  int iw[ANNSYM_SZ_IW > 0 ? ANNSYM_SZ_IW : 1];
-  int cur;
   unsigned int magic;
 } annsym_state;
 
@@ -134,9 +146,15 @@ int annsym_check_params(const annsym_params *p);
 int annsym_init(annsym_state *s, const annsym_params *p);
 
 /** One sample: tau (held until the next sample) and the next adaptive state.
- *  On a non-finite input or result the state is left unchanged, the error is returned
- *  and tau is the safe value: tau_i = -K2_i * qd_i where qd_i (and the product) is
- *  finite, else 0. p must have passed annsym_check_params (annsym_init does). */
+ *  Returns ANNSYM_OK, or ANNSYM_WARN_DAMPED when the singularity policy was used (both:
+ *  state advanced, tau the control torque (18)), or a negative code with the state
+ *  untouched and tau the safe torque (see the top of this file).
+ *  Safe torque: -K2 qd is the damping term of (18) alone. It is passive (tau . qd =
+ *  -sum K2_i qd_i^2 <= 0: it can only remove energy), needs no estimate and no position,
+ *  and is what the controller applies anyway at e1 = 0 with a zero network; 0 is used where
+ *  qd_i or K2_i cannot be trusted (an unpowered joint rather than a guessed torque). It does
+ *  not hold the arm against gravity: after repeated errors the caller should stop the arm
+ *  (brakes). p is validated on every call (annsym_check_params). */
 int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in, annsym_real tau[ANNSYM_N]);
 
 /** ANNSYM_OK when every state entry is finite, phi_hat is in [phi_lo, phi_hi] and

@@ -1,7 +1,11 @@
 /* generated — do not edit. Regenerate with: annsym generate
  * (annsym 0.1.0 code generator, CasADi 3.8.2; see manifest.json) */
 
-/* annsym C API, build "size_float": wraps the CasADi-generated annsym_controller_step. */
+/* annsym C API, build "size_float": annsym_step calls the stages of controller_step
+ * (annsym_controller_casadi.c) in order with pointers into the caller's memory and its own
+ * stack, checks what a commit would write, then updates the weights in place with the
+ * kernels of annsym_kernels.h. */
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 
@@ -10,14 +14,16 @@
 #define casadi_real annsym_real
 #define casadi_int int
 #include "annsym_controller_casadi.h"
+#include "annsym_kernels.h"
 
-/* The work arrays annsym.h reserves must be the ones the generated function declares. */
-typedef char annsym_check_sz_arg[(ANNSYM_SZ_ARG == annsym_controller_step_SZ_ARG) ? 1 : -1];
-typedef char annsym_check_sz_res[(ANNSYM_SZ_RES == annsym_controller_step_SZ_RES) ? 1 : -1];
-typedef char annsym_check_sz_iw[(ANNSYM_SZ_IW == annsym_controller_step_SZ_IW) ? 1 : -1];
-typedef char annsym_check_sz_w[(ANNSYM_SZ_W == annsym_controller_step_SZ_W) ? 1 : -1];
+/* The work arrays annsym_step reserves (annsym.h) cover every stage it calls. */
+typedef char annsym_check_ctl_kinematics[(ANNSYM_SZ_ARG >= annsym_ctl_kinematics_SZ_ARG && ANNSYM_SZ_RES >= annsym_ctl_kinematics_SZ_RES && ANNSYM_SZ_IW >= annsym_ctl_kinematics_SZ_IW && ANNSYM_SZ_W >= annsym_ctl_kinematics_SZ_W) ? 1 : -1];
+typedef char annsym_check_ctl_output[(ANNSYM_SZ_ARG >= annsym_ctl_output_SZ_ARG && ANNSYM_SZ_RES >= annsym_ctl_output_SZ_RES && ANNSYM_SZ_IW >= annsym_ctl_output_SZ_IW && ANNSYM_SZ_W >= annsym_ctl_output_SZ_W) ? 1 : -1];
 
-#define ANNSYM_MAGIC 0x616e6e73u
+#define ANNSYM_MAGIC 0x616e6e74u
+#define ANNSYM_REAL_MAX FLT_MAX
+#define ANNSYM_SQRT sqrtf
+#define ANNSYM_FABS fabsf
 
 static const annsym_params annsym_default_params = {
   { 5.0f, 5.0f, 5.0f }, /* K1 */
@@ -65,12 +71,25 @@ static int annsym_all_finite(const annsym_real *x, int n) {
   return isfinite(((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7))) ? 1 : 0;
 }
 
-static int annsym_all_positive(const annsym_real *x, int n) {
-  int k;
+/* 1 when every x[0..n) is finite and > 0 (branch-free); *max = the largest entry. */
+static int annsym_positive(const annsym_real *x, int n, annsym_real *max) {
+  annsym_real m = 0;
+  int ok = 1, k;
   for (k = 0; k < n; ++k) {
-    if (!(isfinite(x[k]) && x[k] > 0)) return 0;
+    ok &= (x[k] > 0) & (x[k] <= ANNSYM_REAL_MAX);
+    m = x[k] > m ? x[k] : m;
   }
-  return 1;
+  *max = m;
+  return ok;
+}
+
+/* Sum of squares of x[0..n): finite exactly when every x is finite and no square or the
+ * sum overflows (then every |x_k| <= sqrt of it). */
+static annsym_real annsym_sumsq(const annsym_real *x, int n) {
+  annsym_real a = 0;
+  int k;
+  for (k = 0; k < n; ++k) a += x[k] * x[k];
+  return a;
 }
 
 /* Tr(M G^-1 M^T) = sum_j (sum_i M_ij^2) / g_j for an rows x cols column-major M. */
@@ -89,34 +108,40 @@ static int annsym_within(annsym_real trace, annsym_real bound) {
   return trace <= bound * (1 + ANNSYM_TRACE_RTOL);
 }
 
-int annsym_check_params(const annsym_params *p) {
-  int k;
-  if (p == NULL) return ANNSYM_ERR_NULL;
-  if (!annsym_all_positive(p->K1, 3)) return ANNSYM_ERR_GAIN; /* K1 > 0 */
-  if (!annsym_all_positive(p->K2, 3)) return ANNSYM_ERR_GAIN; /* K2 > 0 */
+/* The rules of annsym_check_params; gmax_W, gmax_V = the largest entries of gamma_w,
+ * gamma_v (for the overflow bound of annsym_step). */
+static int annsym_params_code(const annsym_params *p, annsym_real *gmax_W, annsym_real *gmax_V) {
+  annsym_real mx;
+  int k, box = 1;
+  if (!annsym_positive(p->K1, 3, &mx)) return ANNSYM_ERR_GAIN; /* K1 > 0 */
+  if (!annsym_positive(p->K2, 3, &mx)) return ANNSYM_ERR_GAIN; /* K2 > 0 */
   if (!annsym_all_finite(p->lambda, 3)) return ANNSYM_ERR_PARAM; /* lambda finite */
-  if (!annsym_all_positive(p->gamma_beta, 4)) return ANNSYM_ERR_GAIN; /* gamma_beta > 0 */
-  if (!annsym_all_positive(p->gamma_w, 61)) return ANNSYM_ERR_GAIN; /* gamma_w > 0 */
-  if (!annsym_all_positive(p->gamma_v, 16)) return ANNSYM_ERR_GAIN; /* gamma_v > 0 */
-  if (!annsym_all_positive(&p->W_m, 1)) return ANNSYM_ERR_PARAM; /* W_m > 0 */
-  if (!annsym_all_positive(&p->V_m, 1)) return ANNSYM_ERR_PARAM; /* V_m > 0 */
-  if (!annsym_all_positive(&p->delta_M, 1)) return ANNSYM_ERR_PARAM; /* delta_M > 0 */
-  if (!annsym_all_positive(&p->epsilon, 1)) return ANNSYM_ERR_PARAM; /* epsilon > 0 */
-  if (!annsym_all_positive(&p->k_u, 1)) return ANNSYM_ERR_PARAM; /* k_u > 0 */
+  if (!annsym_positive(p->gamma_beta, 4, &mx)) return ANNSYM_ERR_GAIN; /* gamma_beta > 0 */
+  if (!annsym_positive(p->gamma_w, 61, gmax_W)) return ANNSYM_ERR_GAIN; /* gamma_w > 0 */
+  if (!annsym_positive(p->gamma_v, 16, gmax_V)) return ANNSYM_ERR_GAIN; /* gamma_v > 0 */
+  if (!annsym_positive(&p->W_m, 1, &mx)) return ANNSYM_ERR_PARAM; /* W_m > 0 */
+  if (!annsym_positive(&p->V_m, 1, &mx)) return ANNSYM_ERR_PARAM; /* V_m > 0 */
+  if (!annsym_positive(&p->delta_M, 1, &mx)) return ANNSYM_ERR_PARAM; /* delta_M > 0 */
+  if (!annsym_positive(&p->epsilon, 1, &mx)) return ANNSYM_ERR_PARAM; /* epsilon > 0 */
+  if (!annsym_positive(&p->k_u, 1, &mx)) return ANNSYM_ERR_PARAM; /* k_u > 0 */
   if (!annsym_all_finite(p->phi_lo, 4)) return ANNSYM_ERR_PARAM; /* phi_lo finite */
   if (!annsym_all_finite(p->phi_hi, 4)) return ANNSYM_ERR_PARAM; /* phi_hi finite */
-  if (!annsym_all_positive(&p->dls_threshold, 1)) return ANNSYM_ERR_PARAM; /* dls_threshold > 0 */
-  if (!annsym_all_positive(&p->dls_damping, 1)) return ANNSYM_ERR_PARAM; /* dls_damping > 0 */
-  for (k = 0; k < ANNSYM_P; ++k) {
-    if (!(p->phi_lo[k] <= p->phi_hi[k])) return ANNSYM_ERR_PARAM;
-  }
-  if (!annsym_all_positive(&p->Ts, 1)) return ANNSYM_ERR_SAMPLE_PERIOD;
+  if (!annsym_positive(&p->dls_threshold, 1, &mx)) return ANNSYM_ERR_PARAM; /* dls_threshold > 0 */
+  if (!annsym_positive(&p->dls_damping, 1, &mx)) return ANNSYM_ERR_PARAM; /* dls_damping > 0 */
+  for (k = 0; k < ANNSYM_P; ++k) box &= p->phi_lo[k] <= p->phi_hi[k];
+  if (!box) return ANNSYM_ERR_PARAM;
+  if (!annsym_positive(&p->Ts, 1, &mx)) return ANNSYM_ERR_SAMPLE_PERIOD;
   return ANNSYM_OK;
 }
 
+int annsym_check_params(const annsym_params *p) {
+  annsym_real gW, gV;
+  if (p == NULL) return ANNSYM_ERR_NULL;
+  return annsym_params_code(p, &gW, &gV);
+}
+
 int annsym_init(annsym_state *s, const annsym_params *p) {
-  annsym_buffer *b;
-  int rc, k, h;
+  int rc, k;
   if (s == NULL || p == NULL) return ANNSYM_ERR_NULL;
   rc = annsym_check_params(p);
   if (rc != ANNSYM_OK) return rc;
@@ -131,41 +156,35 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
     if (!annsym_all_finite(p->V0, 960)) return ANNSYM_ERR_V0;
     if (!annsym_within(annsym_weighted_trace(p->V0, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_V0;
   }
-  for (h = 0; h < 2; ++h) {
-    b = &s->buf[h];
-    for (k = 0; k < 3; ++k) b->tau[k] = 0;
-    for (k = 0; k < 4; ++k) b->phi_hat[k] = 0;
-    for (k = 0; k < 183; ++k) b->W[k] = 0;
-    for (k = 0; k < 960; ++k) b->V[k] = 0;
-    for (k = 0; k < 3; ++k) b->e1[k] = 0;
-    for (k = 0; k < 3; ++k) b->e2[k] = 0;
-    for (k = 0; k < 1; ++k) b->damped[k] = 0;
-  }
-  for (k = 0; k < (ANNSYM_SZ_W > 0 ? ANNSYM_SZ_W : 1); ++k) s->w[k] = 0;
-  for (k = 0; k < (ANNSYM_SZ_IW > 0 ? ANNSYM_SZ_IW : 1); ++k) s->iw[k] = 0;
-  b = &s->buf[0];
-  for (k = 0; k < ANNSYM_P; ++k) b->phi_hat[k] = p->phi0[k];
+  for (k = 0; k < 3; ++k) s->tau[k] = 0;
+  for (k = 0; k < 4; ++k) s->phi_hat[k] = 0;
+  for (k = 0; k < 183; ++k) s->W[k] = 0;
+  for (k = 0; k < 960; ++k) s->V[k] = 0;
+  for (k = 0; k < 3; ++k) s->e1[k] = 0;
+  for (k = 0; k < 3; ++k) s->e2[k] = 0;
+  for (k = 0; k < 1; ++k) s->damped[k] = 0;
+  for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = p->phi0[k];
   if (p->W0 != NULL) {
-    for (k = 0; k < 183; ++k) b->W[k] = p->W0[k];
+    for (k = 0; k < 183; ++k) s->W[k] = p->W0[k];
   }
   if (p->V0 != NULL) {
-    for (k = 0; k < 960; ++k) b->V[k] = p->V0[k];
+    for (k = 0; k < 960; ++k) s->V[k] = p->V0[k];
   }
-  s->cur = 0;
   s->magic = ANNSYM_MAGIC;
   return ANNSYM_OK;
 }
 
 static int annsym_ready(const annsym_state *s) {
-  return s->magic == ANNSYM_MAGIC && (s->cur == 0 || s->cur == 1);
+  return s->magic == ANNSYM_MAGIC;
 }
 
-/* tau_i = -K2_i qd_i where that is finite, else 0 (p or in may be NULL). */
+/* tau_i = -K2_i qd_i where K2_i is finite and > 0 and the product is finite, else 0
+ * (p or in may be NULL). */
 static void annsym_safe_torque(const annsym_params *p, const annsym_input *in, annsym_real tau[ANNSYM_N]) {
   int k;
   for (k = 0; k < ANNSYM_N; ++k) {
     annsym_real t = 0;
-    if (p != NULL && in != NULL) {
+    if (p != NULL && in != NULL && p->K2[k] > 0 && p->K2[k] <= ANNSYM_REAL_MAX) {
       t = -p->K2[k] * in->qd[k];
       if (!isfinite(t)) t = 0;
     }
@@ -184,12 +203,25 @@ static int annsym_input_finite(const annsym_input *in) {
     ;
 }
 
+/* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on
+ * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one. */
+static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha,
+                            const annsym_real *restrict beta, const annsym_real *restrict w) {
+  int i, j;
+  for (j = 0; j < cols; ++j) {
+    annsym_real *restrict col = M + rows * j;
+    const annsym_real wj = w[j];
+    for (i = 0; i < rows; ++i) col[i] = annsym_k_update(col[i], alpha, beta[i], wj);
+  }
+}
+
 int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in, annsym_real tau[ANNSYM_N]) {
   const annsym_real *arg[ANNSYM_SZ_ARG];
   annsym_real *res[ANNSYM_SZ_RES];
-  const annsym_buffer *b;
-  annsym_buffer *nb;
-  int k;
+  annsym_real x[ANNSYM_SZ_SCRATCH]; /* stage outputs, see the offsets below */
+  annsym_real w[ANNSYM_SZ_W];
+  annsym_real gmax_W, gmax_V, bound_W, bound_V;
+  int rc, k;
   if (tau == NULL) return ANNSYM_ERR_NULL;
   if (s == NULL || p == NULL || in == NULL) {
     annsym_safe_torque(p, in, tau);
@@ -199,119 +231,166 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_UNINIT;
   }
+  rc = annsym_params_code(p, &gmax_W, &gmax_V);
+  if (rc != ANNSYM_OK) {
+    annsym_safe_torque(p, in, tau);
+    return rc;
+  }
   if (!annsym_input_finite(in)) {
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_INPUT;
   }
-  b = &s->buf[s->cur];
-  nb = &s->buf[1 - s->cur];
-  /* inputs in the order of controller_step (annsym.layout) */
+  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, L_W @16, alpha_V @17, trace_V @18, L_V @19, beta_W @20, w_W @23, beta_V @84, w_V @144, zbar @160, a @176 */
+  /* 1. e1 (13), qd_d (15) with the singularity policy, e2, zbar, phi_hat_next (25) */
   arg[0] = in->q;
   arg[1] = in->qd;
   arg[2] = in->x;
   arg[3] = in->xd;
   arg[4] = in->xd_dot;
   arg[5] = in->xd_ddot;
-  arg[6] = b->phi_hat;
-  arg[7] = b->W;
-  arg[8] = b->V;
-  arg[9] = p->K1;
-  arg[10] = p->K2;
-  arg[11] = p->lambda;
-  arg[12] = p->gamma_beta;
-  arg[13] = p->gamma_w;
-  arg[14] = p->gamma_v;
-  arg[15] = &p->W_m;
-  arg[16] = &p->V_m;
-  arg[17] = &p->delta_M;
-  arg[18] = &p->epsilon;
-  arg[19] = &p->k_u;
-  arg[20] = p->phi_lo;
-  arg[21] = p->phi_hi;
-  arg[22] = &p->dls_threshold;
-  arg[23] = &p->dls_damping;
-  arg[24] = &p->Ts;
-  res[0] = nb->tau;
-  res[1] = nb->phi_hat;
-  res[2] = nb->W;
-  res[3] = nb->V;
-  res[4] = nb->e1;
-  res[5] = nb->e2;
-  res[6] = nb->damped;
-  if (annsym_controller_step(arg, res, s->iw, s->w, 0) != 0
-      || !annsym_all_finite(nb->tau, 3)
-      || !annsym_all_finite(nb->phi_hat, 4)
-      || !annsym_all_finite(nb->W, 183)
-      || !annsym_all_finite(nb->V, 960)
-      || !annsym_all_finite(nb->e1, 3)
-      || !annsym_all_finite(nb->e2, 3)
-      || !annsym_all_finite(nb->damped, 1)
-  ) {
-    annsym_safe_torque(p, in, tau);
-    return ANNSYM_ERR_NUMERIC;
+  arg[6] = s->phi_hat;
+  arg[7] = p->K1;
+  arg[8] = p->lambda;
+  arg[9] = p->gamma_beta;
+  arg[10] = p->phi_lo;
+  arg[11] = p->phi_hi;
+  arg[12] = &p->dls_threshold;
+  arg[13] = &p->dls_damping;
+  arg[14] = &p->Ts;
+  res[0] = x + 3;
+  res[1] = x + 6;
+  res[2] = x + 160;
+  res[3] = x + 10;
+  res[4] = x + 9;
+  if (annsym_ctl_kinematics(arg, res, NULL, w, 0) != 0) goto numeric;
+  /* 2. a = V zbar and Tr(V Gv^-1 V^T), reading V where it lives */
+  {
+    annsym_real *a = x + 176;
+    const annsym_real *z = x + 160;
+    int i, j;
+    for (i = 0; i < ANNSYM_NH; ++i) a[i] = 0;
+    for (j = 0; j < ANNSYM_NZ; ++j) {
+      const annsym_real *col = s->V + ANNSYM_NH * j;
+      const annsym_real zj = z[j];
+      for (i = 0; i < ANNSYM_NH; ++i) a[i] = annsym_k_hidden(a[i], col[i], zj);
+    }
   }
-  s->cur = 1 - s->cur; /* commit */
-  for (k = 0; k < ANNSYM_N; ++k) tau[k] = nb->tau[k];
-  return ANNSYM_OK;
+  {
+    annsym_real L = 0;
+    int i, j;
+    for (j = 0; j < ANNSYM_NZ; ++j) {
+      const annsym_real *col = s->V + ANNSYM_NH * j;
+      annsym_real c = 0;
+      for (i = 0; i < ANNSYM_NH; ++i) c = annsym_k_sumsq(c, col[i]);
+      L = annsym_k_trace(L, c, p->gamma_v[j]);
+    }
+    x[19] = L;
+  }
+  /* 3. tau (18) and the rank-one coefficients of the sampled (26)-(27) with projection */
+  arg[0] = x + 3;
+  arg[1] = x + 6;
+  arg[2] = x + 160;
+  arg[3] = x + 176;
+  arg[4] = x + 19;
+  arg[5] = s->W;
+  arg[6] = p->K2;
+  arg[7] = p->gamma_w;
+  arg[8] = p->gamma_v;
+  arg[9] = &p->W_m;
+  arg[10] = &p->V_m;
+  arg[11] = &p->delta_M;
+  arg[12] = &p->epsilon;
+  arg[13] = &p->k_u;
+  arg[14] = &p->Ts;
+  res[0] = x + 0;
+  res[1] = x + 14;
+  res[2] = x + 20;
+  res[3] = x + 23;
+  res[4] = x + 15;
+  res[5] = x + 17;
+  res[6] = x + 84;
+  res[7] = x + 144;
+  res[8] = x + 18;
+  res[9] = x + 16;
+  if (annsym_ctl_output(arg, res, NULL, w, 0) != 0) goto numeric;
+  /* 4. check before anything is committed: every small result finite, and no entry of
+   *    alpha M - beta w^T can overflow: |M_ij| <= sqrt(L g_j) (L the current trace), so
+   *    |alpha M_ij - beta_i w_j| <= |alpha| sqrt(L gmax) + |beta| |w|. */
+  if (!annsym_all_finite(x, 20)) goto numeric;
+  bound_W = ANNSYM_FABS(x[14]) * ANNSYM_SQRT(x[16]) * ANNSYM_SQRT(gmax_W)
+            + ANNSYM_SQRT(annsym_sumsq(x + 20, 3)) * ANNSYM_SQRT(annsym_sumsq(x + 23, 61));
+  bound_V = ANNSYM_FABS(x[17]) * ANNSYM_SQRT(x[19]) * ANNSYM_SQRT(gmax_V)
+            + ANNSYM_SQRT(annsym_sumsq(x + 84, 60)) * ANNSYM_SQRT(annsym_sumsq(x + 144, 16));
+  if (!(bound_W <= ANNSYM_REAL_MAX / 4 && bound_V <= ANNSYM_REAL_MAX / 4)) goto numeric;
+  /* 5. commit: phi_hat, the weights in place, the signals of this sample */
+  for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
+  annsym_rank_one(s->W, ANNSYM_N, ANNSYM_NH + 1, x[14], x + 20, x + 23);
+  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[17], x + 84, x + 144);
+  for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
+  for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];
+  for (k = 0; k < 3; ++k) s->e2[k] = x[6 + k];
+  for (k = 0; k < 1; ++k) s->damped[k] = x[9 + k];
+  for (k = 0; k < ANNSYM_N; ++k) tau[k] = x[0 + k];
+  return x[9] != 0 ? ANNSYM_WARN_DAMPED : ANNSYM_OK;
+numeric:
+  annsym_safe_torque(p, in, tau);
+  return ANNSYM_ERR_NUMERIC;
 }
 
 int annsym_check_state(const annsym_state *s, const annsym_params *p) {
-  const annsym_buffer *b;
   int k;
   if (s == NULL || p == NULL) return ANNSYM_ERR_NULL;
   if (!annsym_ready(s)) return ANNSYM_ERR_UNINIT;
-  b = &s->buf[s->cur];
-  if (!annsym_all_finite(b->phi_hat, 4)) return ANNSYM_ERR_STATE;
-  if (!annsym_all_finite(b->W, 183)) return ANNSYM_ERR_STATE;
-  if (!annsym_all_finite(b->V, 960)) return ANNSYM_ERR_STATE;
+  if (!annsym_all_finite(s->phi_hat, 4)) return ANNSYM_ERR_STATE;
+  if (!annsym_all_finite(s->W, 183)) return ANNSYM_ERR_STATE;
+  if (!annsym_all_finite(s->V, 960)) return ANNSYM_ERR_STATE;
   for (k = 0; k < ANNSYM_P; ++k) {
-    if (!(p->phi_lo[k] <= b->phi_hat[k] && b->phi_hat[k] <= p->phi_hi[k])) return ANNSYM_ERR_STATE_PHI;
+    if (!(p->phi_lo[k] <= s->phi_hat[k] && s->phi_hat[k] <= p->phi_hi[k])) return ANNSYM_ERR_STATE_PHI;
   }
-  if (!annsym_within(annsym_weighted_trace(b->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_STATE_TRACE;
-  if (!annsym_within(annsym_weighted_trace(b->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_STATE_TRACE;
+  if (!annsym_within(annsym_weighted_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_STATE_TRACE;
+  if (!annsym_within(annsym_weighted_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_STATE_TRACE;
   return ANNSYM_OK;
 }
 
 int annsym_traces(const annsym_state *s, const annsym_params *p, annsym_real *trace_W, annsym_real *trace_V) {
-  const annsym_buffer *b;
   if (s == NULL || p == NULL || trace_W == NULL || trace_V == NULL) return ANNSYM_ERR_NULL;
   if (!annsym_ready(s)) return ANNSYM_ERR_UNINIT;
-  b = &s->buf[s->cur];
-  *trace_W = annsym_weighted_trace(b->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
-  *trace_V = annsym_weighted_trace(b->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+  *trace_W = annsym_weighted_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
+  *trace_V = annsym_weighted_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
   return ANNSYM_OK;
 }
 
 const annsym_real *annsym_last_tau(const annsym_state *s) {
-  return s == NULL ? NULL : s->buf[s->cur].tau;
+  return s == NULL ? NULL : s->tau;
 }
 
 const annsym_real *annsym_phi_hat(const annsym_state *s) {
-  return s == NULL ? NULL : s->buf[s->cur].phi_hat;
+  return s == NULL ? NULL : s->phi_hat;
 }
 
 const annsym_real *annsym_W(const annsym_state *s) {
-  return s == NULL ? NULL : s->buf[s->cur].W;
+  return s == NULL ? NULL : s->W;
 }
 
 const annsym_real *annsym_V(const annsym_state *s) {
-  return s == NULL ? NULL : s->buf[s->cur].V;
+  return s == NULL ? NULL : s->V;
 }
 
 const annsym_real *annsym_last_e1(const annsym_state *s) {
-  return s == NULL ? NULL : s->buf[s->cur].e1;
+  return s == NULL ? NULL : s->e1;
 }
 
 const annsym_real *annsym_last_e2(const annsym_state *s) {
-  return s == NULL ? NULL : s->buf[s->cur].e2;
+  return s == NULL ? NULL : s->e2;
 }
 
 const annsym_real *annsym_last_damped(const annsym_state *s) {
-  return s == NULL ? NULL : s->buf[s->cur].damped;
+  return s == NULL ? NULL : s->damped;
 }
 
 const char *annsym_strerror(int code) {
   switch (code) {
+    case ANNSYM_WARN_DAMPED: return "success; the Jacobian estimate was near-singular: qd_d came from damped least squares";
     case ANNSYM_OK: return "success";
     case ANNSYM_ERR_NULL: return "a required pointer argument is NULL";
     case ANNSYM_ERR_UNINIT: return "the state was not initialised by annsym_init";
@@ -322,7 +401,7 @@ const char *annsym_strerror(int code) {
     case ANNSYM_ERR_W0: return "the initial weights W0 are not finite or Tr(W0 Gw^-1 W0^T) > W_m (eq. 29a)";
     case ANNSYM_ERR_V0: return "the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b)";
     case ANNSYM_ERR_INPUT: return "an input is not finite: state unchanged, safe torque returned";
-    case ANNSYM_ERR_NUMERIC: return "the controller produced a non-finite value: state unchanged, safe torque returned";
+    case ANNSYM_ERR_NUMERIC: return "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned";
     case ANNSYM_ERR_STATE: return "a state entry is not finite";
     case ANNSYM_ERR_STATE_PHI: return "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)";
     case ANNSYM_ERR_STATE_TRACE: return "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)";

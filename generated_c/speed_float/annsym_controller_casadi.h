@@ -19,24 +19,78 @@ extern "C" {
 #define casadi_int int
 #endif
 
-int annsym_controller_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int annsym_controller_step_checkout(void);
-void annsym_controller_step_release(int mem);
-void annsym_controller_step_incref(void);
-void annsym_controller_step_decref(void);
-casadi_int annsym_controller_step_n_in(void);
-casadi_int annsym_controller_step_n_out(void);
-casadi_real annsym_controller_step_default_in(casadi_int i);
-const char* annsym_controller_step_name_in(casadi_int i);
-const char* annsym_controller_step_name_out(casadi_int i);
-const casadi_int* annsym_controller_step_sparsity_in(casadi_int i);
-const casadi_int* annsym_controller_step_sparsity_out(casadi_int i);
-int annsym_controller_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int annsym_controller_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define annsym_controller_step_SZ_ARG 40
-#define annsym_controller_step_SZ_RES 14
-#define annsym_controller_step_SZ_IW 0
-#define annsym_controller_step_SZ_W 1839
+int annsym_ctl_kinematics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int annsym_ctl_kinematics_checkout(void);
+void annsym_ctl_kinematics_release(int mem);
+void annsym_ctl_kinematics_incref(void);
+void annsym_ctl_kinematics_decref(void);
+casadi_int annsym_ctl_kinematics_n_in(void);
+casadi_int annsym_ctl_kinematics_n_out(void);
+casadi_real annsym_ctl_kinematics_default_in(casadi_int i);
+const char* annsym_ctl_kinematics_name_in(casadi_int i);
+const char* annsym_ctl_kinematics_name_out(casadi_int i);
+const casadi_int* annsym_ctl_kinematics_sparsity_in(casadi_int i);
+const casadi_int* annsym_ctl_kinematics_sparsity_out(casadi_int i);
+int annsym_ctl_kinematics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int annsym_ctl_kinematics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define annsym_ctl_kinematics_SZ_ARG 15
+#define annsym_ctl_kinematics_SZ_RES 5
+#define annsym_ctl_kinematics_SZ_IW 0
+#define annsym_ctl_kinematics_SZ_W 0
+int annsym_ctl_hidden(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int annsym_ctl_hidden_checkout(void);
+void annsym_ctl_hidden_release(int mem);
+void annsym_ctl_hidden_incref(void);
+void annsym_ctl_hidden_decref(void);
+casadi_int annsym_ctl_hidden_n_in(void);
+casadi_int annsym_ctl_hidden_n_out(void);
+casadi_real annsym_ctl_hidden_default_in(casadi_int i);
+const char* annsym_ctl_hidden_name_in(casadi_int i);
+const char* annsym_ctl_hidden_name_out(casadi_int i);
+const casadi_int* annsym_ctl_hidden_sparsity_in(casadi_int i);
+const casadi_int* annsym_ctl_hidden_sparsity_out(casadi_int i);
+int annsym_ctl_hidden_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int annsym_ctl_hidden_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define annsym_ctl_hidden_SZ_ARG 2
+#define annsym_ctl_hidden_SZ_RES 1
+#define annsym_ctl_hidden_SZ_IW 0
+#define annsym_ctl_hidden_SZ_W 0
+int annsym_ctl_trace_V(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int annsym_ctl_trace_V_checkout(void);
+void annsym_ctl_trace_V_release(int mem);
+void annsym_ctl_trace_V_incref(void);
+void annsym_ctl_trace_V_decref(void);
+casadi_int annsym_ctl_trace_V_n_in(void);
+casadi_int annsym_ctl_trace_V_n_out(void);
+casadi_real annsym_ctl_trace_V_default_in(casadi_int i);
+const char* annsym_ctl_trace_V_name_in(casadi_int i);
+const char* annsym_ctl_trace_V_name_out(casadi_int i);
+const casadi_int* annsym_ctl_trace_V_sparsity_in(casadi_int i);
+const casadi_int* annsym_ctl_trace_V_sparsity_out(casadi_int i);
+int annsym_ctl_trace_V_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int annsym_ctl_trace_V_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define annsym_ctl_trace_V_SZ_ARG 2
+#define annsym_ctl_trace_V_SZ_RES 1
+#define annsym_ctl_trace_V_SZ_IW 0
+#define annsym_ctl_trace_V_SZ_W 0
+int annsym_ctl_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int annsym_ctl_output_checkout(void);
+void annsym_ctl_output_release(int mem);
+void annsym_ctl_output_incref(void);
+void annsym_ctl_output_decref(void);
+casadi_int annsym_ctl_output_n_in(void);
+casadi_int annsym_ctl_output_n_out(void);
+casadi_real annsym_ctl_output_default_in(casadi_int i);
+const char* annsym_ctl_output_name_in(casadi_int i);
+const char* annsym_ctl_output_name_out(casadi_int i);
+const casadi_int* annsym_ctl_output_sparsity_in(casadi_int i);
+const casadi_int* annsym_ctl_output_sparsity_out(casadi_int i);
+int annsym_ctl_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int annsym_ctl_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define annsym_ctl_output_SZ_ARG 15
+#define annsym_ctl_output_SZ_RES 10
+#define annsym_ctl_output_SZ_IW 0
+#define annsym_ctl_output_SZ_W 0
 void annsym_ctl_speed_float_casadi_version(int* major, int* minor, int* patch);
 int annsym_ctl_speed_float_casadi_int_size(void);
 int annsym_ctl_speed_float_casadi_real_size(void);

@@ -1,7 +1,8 @@
-/* Error paths and isolation of the generated annsym C API (driven by
- * tests/integration/test_codegen_api.py, compiled against each build directory).
+/* Error paths, defined behaviour on bad input and isolation of the generated annsym C API
+ * (driven by tests/integration/test_codegen_api.py, compiled against each build directory).
  * Prints one line per check ("ok NAME" / "FAIL NAME: why") and "sizeof_state N" /
  * "sizeof_params N"; exit status = number of failed checks. */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -108,64 +109,265 @@ static void test_initial_weights(void) {
   expect(annsym_check_state(&s, &p), ANNSYM_OK, "check_state_after_init");
 }
 
+static int state_same(const annsym_state *a, const annsym_state *b) {
+  return memcmp(a, b, sizeof *a) == 0;
+}
+
+/* tau_i = -K2_i qd_i where K2_i > 0 and the product are finite, else 0 */
+static int is_safe_torque(const annsym_params *p, const annsym_input *in, const annsym_real *tau) {
+  int j, ok = 1;
+  for (j = 0; j < ANNSYM_N; ++j) {
+    annsym_real want = 0;
+    if (isfinite(p->K2[j]) && p->K2[j] > 0 && isfinite(in->qd[j]) && isfinite(-p->K2[j] * in->qd[j])) want = -p->K2[j] * in->qd[j];
+    ok = ok && tau[j] == want;
+  }
+  return ok;
+}
+
+static int all_finite(const annsym_real *x, int n) {
+  int k, ok = 1;
+  for (k = 0; k < n; ++k) ok = ok && isfinite(x[k]);
+  return ok;
+}
+
+/* One row of the error table: a change to the inputs or the parameters, the code it must
+ * give, and whether the state must be untouched (every error) and tau safe. */
+typedef struct {
+  const char *name;
+  int field;        /* input field 0..5, or -1: a parameter change */
+  int index;
+  double value;
+  int param;        /* which parameter change (field = -1) */
+  int want;
+} step_case;
+
+static void apply_param(annsym_params *p, int which, double v) {
+  switch (which) {
+    case 0: p->K1[1] = (annsym_real)v; break;
+    case 1: p->K2[2] = (annsym_real)v; break;
+    case 2: p->gamma_w[ANNSYM_NH] = (annsym_real)v; break;
+    case 3: p->gamma_v[3] = (annsym_real)v; break;
+    case 4: p->W_m = (annsym_real)v; break;
+    case 5: p->V_m = (annsym_real)v; break;
+    case 6: p->epsilon = (annsym_real)v; break;
+    case 7: p->lambda[0] = (annsym_real)v; break;
+    case 8: p->phi_lo[2] = p->phi_hi[2] + (annsym_real)v; break;
+    case 9: p->Ts = (annsym_real)v; break;
+    case 10: p->dls_threshold = (annsym_real)v; break;
+    default: p->gamma_beta[0] = (annsym_real)v; break;
+  }
+}
+
 static void test_step_errors(void) {
+  static const step_case cases[] = {
+    {"input_q_nan", 0, 0, NAN, 0, ANNSYM_ERR_INPUT},
+    {"input_q_inf", 0, 2, -INFINITY, 0, ANNSYM_ERR_INPUT},
+    {"input_qd_nan", 1, 1, NAN, 0, ANNSYM_ERR_INPUT},
+    {"input_qd_inf", 1, 0, INFINITY, 0, ANNSYM_ERR_INPUT},
+    {"input_x_nan", 2, 2, NAN, 0, ANNSYM_ERR_INPUT},
+    {"input_x_inf", 2, 0, -INFINITY, 0, ANNSYM_ERR_INPUT},
+    {"input_xd_nan", 3, 1, NAN, 0, ANNSYM_ERR_INPUT},
+    {"input_xd_dot_inf", 4, 2, INFINITY, 0, ANNSYM_ERR_INPUT},
+    {"input_xd_ddot_nan", 5, 0, NAN, 0, ANNSYM_ERR_INPUT},
+    {"param_K1_zero", -1, 0, 0.0, 0, ANNSYM_ERR_GAIN},
+    {"param_K2_negative", -1, 0, -50.0, 1, ANNSYM_ERR_GAIN},
+    {"param_K2_nan", -1, 0, NAN, 1, ANNSYM_ERR_GAIN},
+    {"param_gamma_w_inf", -1, 0, INFINITY, 2, ANNSYM_ERR_GAIN},
+    {"param_gamma_v_zero", -1, 0, 0.0, 3, ANNSYM_ERR_GAIN},
+    {"param_gamma_beta_nan", -1, 0, NAN, 11, ANNSYM_ERR_GAIN},
+    {"param_W_m_zero", -1, 0, 0.0, 4, ANNSYM_ERR_PARAM},
+    {"param_V_m_nan", -1, 0, NAN, 5, ANNSYM_ERR_PARAM},
+    {"param_epsilon_negative", -1, 0, -0.1, 6, ANNSYM_ERR_PARAM},
+    {"param_lambda_inf", -1, 0, INFINITY, 7, ANNSYM_ERR_PARAM},
+    {"param_phi_box_empty", -1, 0, 0.1, 8, ANNSYM_ERR_PARAM},
+    {"param_dls_threshold_zero", -1, 0, 0.0, 10, ANNSYM_ERR_PARAM},
+    {"param_Ts_zero", -1, 0, 0.0, 9, ANNSYM_ERR_SAMPLE_PERIOD},
+    {"param_Ts_nan", -1, 0, NAN, 9, ANNSYM_ERR_SAMPLE_PERIOD},
+  };
   static annsym_state s, before;
-  annsym_params p;
+  annsym_params p, bad_p;
   annsym_input in, bad;
   annsym_real tau[ANNSYM_N];
-  int which, k, rc;
+  unsigned c;
+  int rc, k;
   annsym_params_default(&p);
   annsym_init(&s, &p);
-  sample_input(&in, 0);
-  expect(annsym_step(&s, &p, &in, tau), ANNSYM_OK, "step_ok");
-  for (which = 0; which < 6; ++which) {
-    for (k = 0; k < 2; ++k) {
-      char name[64];
-      int untouched, safe = 1, j;
-      bad = in;
-      input_field(&bad, which)[k % ANNSYM_N] = k == 0 ? (annsym_real)NAN : (annsym_real)-INFINITY;
-      memcpy(&before, &s, sizeof s);
-      for (j = 0; j < ANNSYM_N; ++j) tau[j] = 12345;
-      rc = annsym_step(&s, &p, &bad, tau);
-      snprintf(name, sizeof name, "nonfinite_input_%d_%d", which, k);
-      expect(rc, ANNSYM_ERR_INPUT, name);
-      untouched = memcmp(&before, &s, sizeof s) == 0;
-      snprintf(name, sizeof name, "state_untouched_%d_%d", which, k);
-      check(untouched, name, "state changed");
-      for (j = 0; j < ANNSYM_N; ++j) {
-        annsym_real want = isfinite(bad.qd[j]) ? -p.K2[j] * bad.qd[j] : 0;
-        safe = safe && tau[j] == want;
-      }
-      snprintf(name, sizeof name, "safe_torque_%d_%d", which, k);
-      check(safe, name, "tau is not -K2 qd (0 where qd is not finite)");
+  for (k = 0; k < 20; ++k) {
+    sample_input(&in, 0.01 * k);
+    rc = annsym_step(&s, &p, &in, tau);
+  }
+  expect(rc, ANNSYM_OK, "step_ok");
+  for (c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+    const step_case *t = &cases[c];
+    char name[96];
+    int j;
+    bad = in;
+    bad_p = p;
+    if (t->field >= 0) input_field(&bad, t->field)[t->index] = (annsym_real)t->value;
+    else apply_param(&bad_p, t->param, t->value);
+    memcpy(&before, &s, sizeof s);
+    for (j = 0; j < ANNSYM_N; ++j) tau[j] = 12345;
+    rc = annsym_step(&s, &bad_p, &bad, tau);
+    snprintf(name, sizeof name, "code_%s", t->name);
+    expect(rc, t->want, name);
+    snprintf(name, sizeof name, "state_untouched_%s", t->name);
+    check(state_same(&before, &s), name, "state changed");
+    snprintf(name, sizeof name, "safe_torque_%s", t->name);
+    check(is_safe_torque(&bad_p, &bad, tau), name, "tau is not the safe torque");
+    if (t->field < 0) {
+      snprintf(name, sizeof name, "check_params_agrees_%s", t->name);
+      expect(annsym_check_params(&bad_p), t->want, name);
     }
   }
+  /* the same instance still works with the valid parameters and inputs */
+  memcpy(&before, &s, sizeof s);
+  expect(annsym_step(&s, &p, &in, tau), ANNSYM_OK, "step_ok_after_errors");
+  check(!state_same(&before, &s), "state_advances_after_errors", "state did not change");
   expect(annsym_step(NULL, &p, &in, tau), ANNSYM_ERR_NULL, "step_null_state");
+  expect(annsym_step(&s, NULL, &in, tau), ANNSYM_ERR_NULL, "step_null_params");
+  expect(annsym_step(&s, &p, NULL, tau), ANNSYM_ERR_NULL, "step_null_input");
   expect(annsym_step(&s, &p, &in, NULL), ANNSYM_ERR_NULL, "step_null_tau");
   memcpy(&before, &s, sizeof s);
   before.magic = 0;
   expect(annsym_step(&before, &p, &in, tau), ANNSYM_ERR_UNINIT, "step_uninitialised");
+  check(is_safe_torque(&p, &in, tau), "safe_torque_uninitialised", "tau is not the safe torque");
   expect(annsym_check_state(&before, &p), ANNSYM_ERR_UNINIT, "check_state_uninitialised");
 }
 
-static void test_numeric_error(void) {
-  /* phi_hat = 0 is inside the box [0, 0.5]^4 and makes the estimated Jacobian zero:
-   * the solve of (15) is singular and the step must be rejected without committing. */
+static void test_damped(void) {
+  /* phi_hat = (0, 0, 0.3, 0) is inside the box [0, 0.5]^4 and makes the estimated Jacobian
+   * singular at every q (a2 = a3 = d4 = 0): the singularity policy (damped least squares)
+   * gives a finite step, flagged, and the state stays valid. */
   static annsym_state s, before;
   annsym_params p;
   annsym_input in;
   annsym_real tau[ANNSYM_N];
-  int k, safe = 1, same;
+  int k, rc, all_damped = 1, finite = 1;
   annsym_params_default(&p);
   for (k = 0; k < ANNSYM_P; ++k) p.phi0[k] = 0;
+  p.phi0[2] = (annsym_real)0.3;
   expect(annsym_init(&s, &p), ANNSYM_OK, "init_singular_estimate");
+  for (k = 0; k < 50; ++k) {
+    sample_input(&in, 0.01 * k);
+    rc = annsym_step(&s, &p, &in, tau);
+    all_damped = all_damped && rc == ANNSYM_WARN_DAMPED && annsym_last_damped(&s)[0] == 1;
+    finite = finite && all_finite(tau, ANNSYM_N);
+  }
+  check(all_damped, "singular_estimate_damped", "not every step returned ANNSYM_WARN_DAMPED");
+  check(finite, "singular_estimate_finite_tau", "non-finite tau");
+  expect(annsym_check_state(&s, &p), ANNSYM_OK, "singular_estimate_state_valid");
+  /* phi_hat = 0 makes the estimate zero. Double: damped as well. Float: the damping floor
+   * of the policy (mu^2 ~ 1e-32) squared underflows in its solve, so the step fails safely
+   * (ANNSYM_ERR_NUMERIC, state untouched) -- a documented limitation of the float build. */
+  annsym_params_default(&p);
+  for (k = 0; k < ANNSYM_P; ++k) p.phi0[k] = 0;
+  annsym_init(&s, &p);
   sample_input(&in, 0);
   memcpy(&before, &s, sizeof s);
+  rc = annsym_step(&s, &p, &in, tau);
+  if (sizeof(annsym_real) == sizeof(double)) {
+    expect(rc, ANNSYM_WARN_DAMPED, "zero_estimate_damped");
+    check(all_finite(tau, ANNSYM_N), "zero_estimate_finite_tau", "non-finite tau");
+  } else {
+    expect(rc, ANNSYM_ERR_NUMERIC, "zero_estimate_fails_safely");
+    check(state_same(&before, &s), "zero_estimate_state_untouched", "state changed");
+    check(is_safe_torque(&p, &in, tau), "zero_estimate_safe_torque", "tau is not the safe torque");
+  }
+  /* a well-conditioned estimate (the defaults) is not flagged */
+  annsym_params_default(&p);
+  annsym_init(&s, &p);
+  sample_input(&in, 0);
+  expect(annsym_step(&s, &p, &in, tau), ANNSYM_OK, "regular_estimate_not_damped");
+  check(annsym_last_damped(&s)[0] == 0, "regular_estimate_flag_zero", "damped flag set");
+}
+
+static void test_absurd_inputs(void) {
+  /* finite but absurd measurements: tau finite and the state within (28)-(29) after every
+   * successful step; a failed step leaves the state as it was */
+  static annsym_state s, before;
+  static const double scale_q[] = {1e6, -1e6, 1e3, 0.0};
+  static const double scale_x[] = {1e3, -1e3, 1e6, 1e30};
+  annsym_params p;
+  annsym_input in;
+  annsym_real tau[ANNSYM_N];
+  int i, k, rc, ok_finite = 1, ok_state = 1, ok_untouched = 1, successes = 0;
+  annsym_params_default(&p);
+  p.W_m = 50;
+  p.V_m = 50;
+  annsym_init(&s, &p);
+  for (i = 0; i < 400; ++i) {
+    sample_input(&in, 0.001 * i);
+    for (k = 0; k < ANNSYM_N; ++k) in.q[k] = (annsym_real)(scale_q[i % 4] * (k + 1));
+    for (k = 0; k < ANNSYM_M; ++k) in.x[k] = (annsym_real)(scale_x[(i / 4) % 4] * (k % 2 ? -1 : 1));
+    for (k = 0; k < ANNSYM_N; ++k) in.qd[k] = (annsym_real)(i % 7 == 0 ? 1e4 : 0.5);
+    memcpy(&before, &s, sizeof s);
+    rc = annsym_step(&s, &p, &in, tau);
+    ok_finite = ok_finite && all_finite(tau, ANNSYM_N);
+    if (rc >= 0) {
+      ++successes;
+      ok_state = ok_state && annsym_check_state(&s, &p) == ANNSYM_OK;
+    } else {
+      ok_untouched = ok_untouched && rc == ANNSYM_ERR_NUMERIC && state_same(&before, &s);
+    }
+  }
+  check(ok_finite, "absurd_tau_finite", "non-finite tau");
+  check(ok_state, "absurd_state_within_bounds", "annsym_check_state failed after a successful step");
+  check(ok_untouched, "absurd_failure_untouched", "a failed step changed the state or gave another code");
+  /* double: the absurd steps succeed; float: e1 = 1e3 drives phi_hat to the corner phi_hat = 0 of its box, where the
+   * float build fails safely (see test_damped), so only the safety properties are checked */
+  printf("absurd_successes %d of 400\n", successes);
+  if (sizeof(annsym_real) == sizeof(double)) {
+    check(successes >= 300, "absurd_mostly_succeed", "fewer than 300 of 400 absurd steps succeeded");
+  }
+}
+
+static void test_numeric_error(void) {
+  /* a finite measurement so large that q̇_d overflows: rejected before the commit */
+  static annsym_state s, before;
+  annsym_params p;
+  annsym_input in;
+  annsym_real tau[ANNSYM_N];
+  annsym_params_default(&p);
+  annsym_init(&s, &p);
+  sample_input(&in, 0);
+  annsym_step(&s, &p, &in, tau);
+  in.x[0] = (annsym_real)((sizeof(annsym_real) == sizeof(float) ? FLT_MAX : DBL_MAX) / 8);
+  memcpy(&before, &s, sizeof s);
   expect(annsym_step(&s, &p, &in, tau), ANNSYM_ERR_NUMERIC, "numeric_error");
-  same = s.cur == before.cur && memcmp(&s.buf[s.cur], &before.buf[before.cur], sizeof s.buf[0]) == 0;
-  check(same, "numeric_error_state_kept", "current state changed");
-  for (k = 0; k < ANNSYM_N; ++k) safe = safe && tau[k] == -p.K2[k] * in.qd[k];
-  check(safe, "numeric_error_safe_torque", "tau is not -K2 qd");
+  check(state_same(&before, &s), "numeric_error_state_untouched", "state changed");
+  check(is_safe_torque(&p, &in, tau), "numeric_error_safe_torque", "tau is not the safe torque");
+}
+
+static void test_params_changed_between_steps(void) {
+  /* valid changes (gains, a smaller trace bound) are taken; invalid ones are rejected each
+   * step without touching the state; restoring them resumes the same trajectory as an
+   * instance that never saw the invalid parameters */
+  static annsym_state s, ref, before;
+  annsym_params p, bad;
+  annsym_input in;
+  annsym_real tau[ANNSYM_N], tau_ref[ANNSYM_N];
+  int i, rc, rejected = 1, same = 1;
+  annsym_params_default(&p);
+  annsym_init(&s, &p);
+  annsym_init(&ref, &p);
+  for (i = 0; i < 100; ++i) {
+    sample_input(&in, 0.002 * i);
+    if (i == 30) p.V_m = p.W_m = (annsym_real)1e-3; /* valid: the projection acts */
+    if (i == 60) p.K2[0] = 40;
+    if (i % 10 == 5) {
+      bad = p;
+      bad.gamma_v[i % ANNSYM_NZ] = -bad.gamma_v[i % ANNSYM_NZ];
+      memcpy(&before, &s, sizeof s);
+      rc = annsym_step(&s, &bad, &in, tau);
+      rejected = rejected && rc == ANNSYM_ERR_GAIN && state_same(&before, &s);
+    }
+    annsym_step(&s, &p, &in, tau);
+    annsym_step(&ref, &p, &in, tau_ref);
+    same = same && memcmp(tau, tau_ref, sizeof tau) == 0;
+  }
+  check(rejected, "invalid_params_rejected_untouched", "an invalid change was accepted or touched the state");
+  check(same, "valid_params_resume", "a rejected step changed the trajectory");
+  expect(annsym_check_state(&s, &p), ANNSYM_OK, "smaller_bounds_respected");
 }
 
 static void test_two_instances(void) {
@@ -219,19 +421,19 @@ static void test_check_state(void) {
   check(active, "projection_active", "the traces never reached their bounds");
   expect(worst, ANNSYM_OK, "projection_keeps_bounds");
   memcpy(&bad, &s, sizeof s);
-  bad.buf[bad.cur].V[17] = (annsym_real)NAN;
+  bad.V[17] = (annsym_real)NAN;
   expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_nan");
   memcpy(&bad, &s, sizeof s);
-  bad.buf[bad.cur].phi_hat[2] = p.phi_hi[2] + 1;
+  bad.phi_hat[2] = p.phi_hi[2] + 1;
   expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE_PHI, "check_state_phi");
   memcpy(&bad, &s, sizeof s);
-  for (i = 0; i < NV; ++i) bad.buf[bad.cur].V[i] *= (annsym_real)1.01;
+  for (i = 0; i < NV; ++i) bad.V[i] *= (annsym_real)1.01;
   expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE_TRACE, "check_state_trace");
 }
 
 static void test_strerror(void) {
   int code, ok = 1;
-  for (code = 0; code >= -13; --code) ok = ok && annsym_strerror(code) != NULL && strcmp(annsym_strerror(code), "unknown annsym error code") != 0;
+  for (code = 1; code >= -13; --code) ok = ok && annsym_strerror(code) != NULL && strcmp(annsym_strerror(code), "unknown annsym error code") != 0;
   check(ok, "strerror_known", "a code has no message");
   check(annsym_strerror(-999) != NULL, "strerror_unknown", "NULL message");
 }
@@ -240,7 +442,10 @@ int main(void) {
   test_params();
   test_initial_weights();
   test_step_errors();
+  test_damped();
+  test_absurd_inputs();
   test_numeric_error();
+  test_params_changed_between_steps();
   test_two_instances();
   test_check_state();
   test_strerror();

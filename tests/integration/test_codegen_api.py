@@ -43,16 +43,22 @@ def out_dir(tmp_path_factory):
 @pytest.mark.needs_tool("gcc")
 @pytest.mark.parametrize("build", BUILDS)
 def test_api_error_paths(out_dir, build):
-    """annsym_init rejects every invalid parameter with its code and invalid initial
-    weights (28)–(29); annsym_step with a non-finite input returns ANNSYM_ERR_INPUT, leaves
-    the state byte for byte untouched and returns τ = −K2 q̇ (0 where q̇ is not finite); a
-    singular Jacobian estimate gives ANNSYM_ERR_NUMERIC without committing; two instances
-    do not interfere; the projection keeps both traces within ANNSYM_TRACE_RTOL; and
-    annsym_check_state detects NaN, φ̂ outside its box and a trace above its bound."""
+    """The C API's defined behaviour (issue 6, item 1), table-driven: annsym_init rejects
+    every invalid parameter with its code and invalid initial weights (28)–(29); annsym_step
+    returns, for every non-finite input field and every parameter made invalid between
+    steps, its code (ANNSYM_ERR_INPUT, _GAIN, _PARAM, _SAMPLE_PERIOD; the same as
+    annsym_check_params), leaves the state byte for byte untouched and returns the safe
+    torque τ = −K2 q̇ (0 where that is not finite or K2 not > 0); a singular Jacobian
+    estimate gives ANNSYM_WARN_DAMPED with a finite τ and a valid state (in float the zero
+    estimate fails safely instead, documented); absurd finite inputs (|q| = 1e6, |x| = 1e3)
+    give finite τ and a state within (28)–(29), or a safe failure; an overflowing step is
+    ANNSYM_ERR_NUMERIC without committing; two instances do not interfere; the projection
+    keeps both traces within ANNSYM_TRACE_RTOL; and annsym_check_state detects NaN, φ̂
+    outside its box and a trace above its bound."""
     stdout, rc = _run(_build(build, out_dir / build, (*STRICT_FLAGS, "-O2"), ("-O2",)))
     failed = [line for line in stdout.splitlines() if line.startswith("FAIL")]
     assert rc == 0 and not failed, failed
-    assert sum(line.startswith("ok ") for line in stdout.splitlines()) > 60
+    assert sum(line.startswith("ok ") for line in stdout.splitlines()) > 100
 
 
 @pytest.mark.needs_tool("gcc")

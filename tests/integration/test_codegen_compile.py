@@ -83,8 +83,8 @@ def test_controller_objects_are_mcu_clean(objects, build):
         obj = objects[DEFAULT_OUT.joinpath(build, name).relative_to(DEFAULT_OUT)]
         undefined = {sym for kind, sym in nm(obj, "-u") if kind == "U"}
         assert not {s for s in undefined if FORBIDDEN.match(s)}, undefined
-        allowed = MATH_DOUBLE | MATH_FLOAT | MEMORY | {"annsym_controller_step"}  # defined by the other object
-        assert undefined <= allowed, undefined - allowed
+        stages = {s for s in undefined if s.startswith("annsym_ctl_")}  # defined by the other object
+        assert undefined - stages <= MATH_DOUBLE | MATH_FLOAT | MEMORY, undefined - stages
         defined = nm(obj, "--defined-only")
         globals_ = [sym for kind, sym in defined if kind.isupper()]
         assert globals_ and all(sym.startswith("annsym_") for sym in globals_), globals_

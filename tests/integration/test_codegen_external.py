@@ -1,5 +1,6 @@
-"""Each exported Function, compiled from generated_c/ and loaded back with casadi.external,
-equals the Python Function of the registry on seeded random inputs (double)."""
+"""Each exported Function (the controller's stages per variant, the plant and model
+Functions), compiled from generated_c/ and loaded back with casadi.external, equals the
+Python Function of the registry on seeded random inputs (double)."""
 
 from __future__ import annotations
 
@@ -86,7 +87,7 @@ def _inputs(f: ca.Function, rng: np.random.Generator) -> list[np.ndarray]:
 
 def _cases():
     reg = registry("speed")
-    cases = [("speed", "controller_step"), ("size", "controller_step")]
+    cases = [(variant, name) for variant in ("speed", "size") for name in registry(variant).stages]
     cases += [("speed", name) for name in [*reg.plant, *reg.model]]
     cases.append(("speed", "trajectory"))
     return cases
@@ -98,7 +99,8 @@ def test_external_equals_python(libraries, variant, name, rng_seed):
     """registry(variant).all()[name] (and the example's trajectory) evaluated by the
     generated C equals the Python Function, every output, ≤ CODEGEN_EXTERNAL_REL relative to
     the output's largest entry."""
-    f = straight_line() if name == "trajectory" else registry(variant).all()[name]
+    reg = registry(variant)
+    f = straight_line() if name == "trajectory" else (reg.all() | reg.stages)[name]
     ext = ca.external(f"annsym_{name}", str(libraries[variant]))
     assert ext.name_in() == f.name_in() and ext.name_out() == f.name_out()
     rng = np.random.default_rng(rng_seed + sum(map(ord, name)))
