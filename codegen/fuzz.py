@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -101,11 +102,13 @@ def build_fuzzer(build: str, workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAU
     if not (ctl / "annsym.h").is_file():
         raise FileNotFoundError(f"{ctl} holds no generated build (annsym.h missing)")
     obj_dir = Path(workdir) / "obj" / build
-    objects = [
-        _object(HARNESS, ctl, HARNESS_FLAGS, obj_dir),
-        _object(ctl / "annsym.c", ctl, WRAPPER_FLAGS, obj_dir),
-        _object(ctl / "annsym_controller_casadi.c", ctl, CONTROLLER_FLAGS, obj_dir),
+    jobs = [
+        (ctl / "annsym_controller_casadi.c", CONTROLLER_FLAGS),  # the slowest first
+        (HARNESS, HARNESS_FLAGS),
+        (ctl / "annsym.c", WRAPPER_FLAGS),
     ]
+    with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
+        objects = list(pool.map(lambda job: _object(job[0], ctl, job[1], obj_dir), jobs))
     link_flags = ["-fsanitize=fuzzer", *COMMON_FLAGS]
     exe = Path(workdir) / f"annsym_fuzz_{build}-{_key(objects, link_flags)}"
     if not exe.is_file():
@@ -252,6 +255,8 @@ def run_fuzz(
     workdir = Path(workdir)
     corpus_root = Path(corpus_root) if corpus_root is not None else workdir / "corpus"
     before = {b: set((workdir / "artifacts" / b).glob("crash-*")) for b in builds}
+    with ThreadPoolExecutor(max_workers=len(builds)) as pool:  # build everything first, in parallel
+        list(pool.map(lambda b: build_fuzzer(b, workdir, tree), builds))
     started = [(b, *start_fuzzer(b, seconds, workdir, corpus_root / b, tree, keep_going)) for b in builds]
     results = []
     for build, proc, log, artifacts in started:

@@ -32,8 +32,9 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -222,10 +223,11 @@ def run_soak(
     workdir: Path = DEFAULT_WORKDIR,
     tree: Path = DEFAULT_OUT,
     disturbance_gain: float = 1.0,
+    on_line: Callable[[str], None] | None = None,
 ) -> SoakResult:
     """Build and run the soak for ``seconds`` of simulated time at ``rate`` [Hz], plant RK4
     steps of at most 1e-4 s (:func:`codegen.host.plant_substeps`, as the Python simulation),
-    one row per ``report_period`` [s]."""
+    one row per ``report_period`` [s]; ``on_line`` gets every CSV line as it is printed."""
     for name, v in (("seconds", seconds), ("rate", rate), ("report_period", report_period)):
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {v}")
@@ -244,13 +246,23 @@ def run_soak(
         repr(float(disturbance_gain)),
     ]
     started = time.monotonic()
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    with tempfile.TemporaryFile(mode="w+") as err:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True)
+        assert proc.stdout is not None
+        lines = []
+        for line in proc.stdout:
+            if line.strip():
+                lines.append(line.strip())
+                if on_line is not None:
+                    on_line(line.strip())
+        returncode = proc.wait()
+        err.seek(0)
+        stderr = err.read()
     wall = time.monotonic() - started
-    lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
     if not lines or lines[0].split(",") != list(COLUMNS):
-        raise SoakBuildError(f"soak printed no table (exit {proc.returncode}): {proc.stderr.strip()}")
+        raise SoakBuildError(f"soak printed no table (exit {returncode}): {stderr.strip()}")
     rows = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]], dtype=float).reshape(-1, len(COLUMNS))
-    return SoakResult(rows, round(seconds * rate), rate, wall, proc.returncode, proc.stderr)
+    return SoakResult(rows, round(seconds * rate), rate, wall, returncode, stderr)
 
 
 def format_table(result: SoakResult, period_label: str = "min") -> str:
@@ -281,6 +293,17 @@ def format_table(result: SoakResult, period_label: str = "min") -> str:
     return "\n".join(lines)
 
 
+def _progress(line: str) -> None:
+    if not line.startswith("period"):
+        c = dict(zip(COLUMNS, line.split(","), strict=False))
+        print(
+            f"  period {c['period']}: t = {float(c['t_end']):.0f} s, max ‖e1‖ {1e3 * float(c['e1_A_max']):.3f} mm "
+            f"(double) {1e3 * float(c['e1_B_max']):.3f} mm (float), wall {float(c['wall_s']):.0f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m codegen.soak", description=__doc__.splitlines()[0])
     length = parser.add_mutually_exclusive_group()
@@ -290,10 +313,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--report-period", type=float, default=60.0, help="seconds per table row (default 60)")
     parser.add_argument("--tree", type=Path, default=DEFAULT_OUT, help="generated tree (default: generated_c/)")
     parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR, help="build folder (default build/soak)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     args = parser.parse_args(argv)
     seconds = args.seconds if args.seconds is not None else 60.0 * (args.minutes if args.minutes is not None else 60)
     try:
-        result = run_soak(seconds, args.rate, args.report_period, args.workdir, args.tree)
+        result = run_soak(
+            seconds, args.rate, args.report_period, args.workdir, args.tree, on_line=None if args.quiet else _progress
+        )
     except (SoakBuildError, FileNotFoundError, ValueError) as exc:
         print(f"codegen.soak: {exc}", file=sys.stderr)
         return 2

@@ -76,3 +76,30 @@ EMBEDDED_TAU_FLOAT_DOUBLE_REL = 3e-4
 #: ... and on the tracking error e1 [m]: float rounding of positions of order 0.5 m is
 #: 3e-8 m per operation.
 EMBEDDED_E1_ABS = 1e-6
+
+# --- reliability (issue 6: fuzzing and soak; codegen/soak.py, tests/integration/test_soak.py)
+#: weighted traces over their bounds W_m, V_m in the soak, as a ratio: annsym_check_state
+#: allows ANNSYM_TRACE_RTOL, 1e-4 in the float build (1e-12 in double).
+SOAK_TRACE_RATIO_MAX = 1 + 1e-4
+#: max ||e1|| per report period after the initial transient (x(0) - x_d(0) = 8.7 cm),
+#: back-and-forth line with the paper's disturbance, 4 kHz [m]. The hour at 4 kHz (double and
+#: float, generated C of 90600f7) stays between 7.2 and 9.95 mm per minute without growth;
+#: twice that, so that a controller losing track (the network output running away) fails.
+SOAK_E1_STEADY_MAX = 0.02
+#: ||e1_float - e1_double|| of the two closed loops over one 20 s period [m]: float
+#: rounding of positions of order 0.5 m (3e-8 m per operation) fed back through the loop
+#: and accumulated in the adaptive state; the same bound as CODEGEN_FLOAT_E1_ABS over the
+#: paper's 10 s. Observed 3.3e-7 m over 20 s, 1.1e-6 m in minute 1. Over the hour it
+#: keeps growing slowly (4.75e-5 m in minute 60): this is a one-period bound.
+SOAK_FLOAT_E1_ABS = 1e-5
+#: ||tau_C - tau_A|| of the float shadow fed the double loop's measurements, relative to
+#: max ||tau_A|| (350 N m in the transient), over one 20 s period: per-sample rounding
+#: amplified by dtau/de2 = K2 + 2 k_u delta_M^2 / epsilon = 2.3e3 N m s/rad (as
+#: EMBEDDED_TAU_FLOAT_DOUBLE_REL, 3e-4) plus the rounding accumulated in W, V and phi_hat
+#: over the period, which nothing feeds back in the shadow. Observed 0.15 N m (4.2e-4).
+#: The accumulated part grows over the hour (13.9 N m in minute 60): one-period bound.
+SOAK_FLOAT_TAU_REL = 2e-3
+#: |phi_hat_float - phi_hat_double| (shadow against the double loop) at the end of each
+#: period of the 20 s run [m]: eq. (25) integrates Y_J^T e1 with e1 rounded to float
+#: (3e-8 m) at Gamma_beta = 2 for 8e4 samples. Observed 2.0e-5 m at 20 s, 2.4e-5 m at 60 s.
+SOAK_FLOAT_PHI_ABS = 1e-4
