@@ -287,6 +287,55 @@ def run_fuzz(
     return results
 
 
+#: source-based coverage build (no sanitizers: llvm-cov measures what the corpus reaches)
+COVERAGE_FLAGS = ("-O0", "-g", "-std=c99", "-fprofile-instr-generate", "-fcoverage-mapping")
+
+
+def _llvm_tool(name: str) -> str:
+    for candidate in (name, f"{name}-14", f"/usr/lib/llvm-14/bin/{name}"):
+        if shutil.which(candidate) is not None:
+            return candidate
+    raise FuzzBuildError(f"{name} not found; install with: apt-get install -y llvm")
+
+
+def coverage(build: str, corpus: Path, workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT) -> dict[str, str]:
+    """Source-based coverage (llvm-cov) of ``annsym.c`` and the controller code reached by
+    replaying every input of ``corpus`` once (inputs that break the contract count for
+    nothing: their process aborts before writing its profile); file name -> llvm-cov's summary row
+    (regions, functions, lines, branches: total, missed, cover)."""
+    ctl = Path(tree) / build
+    obj_dir = Path(workdir) / "cov" / build
+    sources = [HARNESS, ctl / "annsym.c", ctl / "annsym_controller_casadi.c"]
+    objects = [_object(src, ctl, (*COVERAGE_FLAGS, "-fsanitize=fuzzer-no-link"), obj_dir) for src in sources]
+    exe = obj_dir / "annsym_fuzz_cov"
+    _run_clang(["-fsanitize=fuzzer", *COVERAGE_FLAGS, *map(str, objects), "-lm", "-o", str(exe)])
+    raw_dir = obj_dir / "profraw"
+    shutil.rmtree(raw_dir, ignore_errors=True)
+    raw_dir.mkdir(parents=True)
+    env = {**os.environ, "LLVM_PROFILE_FILE": str(raw_dir / "%p.profraw")}
+    # one process per input: an input that breaks the contract aborts before its profile
+    # is written, and must not take the others with it
+    for item in sorted(Path(corpus).iterdir()):
+        subprocess.run([str(exe), str(item)], capture_output=True, env=env, check=False, timeout=60)
+    raws = sorted(raw_dir.glob("*.profraw"))
+    if not raws:
+        raise FuzzBuildError(f"no coverage profile written for the inputs of {corpus}")
+    data = obj_dir / "run.profdata"
+    subprocess.run([_llvm_tool("llvm-profdata"), "merge", "-sparse", *map(str, raws), "-o", str(data)], check=True)
+    report = subprocess.run(
+        [_llvm_tool("llvm-cov"), "report", str(exe), f"-instr-profile={data}", *map(str, sources[1:])],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    rows = {}
+    for line in report.splitlines():
+        parts = line.split()
+        if parts and (parts[0].endswith(".c") or parts[0] == "TOTAL"):
+            rows[Path(parts[0]).name] = " ".join(parts[1:])
+    return rows
+
+
 def reproduce(build: str, artifact: Path, workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT) -> int:
     """Run the harness of ``build`` (rebuilt from the current tree) on one input and
     print its output; returns the exit status (0: the contract held)."""
@@ -312,13 +361,18 @@ def format_table(results: Sequence[FuzzResult]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m codegen.fuzz", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m codegen.fuzz", description=__doc__.splitlines()[0].split(": ", 1)[-1]
+    )
     parser.add_argument("--seconds", type=float, default=60.0, help="fuzzing time per build [s] (default 60)")
     parser.add_argument("--builds", default=",".join(DEFAULT_BUILDS), help="comma-separated builds of the tree")
     parser.add_argument("--tree", type=Path, default=DEFAULT_OUT, help="generated tree (default: generated_c/)")
     parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR, help="build, corpus and artifact folder")
     parser.add_argument("--fresh", action="store_true", help="start from the seed corpus (a temporary corpus)")
     parser.add_argument("--keep-going", action="store_true", help="fork mode: record every crashing input and fuzz on")
+    parser.add_argument(
+        "--coverage", action="store_true", help="after the run: llvm-cov coverage reached by the corpus"
+    )
     parser.add_argument("--reproduce", type=Path, metavar="INPUT", help="run one input (first build) and exit")
     args = parser.parse_args(argv)
     builds = [b.strip() for b in args.builds.split(",") if b.strip()]
@@ -328,10 +382,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         with tempfile.TemporaryDirectory(prefix="annsym-fuzz-corpus-") as tmp:
             corpus_root = Path(tmp) if args.fresh else None
             results = run_fuzz(builds, args.seconds, args.workdir, args.tree, corpus_root, args.keep_going)
-    except (FuzzBuildError, FileNotFoundError, ValueError) as exc:
+            cov_rows = {}
+            if args.coverage:
+                root = corpus_root if corpus_root is not None else args.workdir / "corpus"
+                cov_rows = {b: coverage(b, root / b, args.workdir, args.tree) for b in builds}
+    except (FuzzBuildError, FileNotFoundError, ValueError, subprocess.CalledProcessError) as exc:
         print(f"codegen.fuzz: {exc}", file=sys.stderr)
         return 2
     print(format_table(results))
+    for build, rows in cov_rows.items():
+        print(f"llvm-cov {build} (regions, missed, cover; functions …; lines …; branches …):")
+        for name, row in rows.items():
+            print(f"  {name}: {row}")
     for r in results:
         for msg in r.failures:
             print(f"{r.build}: {msg}")

@@ -305,7 +305,9 @@ def _progress(line: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m codegen.soak", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m codegen.soak", description=__doc__.splitlines()[0].split(": ", 1)[-1]
+    )
     length = parser.add_mutually_exclusive_group()
     length.add_argument("--minutes", type=float, help="simulated time [min] (default 60)")
     length.add_argument("--seconds", type=float, help="simulated time [s]")
