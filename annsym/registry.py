@@ -5,13 +5,12 @@ name, grouped:
 
 - ``controller`` — the sampled step ``controller_step`` (SPEC §7) that the simulation
   evaluates;
-- ``stages`` — what the generated ``annsym_step`` calls, in order, to compute that same step
-  (its stage Functions, :attr:`annsym.controller.ControllerBuilder.stages`): for "speed"
-  every stage but the rank-one updates as unrolled SX, for "size" the kinematics and output
-  stages only;
+- ``stages`` — the stage Functions of that same step that the generated ``annsym_step``
+  calls (:attr:`annsym.controller.ControllerBuilder.stages`): kinematics and output, as
+  unrolled SX for "speed" and the output stage as MX with loops for "size";
 - ``kernels`` — the scalar kernels of the loops over the entries of V̂1 and Ŵ1 that
-  ``annsym_step`` runs for the remaining passes (rank-one updates in place; for "size" also
-  a = V̂1 Z̄1 and Tr(V̂1 Γ⁻¹ V̂1ᵀ)), :attr:`~annsym.controller.ControllerBuilder.entry_kernels`;
+  ``annsym_step`` runs for the remaining stages (a = V̂1 Z̄1, Tr(V̂1 Γ⁻¹ V̂1ᵀ), the rank-one
+  updates in place), :attr:`~annsym.controller.ControllerBuilder.entry_kernels`;
 - ``plant`` — host-side testing only: ``plant_step`` (RK4 of eq. 4) and ``disturbance``;
 - ``model`` — the symbolic robot and controller pieces, exported for checking.
 
@@ -34,9 +33,12 @@ from annsym.trajectory import paper_disturbance, straight_line
 
 VARIANTS = ("speed", "size")
 
-#: per variant, the stages exported as CasADi C; the other passes are kernel loops in C
+#: per variant, the stages exported as CasADi C; the passes over V̂1 and Ŵ1 (a = V̂1 Z̄1,
+#: Tr(V̂1Γ⁻¹V̂1ᵀ), the rank-one updates) are loops of the entry kernels in C for both: their
+#: unrolled SX reloads every operand (a store may alias any input), a loop keeps Z̄1 and
+#: the coefficients in registers.
 EXPORTED_STAGES: dict[str, tuple[str, ...]] = {
-    "speed": ("ctl_kinematics", "ctl_hidden", "ctl_trace_V", "ctl_output"),
+    "speed": ("ctl_kinematics", "ctl_output"),
     "size": ("ctl_kinematics", "ctl_output"),
 }
 

@@ -320,7 +320,6 @@ def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, A
         "scratch": offset,
         "checked": sum(sizes[n] for n in CHECKED),
         "work": work,
-        "loops": {"hidden": "ctl_hidden" not in reg.stages, "trace_V": "ctl_trace_V" not in reg.stages},
     }
 
 

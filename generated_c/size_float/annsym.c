@@ -71,16 +71,19 @@ static int annsym_all_finite(const annsym_real *x, int n) {
   return isfinite(((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7))) ? 1 : 0;
 }
 
-/* 1 when every x[0..n) is finite and > 0 (branch-free); *max = the largest entry. */
+/* 1 when every x[0..n) is finite and > 0; *max = the largest entry. Branch-free: the
+ * product 0 * x * ... is 0 while every x is finite and NaN from the first Inf or NaN on
+ * (as in annsym_all_finite), min and max are plain comparisons. */
 static int annsym_positive(const annsym_real *x, int n, annsym_real *max) {
-  annsym_real m = 0;
-  int ok = 1, k;
+  annsym_real z = 0, lo = x[0], hi = x[0];
+  int k;
   for (k = 0; k < n; ++k) {
-    ok &= (x[k] > 0) & (x[k] <= ANNSYM_REAL_MAX);
-    m = x[k] > m ? x[k] : m;
+    z *= x[k];
+    lo = x[k] < lo ? x[k] : lo;
+    hi = x[k] > hi ? x[k] : hi;
   }
-  *max = m;
-  return ok;
+  *max = hi;
+  return (z == 0) & (lo > 0);
 }
 
 /* Sum of squares of x[0..n): finite exactly when every x is finite and no square or the
@@ -204,14 +207,32 @@ static int annsym_input_finite(const annsym_input *in) {
 }
 
 /* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on
- * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one. */
+ * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one. Two rows
+ * per iteration (rows is even: SIMD pairs on the host, half the loop overhead on an MCU). */
 static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha,
                             const annsym_real *restrict beta, const annsym_real *restrict w) {
   int i, j;
   for (j = 0; j < cols; ++j) {
     annsym_real *restrict col = M + rows * j;
     const annsym_real wj = w[j];
-    for (i = 0; i < rows; ++i) col[i] = annsym_k_update(col[i], alpha, beta[i], wj);
+    for (i = 0; i < rows; i += 2) {
+      col[i] = annsym_k_update(col[i], alpha, beta[i], wj);
+      col[i + 1] = annsym_k_update(col[i + 1], alpha, beta[i + 1], wj);
+    }
+  }
+}
+typedef char annsym_check_rows_even[(ANNSYM_NH % 2 == 0) ? 1 : -1];
+
+/* The same for W, whose 3 rows are written out. */
+static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
+                              const annsym_real *restrict w) {
+  int j;
+  for (j = 0; j < ANNSYM_NH + 1; ++j) {
+    annsym_real *restrict col = M + ANNSYM_N * j;
+    const annsym_real wj = w[j];
+    col[0] = annsym_k_update(col[0], alpha, beta[0], wj);
+    col[1] = annsym_k_update(col[1], alpha, beta[1], wj);
+    col[2] = annsym_k_update(col[2], alpha, beta[2], wj);
   }
 }
 
@@ -263,25 +284,113 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, w, 0) != 0) goto numeric;
-  /* 2. a = V zbar and Tr(V Gv^-1 V^T), reading V where it lives */
+  /* 2. a = V zbar (row by row, zbar in registers) and Tr(V Gv^-1 V^T) (column by column),
+   *    reading V where it lives; the order of ctl_hidden and ctl_trace_V */
   {
-    annsym_real *a = x + 176;
     const annsym_real *z = x + 160;
-    int i, j;
-    for (i = 0; i < ANNSYM_NH; ++i) a[i] = 0;
-    for (j = 0; j < ANNSYM_NZ; ++j) {
-      const annsym_real *col = s->V + ANNSYM_NH * j;
-      const annsym_real zj = z[j];
-      for (i = 0; i < ANNSYM_NH; ++i) a[i] = annsym_k_hidden(a[i], col[i], zj);
-    }
-  }
-  {
+    annsym_real *a = x + 176;
+    const annsym_real z0 = z[0];
+    const annsym_real z1 = z[1];
+    const annsym_real z2 = z[2];
+    const annsym_real z3 = z[3];
+    const annsym_real z4 = z[4];
+    const annsym_real z5 = z[5];
+    const annsym_real z6 = z[6];
+    const annsym_real z7 = z[7];
+    const annsym_real z8 = z[8];
+    const annsym_real z9 = z[9];
+    const annsym_real z10 = z[10];
+    const annsym_real z11 = z[11];
+    const annsym_real z12 = z[12];
+    const annsym_real z13 = z[13];
+    const annsym_real z14 = z[14];
+    const annsym_real z15 = z[15];
     annsym_real L = 0;
     int i, j;
+    for (i = 0; i < ANNSYM_NH; ++i) {
+      const annsym_real *v = s->V + i;
+      annsym_real acc = 0;
+      acc = annsym_k_hidden(acc, v[0], z0);
+      acc = annsym_k_hidden(acc, v[60], z1);
+      acc = annsym_k_hidden(acc, v[120], z2);
+      acc = annsym_k_hidden(acc, v[180], z3);
+      acc = annsym_k_hidden(acc, v[240], z4);
+      acc = annsym_k_hidden(acc, v[300], z5);
+      acc = annsym_k_hidden(acc, v[360], z6);
+      acc = annsym_k_hidden(acc, v[420], z7);
+      acc = annsym_k_hidden(acc, v[480], z8);
+      acc = annsym_k_hidden(acc, v[540], z9);
+      acc = annsym_k_hidden(acc, v[600], z10);
+      acc = annsym_k_hidden(acc, v[660], z11);
+      acc = annsym_k_hidden(acc, v[720], z12);
+      acc = annsym_k_hidden(acc, v[780], z13);
+      acc = annsym_k_hidden(acc, v[840], z14);
+      acc = annsym_k_hidden(acc, v[900], z15);
+      a[i] = acc;
+    }
     for (j = 0; j < ANNSYM_NZ; ++j) {
       const annsym_real *col = s->V + ANNSYM_NH * j;
       annsym_real c = 0;
-      for (i = 0; i < ANNSYM_NH; ++i) c = annsym_k_sumsq(c, col[i]);
+      c = annsym_k_sumsq(c, col[0]);
+      c = annsym_k_sumsq(c, col[1]);
+      c = annsym_k_sumsq(c, col[2]);
+      c = annsym_k_sumsq(c, col[3]);
+      c = annsym_k_sumsq(c, col[4]);
+      c = annsym_k_sumsq(c, col[5]);
+      c = annsym_k_sumsq(c, col[6]);
+      c = annsym_k_sumsq(c, col[7]);
+      c = annsym_k_sumsq(c, col[8]);
+      c = annsym_k_sumsq(c, col[9]);
+      c = annsym_k_sumsq(c, col[10]);
+      c = annsym_k_sumsq(c, col[11]);
+      c = annsym_k_sumsq(c, col[12]);
+      c = annsym_k_sumsq(c, col[13]);
+      c = annsym_k_sumsq(c, col[14]);
+      c = annsym_k_sumsq(c, col[15]);
+      c = annsym_k_sumsq(c, col[16]);
+      c = annsym_k_sumsq(c, col[17]);
+      c = annsym_k_sumsq(c, col[18]);
+      c = annsym_k_sumsq(c, col[19]);
+      c = annsym_k_sumsq(c, col[20]);
+      c = annsym_k_sumsq(c, col[21]);
+      c = annsym_k_sumsq(c, col[22]);
+      c = annsym_k_sumsq(c, col[23]);
+      c = annsym_k_sumsq(c, col[24]);
+      c = annsym_k_sumsq(c, col[25]);
+      c = annsym_k_sumsq(c, col[26]);
+      c = annsym_k_sumsq(c, col[27]);
+      c = annsym_k_sumsq(c, col[28]);
+      c = annsym_k_sumsq(c, col[29]);
+      c = annsym_k_sumsq(c, col[30]);
+      c = annsym_k_sumsq(c, col[31]);
+      c = annsym_k_sumsq(c, col[32]);
+      c = annsym_k_sumsq(c, col[33]);
+      c = annsym_k_sumsq(c, col[34]);
+      c = annsym_k_sumsq(c, col[35]);
+      c = annsym_k_sumsq(c, col[36]);
+      c = annsym_k_sumsq(c, col[37]);
+      c = annsym_k_sumsq(c, col[38]);
+      c = annsym_k_sumsq(c, col[39]);
+      c = annsym_k_sumsq(c, col[40]);
+      c = annsym_k_sumsq(c, col[41]);
+      c = annsym_k_sumsq(c, col[42]);
+      c = annsym_k_sumsq(c, col[43]);
+      c = annsym_k_sumsq(c, col[44]);
+      c = annsym_k_sumsq(c, col[45]);
+      c = annsym_k_sumsq(c, col[46]);
+      c = annsym_k_sumsq(c, col[47]);
+      c = annsym_k_sumsq(c, col[48]);
+      c = annsym_k_sumsq(c, col[49]);
+      c = annsym_k_sumsq(c, col[50]);
+      c = annsym_k_sumsq(c, col[51]);
+      c = annsym_k_sumsq(c, col[52]);
+      c = annsym_k_sumsq(c, col[53]);
+      c = annsym_k_sumsq(c, col[54]);
+      c = annsym_k_sumsq(c, col[55]);
+      c = annsym_k_sumsq(c, col[56]);
+      c = annsym_k_sumsq(c, col[57]);
+      c = annsym_k_sumsq(c, col[58]);
+      c = annsym_k_sumsq(c, col[59]);
       L = annsym_k_trace(L, c, p->gamma_v[j]);
     }
     x[19] = L;
@@ -324,7 +433,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   if (!(bound_W <= ANNSYM_REAL_MAX / 4 && bound_V <= ANNSYM_REAL_MAX / 4)) goto numeric;
   /* 5. commit: phi_hat, the weights in place, the signals of this sample */
   for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
-  annsym_rank_one(s->W, ANNSYM_N, ANNSYM_NH + 1, x[14], x + 20, x + 23);
+  annsym_rank_one_W(s->W, x[14], x + 20, x + 23);
   annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[17], x + 84, x + 144);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
   for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];

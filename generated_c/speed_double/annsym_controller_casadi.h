@@ -37,42 +37,6 @@ int annsym_ctl_kinematics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
 #define annsym_ctl_kinematics_SZ_RES 5
 #define annsym_ctl_kinematics_SZ_IW 0
 #define annsym_ctl_kinematics_SZ_W 0
-int annsym_ctl_hidden(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int annsym_ctl_hidden_checkout(void);
-void annsym_ctl_hidden_release(int mem);
-void annsym_ctl_hidden_incref(void);
-void annsym_ctl_hidden_decref(void);
-casadi_int annsym_ctl_hidden_n_in(void);
-casadi_int annsym_ctl_hidden_n_out(void);
-casadi_real annsym_ctl_hidden_default_in(casadi_int i);
-const char* annsym_ctl_hidden_name_in(casadi_int i);
-const char* annsym_ctl_hidden_name_out(casadi_int i);
-const casadi_int* annsym_ctl_hidden_sparsity_in(casadi_int i);
-const casadi_int* annsym_ctl_hidden_sparsity_out(casadi_int i);
-int annsym_ctl_hidden_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int annsym_ctl_hidden_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define annsym_ctl_hidden_SZ_ARG 2
-#define annsym_ctl_hidden_SZ_RES 1
-#define annsym_ctl_hidden_SZ_IW 0
-#define annsym_ctl_hidden_SZ_W 0
-int annsym_ctl_trace_V(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int annsym_ctl_trace_V_checkout(void);
-void annsym_ctl_trace_V_release(int mem);
-void annsym_ctl_trace_V_incref(void);
-void annsym_ctl_trace_V_decref(void);
-casadi_int annsym_ctl_trace_V_n_in(void);
-casadi_int annsym_ctl_trace_V_n_out(void);
-casadi_real annsym_ctl_trace_V_default_in(casadi_int i);
-const char* annsym_ctl_trace_V_name_in(casadi_int i);
-const char* annsym_ctl_trace_V_name_out(casadi_int i);
-const casadi_int* annsym_ctl_trace_V_sparsity_in(casadi_int i);
-const casadi_int* annsym_ctl_trace_V_sparsity_out(casadi_int i);
-int annsym_ctl_trace_V_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int annsym_ctl_trace_V_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define annsym_ctl_trace_V_SZ_ARG 2
-#define annsym_ctl_trace_V_SZ_RES 1
-#define annsym_ctl_trace_V_SZ_IW 0
-#define annsym_ctl_trace_V_SZ_W 0
 int annsym_ctl_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int annsym_ctl_output_checkout(void);
 void annsym_ctl_output_release(int mem);
