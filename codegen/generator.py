@@ -116,7 +116,7 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
         -10,
         "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned",
     ),
-    ("ANNSYM_ERR_STATE", -11, "a state entry is not finite"),
+    ("ANNSYM_ERR_STATE", -11, "a state entry is not finite, or the column sums kept with V do not match V"),
     ("ANNSYM_ERR_STATE_PHI", -12, "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)"),
     ("ANNSYM_ERR_STATE_TRACE", -13, "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)"),
 )
@@ -210,14 +210,20 @@ def _log_layout(n: int, m: int, p: int) -> list[dict[str, Any]]:
 
 
 def _sizeof_state(counts: dict[str, int], precision: str) -> dict[str, int]:
-    """Bytes of annsym_state (the layout of annsym.h: the adaptive state and the signals of
-    the last sample, then the magic number), padded to the alignment of annsym_real as C
-    compilers do; checked against sizeof by the tests."""
+    """Bytes of annsym_state (the layout of annsym.h: the adaptive state, the column sums of
+    squares of V̂1 kept with it, the signals of the last sample, then the magic number),
+    padded to the alignment of annsym_real as C compilers do; checked against sizeof by the
+    tests."""
     r = REAL_SIZE[precision]
-    raw = r * counts["buffer"] + INT_SIZE
+    raw = r * (counts["buffer"] + counts["cache"]) + INT_SIZE
     align = max(r, INT_SIZE)
     state = -(-raw // align) * align
-    return {"state": state, "adaptive": r * counts["adaptive"], "signals": r * (counts["buffer"] - counts["adaptive"])}
+    return {
+        "state": state,
+        "adaptive": r * counts["adaptive"],
+        "cache": r * counts["cache"],
+        "signals": r * (counts["buffer"] - counts["adaptive"]),
+    }
 
 
 def _controller_export(variant: str, precision: str, n_hidden: int, banner: str) -> tuple[str, str]:
@@ -348,7 +354,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
     plan = _stage_plan(variant, base, h_text)
     work = plan["work"]
     adaptive = sum(p["numel"] for p in base["ports"]["state"])
-    counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs)}
+    counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs), "cache": base["sizes"]["N_z"]}
     r = REAL_SIZE[precision]
     stack = {
         "scratch": r * plan["scratch"],

@@ -20,7 +20,20 @@
 typedef char annsym_check_ctl_kinematics[(ANNSYM_SZ_ARG >= annsym_ctl_kinematics_SZ_ARG && ANNSYM_SZ_RES >= annsym_ctl_kinematics_SZ_RES && ANNSYM_SZ_IW >= annsym_ctl_kinematics_SZ_IW && ANNSYM_SZ_W >= annsym_ctl_kinematics_SZ_W) ? 1 : -1];
 typedef char annsym_check_ctl_output[(ANNSYM_SZ_ARG >= annsym_ctl_output_SZ_ARG && ANNSYM_SZ_RES >= annsym_ctl_output_SZ_RES && ANNSYM_SZ_IW >= annsym_ctl_output_SZ_IW && ANNSYM_SZ_W >= annsym_ctl_output_SZ_W) ? 1 : -1];
 
-#define ANNSYM_MAGIC 0x616e6e74u
+#define ANNSYM_MAGIC 0x616e6e75u
+
+/* How the in-place update of V computes the column sums of squares of the new V (the same
+ * operations in the same order either way, so the same bits): fused into the update loop
+ * (one pass; best without SIMD, e.g. a Cortex-M4) or as a second pass over each column
+ * after a vectorisable update loop (best with SIMD: a reduction does not vectorise in
+ * order). */
+#ifndef ANNSYM_FUSED_SUMSQ
+#if defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__) || defined(__VSX__)
+#define ANNSYM_FUSED_SUMSQ 0
+#else
+#define ANNSYM_FUSED_SUMSQ 1
+#endif
+#endif
 #define ANNSYM_REAL_MAX DBL_MAX
 #define ANNSYM_SQRT sqrt
 #define ANNSYM_FABS fabs
@@ -111,6 +124,70 @@ static int annsym_within(annsym_real trace, annsym_real bound) {
   return trace <= bound * (1 + ANNSYM_TRACE_RTOL);
 }
 
+/* sq[j] = sum_i M_ij^2 (rows x cols, column-major), in the order of Tr(M G^-1 M^T). */
+static void annsym_colsq(const annsym_real *M, int rows, int cols, annsym_real *sq) {
+  int i, j;
+  for (j = 0; j < cols; ++j) {
+    const annsym_real *m = M + rows * j;
+    annsym_real c = 0;
+    for (i = 0; i + 3 < rows; i += 4, m += 4) {
+      c = annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(c, m[0]), m[1]), m[2]), m[3]);
+    }
+    for (; i < rows; ++i, ++m) c = annsym_k_sumsq(c, m[0]);
+    sq[j] = c;
+  }
+}
+
+/* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on
+ * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one; sq[j] =
+ * the column sums of squares of the new M (as annsym_colsq). Four rows per iteration. */
+static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha,
+                            const annsym_real *restrict beta, const annsym_real *restrict w,
+                            annsym_real *restrict sq) {
+  int i, j;
+  for (j = 0; j < cols; ++j) {
+    annsym_real *restrict m = M + rows * j;
+    const annsym_real *restrict b = beta;
+    const annsym_real wj = w[j];
+    annsym_real c = 0;
+    for (i = 0; i < rows; i += 4, m += 4, b += 4) {
+      const annsym_real m0 = annsym_k_update(m[0], alpha, b[0], wj);
+      const annsym_real m1 = annsym_k_update(m[1], alpha, b[1], wj);
+      const annsym_real m2 = annsym_k_update(m[2], alpha, b[2], wj);
+      const annsym_real m3 = annsym_k_update(m[3], alpha, b[3], wj);
+      m[0] = m0;
+      m[1] = m1;
+      m[2] = m2;
+      m[3] = m3;
+#if ANNSYM_FUSED_SUMSQ
+      c = annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(c, m0), m1), m2), m3);
+#endif
+    }
+#if ANNSYM_FUSED_SUMSQ
+    sq[j] = c;
+#else
+    (void)c;
+#endif
+  }
+#if !ANNSYM_FUSED_SUMSQ
+  annsym_colsq(M, rows, cols, sq);
+#endif
+}
+typedef char annsym_check_rows[(ANNSYM_NH % 4 == 0) ? 1 : -1];
+
+/* The same for W, whose 3 rows are written out. */
+static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
+                              const annsym_real *restrict w) {
+  int j;
+  for (j = 0; j < ANNSYM_NH + 1; ++j) {
+    annsym_real *restrict col = M + ANNSYM_N * j;
+    const annsym_real wj = w[j];
+    col[0] = annsym_k_update(col[0], alpha, beta[0], wj);
+    col[1] = annsym_k_update(col[1], alpha, beta[1], wj);
+    col[2] = annsym_k_update(col[2], alpha, beta[2], wj);
+  }
+}
+
 /* The rules of annsym_check_params; gmax_W, gmax_V = the largest entries of gamma_w,
  * gamma_v (for the overflow bound of annsym_step). */
 static int annsym_params_code(const annsym_params *p, annsym_real *gmax_W, annsym_real *gmax_V) {
@@ -173,6 +250,7 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   if (p->V0 != NULL) {
     for (k = 0; k < 960; ++k) s->V[k] = p->V0[k];
   }
+  annsym_colsq(s->V, ANNSYM_NH, ANNSYM_NZ, s->colsq_V);
   s->magic = ANNSYM_MAGIC;
   return ANNSYM_OK;
 }
@@ -204,36 +282,6 @@ static int annsym_input_finite(const annsym_input *in) {
     && annsym_all_finite(in->xd_dot, 3)
     && annsym_all_finite(in->xd_ddot, 3)
     ;
-}
-
-/* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on
- * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one. Two rows
- * per iteration (rows is even: SIMD pairs on the host, half the loop overhead on an MCU). */
-static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha,
-                            const annsym_real *restrict beta, const annsym_real *restrict w) {
-  int i, j;
-  for (j = 0; j < cols; ++j) {
-    annsym_real *restrict col = M + rows * j;
-    const annsym_real wj = w[j];
-    for (i = 0; i < rows; i += 2) {
-      col[i] = annsym_k_update(col[i], alpha, beta[i], wj);
-      col[i + 1] = annsym_k_update(col[i + 1], alpha, beta[i + 1], wj);
-    }
-  }
-}
-typedef char annsym_check_rows_even[(ANNSYM_NH % 2 == 0) ? 1 : -1];
-
-/* The same for W, whose 3 rows are written out. */
-static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
-                              const annsym_real *restrict w) {
-  int j;
-  for (j = 0; j < ANNSYM_NH + 1; ++j) {
-    annsym_real *restrict col = M + ANNSYM_N * j;
-    const annsym_real wj = w[j];
-    col[0] = annsym_k_update(col[0], alpha, beta[0], wj);
-    col[1] = annsym_k_update(col[1], alpha, beta[1], wj);
-    col[2] = annsym_k_update(col[2], alpha, beta[2], wj);
-  }
 }
 
 int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in, annsym_real tau[ANNSYM_N]) {
@@ -284,8 +332,9 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, w, 0) != 0) goto numeric;
-  /* 2. a = V zbar (row by row, zbar in registers) and Tr(V Gv^-1 V^T) (column by column),
-   *    reading V where it lives; the order of ctl_hidden and ctl_trace_V */
+  /* 2. a = V zbar (row by row, zbar in registers, reading V where it lives) and
+   *    Tr(V Gv^-1 V^T) from the column sums of squares kept with V; the order of ctl_hidden
+   *    and ctl_trace_V */
   {
     const annsym_real *z = x + 160;
     annsym_real *a = x + 176;
@@ -328,71 +377,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
       acc = annsym_k_hidden(acc, v[900], z15);
       a[i] = acc;
     }
-    for (j = 0; j < ANNSYM_NZ; ++j) {
-      const annsym_real *col = s->V + ANNSYM_NH * j;
-      annsym_real c = 0;
-      c = annsym_k_sumsq(c, col[0]);
-      c = annsym_k_sumsq(c, col[1]);
-      c = annsym_k_sumsq(c, col[2]);
-      c = annsym_k_sumsq(c, col[3]);
-      c = annsym_k_sumsq(c, col[4]);
-      c = annsym_k_sumsq(c, col[5]);
-      c = annsym_k_sumsq(c, col[6]);
-      c = annsym_k_sumsq(c, col[7]);
-      c = annsym_k_sumsq(c, col[8]);
-      c = annsym_k_sumsq(c, col[9]);
-      c = annsym_k_sumsq(c, col[10]);
-      c = annsym_k_sumsq(c, col[11]);
-      c = annsym_k_sumsq(c, col[12]);
-      c = annsym_k_sumsq(c, col[13]);
-      c = annsym_k_sumsq(c, col[14]);
-      c = annsym_k_sumsq(c, col[15]);
-      c = annsym_k_sumsq(c, col[16]);
-      c = annsym_k_sumsq(c, col[17]);
-      c = annsym_k_sumsq(c, col[18]);
-      c = annsym_k_sumsq(c, col[19]);
-      c = annsym_k_sumsq(c, col[20]);
-      c = annsym_k_sumsq(c, col[21]);
-      c = annsym_k_sumsq(c, col[22]);
-      c = annsym_k_sumsq(c, col[23]);
-      c = annsym_k_sumsq(c, col[24]);
-      c = annsym_k_sumsq(c, col[25]);
-      c = annsym_k_sumsq(c, col[26]);
-      c = annsym_k_sumsq(c, col[27]);
-      c = annsym_k_sumsq(c, col[28]);
-      c = annsym_k_sumsq(c, col[29]);
-      c = annsym_k_sumsq(c, col[30]);
-      c = annsym_k_sumsq(c, col[31]);
-      c = annsym_k_sumsq(c, col[32]);
-      c = annsym_k_sumsq(c, col[33]);
-      c = annsym_k_sumsq(c, col[34]);
-      c = annsym_k_sumsq(c, col[35]);
-      c = annsym_k_sumsq(c, col[36]);
-      c = annsym_k_sumsq(c, col[37]);
-      c = annsym_k_sumsq(c, col[38]);
-      c = annsym_k_sumsq(c, col[39]);
-      c = annsym_k_sumsq(c, col[40]);
-      c = annsym_k_sumsq(c, col[41]);
-      c = annsym_k_sumsq(c, col[42]);
-      c = annsym_k_sumsq(c, col[43]);
-      c = annsym_k_sumsq(c, col[44]);
-      c = annsym_k_sumsq(c, col[45]);
-      c = annsym_k_sumsq(c, col[46]);
-      c = annsym_k_sumsq(c, col[47]);
-      c = annsym_k_sumsq(c, col[48]);
-      c = annsym_k_sumsq(c, col[49]);
-      c = annsym_k_sumsq(c, col[50]);
-      c = annsym_k_sumsq(c, col[51]);
-      c = annsym_k_sumsq(c, col[52]);
-      c = annsym_k_sumsq(c, col[53]);
-      c = annsym_k_sumsq(c, col[54]);
-      c = annsym_k_sumsq(c, col[55]);
-      c = annsym_k_sumsq(c, col[56]);
-      c = annsym_k_sumsq(c, col[57]);
-      c = annsym_k_sumsq(c, col[58]);
-      c = annsym_k_sumsq(c, col[59]);
-      L = annsym_k_trace(L, c, p->gamma_v[j]);
-    }
+    for (j = 0; j < ANNSYM_NZ; ++j) L = annsym_k_trace(L, s->colsq_V[j], p->gamma_v[j]);
     x[19] = L;
   }
   /* 3. tau (18) and the rank-one coefficients of the sampled (26)-(27) with projection */
@@ -434,7 +419,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   /* 5. commit: phi_hat, the weights in place, the signals of this sample */
   for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
   annsym_rank_one_W(s->W, x[14], x + 20, x + 23);
-  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[17], x + 84, x + 144);
+  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[17], x + 84, x + 144, s->colsq_V);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
   for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];
   for (k = 0; k < 3; ++k) s->e2[k] = x[6 + k];
@@ -458,6 +443,13 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
   }
   if (!annsym_within(annsym_weighted_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_STATE_TRACE;
   if (!annsym_within(annsym_weighted_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_STATE_TRACE;
+  {
+    annsym_real sq[ANNSYM_NZ];
+    annsym_colsq(s->V, ANNSYM_NH, ANNSYM_NZ, sq);
+    for (k = 0; k < ANNSYM_NZ; ++k) {
+      if (!(sq[k] == s->colsq_V[k])) return ANNSYM_ERR_STATE; /* the kept sums are V's, bit for bit */
+    }
+  }
   return ANNSYM_OK;
 }
 
@@ -511,7 +503,7 @@ const char *annsym_strerror(int code) {
     case ANNSYM_ERR_V0: return "the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b)";
     case ANNSYM_ERR_INPUT: return "an input is not finite: state unchanged, safe torque returned";
     case ANNSYM_ERR_NUMERIC: return "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned";
-    case ANNSYM_ERR_STATE: return "a state entry is not finite";
+    case ANNSYM_ERR_STATE: return "a state entry is not finite, or the column sums kept with V do not match V";
     case ANNSYM_ERR_STATE_PHI: return "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)";
     case ANNSYM_ERR_STATE_TRACE: return "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)";
     default: return "unknown annsym error code";

@@ -81,7 +81,7 @@ enum annsym_error {
   ANNSYM_ERR_V0 = -8, /* the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b) */
   ANNSYM_ERR_INPUT = -9, /* an input is not finite: state unchanged, safe torque returned */
   ANNSYM_ERR_NUMERIC = -10, /* the step would produce a non-finite or overflowing value: state unchanged, safe torque returned */
-  ANNSYM_ERR_STATE = -11, /* a state entry is not finite */
+  ANNSYM_ERR_STATE = -11, /* a state entry is not finite, or the column sums kept with V do not match V */
   ANNSYM_ERR_STATE_PHI = -12, /* the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28) */
   ANNSYM_ERR_STATE_TRACE = -13 /* a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29) */
 };
@@ -122,12 +122,14 @@ typedef struct {
 } annsym_params;
 
 /** Controller state: the adaptive state (phi_hat, W, V: updated in place by annsym_step
- *  once a sample has been checked), the signals of the last successful sample, and
- *  bookkeeping. Contents are private: use the accessors below. Copyable by value. */
+ *  once a sample has been checked), the column sums of squares of V (computed while V is
+ *  updated, so the next sample's trace needs no pass over V), the signals of the last
+ *  successful sample, and bookkeeping. Contents are private: use the accessors below. Copyable by value. */
 typedef struct {
   annsym_real phi_hat[4];
   annsym_real W[183];
   annsym_real V[960];
+  annsym_real colsq_V[ANNSYM_NZ]; /* sum_i V_ij^2 per column: Tr(V Gv^-1 V^T) without a pass */
   annsym_real tau[3];
   annsym_real e1[3];
   annsym_real e2[3];
