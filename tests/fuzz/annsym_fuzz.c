@@ -13,7 +13,8 @@
  *   - a step with valid parameters and a non-finite input returns ANNSYM_ERR_INPUT and the
  *     safe torque tau_i = -K2_i qd_i (0 where that is not finite);
  *   - NULL arguments give ANNSYM_ERR_NULL, an uninitialised state ANNSYM_ERR_UNINIT;
- *   - a successful annsym_init gives a state that passes annsym_check_state.
+ *   - a successful annsym_init gives a state that passes annsym_check_state;
+ *   - after a successful step annsym_last_tau is the returned tau, e1 and e2 are finite.
  *
  * Input format (every read past the end yields 0, so every byte string is a program):
  *   header: flags (bit 0: W0 given, bit 1: V0 given); for each given matrix a value v and a
@@ -220,7 +221,12 @@ static void checked_step(const annsym_input *in, long step) {
     if (!same(&before, &after)) fail("a failed step changed the adaptive state", rc, step);
   } else {
     params_ok = params;
+    /* the accessors report the sample just computed */
+    if (memcmp(annsym_last_tau(&state), tau, sizeof tau) != 0) fail("annsym_last_tau differs from the returned tau", rc, step);
+    if (!vec_finite(annsym_last_e1(&state), ANNSYM_M) || !vec_finite(annsym_last_e2(&state), ANNSYM_N))
+      fail("non-finite e1 or e2 after a successful step", rc, step);
   }
+  if (annsym_strerror(rc) == NULL) fail("annsym_strerror returned NULL", rc, step);
   if (rc_params == ANNSYM_OK && !input_finite(in)) {
     if (rc != ANNSYM_ERR_INPUT) fail("a non-finite input did not give ANNSYM_ERR_INPUT", rc, step);
     for (k = 0; k < ANNSYM_N; ++k) {

@@ -172,6 +172,9 @@ def seeds() -> dict[str, bytes]:
         Program().param("phi_hi", 0, v.power(-20)).param("phi_hi", 1, v.power(-20)).step().init().step(), 32
     )
     out["W0_V0_on_bound"] = _long(Program(W0=v.power(1) + b"\x07", V0=v.power(0) + b"\x03").step(), 64)
+    # a reciprocal that overflows: 1/gamma is Inf for a subnormal gamma
+    out["gamma_w_subnormal"] = Program(edits=[("gamma_w", 28, v.subnormal(64))]).step().repeat(4)
+    out["gamma_v_subnormal"] = Program(V0=v.power(-2) + b"\x03", edits=[("gamma_v", 3, v.subnormal())]).step()
     out["W0_too_large"] = Program(W0=v.power(3) + b"\x05").step()
     out["V0_nan"] = Program(V0=v.NAN + b"\x01").step()
     for name, value in (
