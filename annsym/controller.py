@@ -27,6 +27,13 @@ from annsym.robot import RobotModel
 
 Sym = ca.SX | ca.MX
 
+#: Floor of s² in the damping μ² of the singularity policy [m²], so that μ² > 0 at Ĵ = 0.
+#: The damped solve forms squares of μ²: with 1e-30, (damping² · 1e-30)² ≈ 1e-64 is zero in
+#: single precision and the solve divided by zero at Ĵ = 0 (φ̂ at the corner 0 of the paper's
+#: box). 1e-12 keeps μ⁴ ≥ 1e-28, a normal float; it changes μ² only where ‖Ĵ‖² is itself
+#: that small (s² of the PUMA estimate is ~1e-2 m²).
+DLS_FLOOR = 1e-12
+
 
 class TorqueTerms(NamedTuple):
     """Intermediate signals of one control evaluation (all column vectors)."""
@@ -79,14 +86,17 @@ class ControllerBuilder:
             threshold, damping = dls
             s2 = ca.sumsqr(J) / m
             w = ca.sqrt(ca.fmax(ca.det(JJt), 0)) / ca.fmax(s2 ** (m / 2), 1e-30)
-            mu2 = damping * damping * (s2 + 1e-30) * (1 - w / threshold)
+            mu2 = damping * damping * (s2 + DLS_FLOOR) * (1 - w / threshold)
             damped = w < threshold
             JJt_d = JJt + ca.if_else(damped, mu2, 0) * ca.DM.eye(m)
         if m == n:
-            qd_d = ca.solve(J, v)
-            if dls is not None:
-                qd_d = ca.if_else(damped, ca.mtimes(J.T, ca.solve(JJt_d, v)), qd_d)
-            return e1, qd_d, (damped if dls is not None else 0)
+            if dls is None:
+                return e1, ca.solve(J, v), 0
+            # Both branches of an SX if_else are evaluated: where Ĵ is singular (damped) the
+            # exact solve would divide by zero, so it solves with I there; its result is
+            # discarded in that branch, and where it is used the matrix is Ĵ itself.
+            exact = ca.solve(ca.if_else(damped, ca.DM.eye(m), J), v)
+            return e1, ca.if_else(damped, ca.mtimes(J.T, ca.solve(JJt_d, v)), exact), damped
         A = JJt if dls is None else JJt_d
         qd_d = ca.mtimes(J.T, ca.solve(A, v))
         qd_d += lam - ca.mtimes(J.T, ca.solve(A, ca.mtimes(J, lam)))
@@ -256,7 +266,10 @@ class ControllerBuilder:
         over the matrix), and the projection scale s = √(bound/Tr) (when Tr > bound) is
         folded into α and β = s Ts u. Returns alpha_W, beta_W (n), w_W (N_h+1), alpha_V,
         beta_V (N_h), w_V (N_z), and for checking a step before it is committed the expanded
-        trace before the projection (trace_W, trace_V) and the current trace L_W (L_V is given).
+        trace before the projection (trace_W, trace_V), the size of its terms α²L + Ts²‖u‖²
+        Σ_j w_j²/γ_j (mag_W, mag_V: they bound the rounding error of the trace of the computed
+        M⁺, relative to which the expansion may cancel) and the current trace L_W (L_V is
+        given).
         """
         r = self.weight_rates(t, W, L_V, par)
         out = {}
@@ -266,10 +279,11 @@ class ControllerBuilder:
         ):
             w, L, c, kappa = r[f"w_{key}"], r[f"L_{key}"], r[f"c_{key}"], r[f"kappa_{key}"]
             alpha = 1 + Ts * kappa
-            trace = alpha * alpha * L - 2 * alpha * Ts * c + Ts * Ts * ca.dot(u, u) * ca.dot(w * w, 1 / gamma)
+            old, new = alpha * alpha * L, Ts * Ts * ca.dot(u, u) * ca.dot(w * w, 1 / gamma)
+            trace = old - 2 * alpha * Ts * c + new
             scale = ca.if_else(trace > bound, ca.sqrt(bound / ca.fmax(trace, bound)), 1)
             out |= {f"alpha_{key}": scale * alpha, f"beta_{key}": u * (scale * Ts), f"w_{key}": w}
-            out[f"trace_{key}"] = trace
+            out |= {f"trace_{key}": trace, f"mag_{key}": old + new}
         return out | {"L_W": r["L_W"]}
 
     @staticmethod

@@ -99,12 +99,17 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
     ("ANNSYM_OK", 0, "success"),
     ("ANNSYM_ERR_NULL", -1, "a required pointer argument is NULL"),
     ("ANNSYM_ERR_UNINIT", -2, "the state was not initialised by annsym_init"),
-    ("ANNSYM_ERR_GAIN", -3, "a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0"),
+    (
+        "ANNSYM_ERR_GAIN",
+        -3,
+        "a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0 (gamma_w, gamma_v at least REAL_MIN)",
+    ),
     (
         "ANNSYM_ERR_PARAM",
         -4,
-        "a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u must be finite and > 0, "
-        "lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi",
+        "a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u, dls_threshold, dls_damping must "
+        "be finite and > 0 (W_m, V_m at least REAL_MIN / EPSILON, dls_threshold and dls_damping at "
+        "least 16 sqrt(EPSILON)), lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi",
     ),
     ("ANNSYM_ERR_SAMPLE_PERIOD", -5, "the sample period Ts is not finite and > 0"),
     ("ANNSYM_ERR_PHI0", -6, "the initial estimate phi0 is not finite or outside [phi_lo, phi_hi] (eq. 28)"),
@@ -134,6 +139,15 @@ DIRECT_IO = {"speed": True, "size": True}
 SCENARIO = {"duration": 10.0, "log_period": 1e-3, "disturbance_gain": 1.0, "n_sub": 1}
 
 REAL_SIZE = {"double": 8, "float": 4}
+
+#: Smallest dls_threshold and dls_damping annsym_step accepts, per precision: 16 √ε. The
+#: normalised manipulability w of the singularity policy is computed from det(ĴĴᵀ) with a
+#: rounding error of about √ε (a singular Ĵ gives w ≈ 1e-8 in double, 3e-4 in float): a
+#: threshold below that lets a singular Ĵ through to the exact solve of (15), which then
+#: divides by zero. A damping below it makes μ⁴ underflow in the damped solve (float).
+DLS_MIN = {
+    prec: 16 * float(np.sqrt(np.finfo(dtype).eps)) for prec, dtype in (("double", np.float64), ("float", np.float32))
+}
 INT_SIZE = 4
 
 
@@ -265,9 +279,11 @@ CHECKED = (
     "phi_hat_next",
     "alpha_W",
     "trace_W",
+    "mag_W",
     "L_W",
     "alpha_V",
     "trace_V",
+    "mag_V",
     "L_V",
 )
 #: rank-one coefficients checked through their sums of squares (finite and no overflow)
@@ -374,6 +390,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
         "outputs": outputs,
         "work": work,
         "trace_rtol": TRACE_RTOL[precision],
+        "dls_min": DLS_MIN[precision],
         "memory": _sizeof_state(counts, precision),
         "stack": stack,
         "params_bytes": _sizeof_params(base, precision),

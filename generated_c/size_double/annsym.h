@@ -22,8 +22,10 @@
  *     annsym_check_params (ANNSYM_ERR_GAIN, _PARAM, _SAMPLE_PERIOD); state untouched;
  *   - q, qd, x, xd, xd_dot or xd_ddot not finite: ANNSYM_ERR_INPUT; state untouched;
  *   - a step whose results (tau, phi_hat, the rank-one coefficients of the weight update,
- *     the traces of (29)) would not be finite or could overflow: ANNSYM_ERR_NUMERIC; state
- *     untouched. This is checked before the weights are updated in place;
+ *     the traces of (29)) would not be finite or could overflow, or whose projection onto
+ *     (29) rounding could carry past the bound (an update that cancels against weights much
+ *     larger than the bound): ANNSYM_ERR_NUMERIC; state untouched. This is checked before
+ *     the weights are updated in place;
  *   - Jhat(q, phi_hat) singular or badly conditioned (normalised manipulability below
  *     dls_threshold): qd_d of (15) by damped least squares, the step succeeds and
  *     returns ANNSYM_WARN_DAMPED (1); the state is advanced and stays finite;
@@ -55,10 +57,10 @@ typedef double annsym_real;
 /* work arrays annsym_step keeps on its stack for the generated stages (the largest CasADi
  * sz_arg, sz_res, sz_iw, sz_w among them) and its scratch of stage outputs (reals) */
 #define ANNSYM_SZ_ARG 18
-#define ANNSYM_SZ_RES 11
+#define ANNSYM_SZ_RES 13
 #define ANNSYM_SZ_IW 0
 #define ANNSYM_SZ_W 843
-#define ANNSYM_SZ_SCRATCH 236
+#define ANNSYM_SZ_SCRATCH 238
 
 /** Relative tolerance on the weighted traces in annsym_check_state / annsym_init:
  *  Tr <= bound * (1 + ANNSYM_TRACE_RTOL) counts as within the bound (rounding). */
@@ -73,8 +75,8 @@ enum annsym_error {
   ANNSYM_OK = 0, /* success */
   ANNSYM_ERR_NULL = -1, /* a required pointer argument is NULL */
   ANNSYM_ERR_UNINIT = -2, /* the state was not initialised by annsym_init */
-  ANNSYM_ERR_GAIN = -3, /* a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0 */
-  ANNSYM_ERR_PARAM = -4, /* a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u must be finite and > 0, lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi */
+  ANNSYM_ERR_GAIN = -3, /* a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0 (gamma_w, gamma_v at least REAL_MIN) */
+  ANNSYM_ERR_PARAM = -4, /* a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u, dls_threshold, dls_damping must be finite and > 0 (W_m, V_m at least REAL_MIN / EPSILON, dls_threshold and dls_damping at least 16 sqrt(EPSILON)), lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi */
   ANNSYM_ERR_SAMPLE_PERIOD = -5, /* the sample period Ts is not finite and > 0 */
   ANNSYM_ERR_PHI0 = -6, /* the initial estimate phi0 is not finite or outside [phi_lo, phi_hi] (eq. 28) */
   ANNSYM_ERR_W0 = -7, /* the initial weights W0 are not finite or Tr(W0 Gw^-1 W0^T) > W_m (eq. 29a) */

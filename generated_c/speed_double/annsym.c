@@ -35,6 +35,8 @@ typedef char annsym_check_ctl_output[(ANNSYM_SZ_ARG >= annsym_ctl_output_SZ_ARG 
 #endif
 #endif
 #define ANNSYM_REAL_MAX DBL_MAX
+#define ANNSYM_EPS DBL_EPSILON
+#define ANNSYM_REAL_MIN DBL_MIN
 #define ANNSYM_SQRT sqrt
 #define ANNSYM_FABS fabs
 
@@ -97,6 +99,25 @@ static int annsym_positive(const annsym_real *x, int n, annsym_real *max) {
   }
   *max = hi;
   return (z == 0) & (lo > 0);
+}
+
+/* The same for the diagonals of Gamma_w1, Gamma_v1, whose inverses enter the traces of
+ * (29): at least REAL_MIN, so that 1 / gamma is finite. */
+static int annsym_positive_normal(const annsym_real *x, int n, annsym_real *max) {
+  annsym_real z = 0, lo = x[0], hi = x[0];
+  int k;
+  for (k = 0; k < n; ++k) {
+    z *= x[k];
+    lo = x[k] < lo ? x[k] : lo;
+    hi = x[k] > hi ? x[k] : hi;
+  }
+  *max = hi;
+  return (z == 0) & (lo >= ANNSYM_REAL_MIN);
+}
+
+/* The same for one value (NaN fails both comparisons). */
+static int annsym_positive1(annsym_real x) {
+  return (x > 0) & (x <= ANNSYM_REAL_MAX);
 }
 
 /* Sum of squares of x[0..n): finite exactly when every x is finite and no square or the
@@ -188,6 +209,18 @@ static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const 
   }
 }
 
+/* Whether the projection onto Tr <= bound survives rounding. The step writes M+ = s (alpha M
+ * - Ts u w^T) with s^2 = min(1, bound / trace) and trace its expanded trace; every computed
+ * entry m = a - b (a, b the rounded terms) is within ~2 eps (|a| + |b|) of the exact one, so
+ * the trace of the computed M+ is within 8 eps s^2 mag of the exact, and the expansion
+ * within 4 eps s^2 mag of that (mag = alpha^2 L + Ts^2 |u|^2 sum w^2 / g bounds every
+ * term). Where the terms cancel (an update much larger than the bound) that can exceed the
+ * bound: such a step is refused. */
+static int annsym_trace_safe(annsym_real trace, annsym_real mag, annsym_real bound) {
+  const annsym_real s2 = trace > bound ? bound / trace : 1;
+  return s2 * (trace + 12 * ANNSYM_EPS * mag) <= bound * (1 + ANNSYM_TRACE_RTOL / 2);
+}
+
 /* The rules of annsym_check_params; gmax_W, gmax_V = the largest entries of gamma_w,
  * gamma_v (for the overflow bound of annsym_step). */
 static int annsym_params_code(const annsym_params *p, annsym_real *gmax_W, annsym_real *gmax_V) {
@@ -197,20 +230,27 @@ static int annsym_params_code(const annsym_params *p, annsym_real *gmax_W, annsy
   if (!annsym_positive(p->K2, 3, &mx)) return ANNSYM_ERR_GAIN; /* K2 > 0 */
   if (!annsym_all_finite(p->lambda, 3)) return ANNSYM_ERR_PARAM; /* lambda finite */
   if (!annsym_positive(p->gamma_beta, 4, &mx)) return ANNSYM_ERR_GAIN; /* gamma_beta > 0 */
-  if (!annsym_positive(p->gamma_w, 61, gmax_W)) return ANNSYM_ERR_GAIN; /* gamma_w > 0 */
-  if (!annsym_positive(p->gamma_v, 16, gmax_V)) return ANNSYM_ERR_GAIN; /* gamma_v > 0 */
-  if (!annsym_positive(&p->W_m, 1, &mx)) return ANNSYM_ERR_PARAM; /* W_m > 0 */
-  if (!annsym_positive(&p->V_m, 1, &mx)) return ANNSYM_ERR_PARAM; /* V_m > 0 */
-  if (!annsym_positive(&p->delta_M, 1, &mx)) return ANNSYM_ERR_PARAM; /* delta_M > 0 */
-  if (!annsym_positive(&p->epsilon, 1, &mx)) return ANNSYM_ERR_PARAM; /* epsilon > 0 */
-  if (!annsym_positive(&p->k_u, 1, &mx)) return ANNSYM_ERR_PARAM; /* k_u > 0 */
+  if (!annsym_positive_normal(p->gamma_w, 61, gmax_W)) return ANNSYM_ERR_GAIN; /* gamma_w >= REAL_MIN */
+  if (!annsym_positive_normal(p->gamma_v, 16, gmax_V)) return ANNSYM_ERR_GAIN; /* gamma_v >= REAL_MIN */
+  if (!annsym_positive1(p->W_m)) return ANNSYM_ERR_PARAM; /* W_m > 0 */
+  if (!annsym_positive1(p->V_m)) return ANNSYM_ERR_PARAM; /* V_m > 0 */
+  if (!annsym_positive1(p->delta_M)) return ANNSYM_ERR_PARAM; /* delta_M > 0 */
+  if (!annsym_positive1(p->epsilon)) return ANNSYM_ERR_PARAM; /* epsilon > 0 */
+  if (!annsym_positive1(p->k_u)) return ANNSYM_ERR_PARAM; /* k_u > 0 */
   if (!annsym_all_finite(p->phi_lo, 4)) return ANNSYM_ERR_PARAM; /* phi_lo finite */
   if (!annsym_all_finite(p->phi_hi, 4)) return ANNSYM_ERR_PARAM; /* phi_hi finite */
-  if (!annsym_positive(&p->dls_threshold, 1, &mx)) return ANNSYM_ERR_PARAM; /* dls_threshold > 0 */
-  if (!annsym_positive(&p->dls_damping, 1, &mx)) return ANNSYM_ERR_PARAM; /* dls_damping > 0 */
+  if (!annsym_positive1(p->dls_threshold)) return ANNSYM_ERR_PARAM; /* dls_threshold > 0 */
+  if (!annsym_positive1(p->dls_damping)) return ANNSYM_ERR_PARAM; /* dls_damping > 0 */
   for (k = 0; k < ANNSYM_P; ++k) box &= p->phi_lo[k] <= p->phi_hi[k];
   if (!box) return ANNSYM_ERR_PARAM;
-  if (!annsym_positive(&p->Ts, 1, &mx)) return ANNSYM_ERR_SAMPLE_PERIOD;
+  /* below REAL_MIN / EPSILON the traces of (29) have subnormal terms and cannot be held to
+   * a relative tolerance */
+  if (!(p->W_m >= ANNSYM_REAL_MIN / ANNSYM_EPS && p->V_m >= ANNSYM_REAL_MIN / ANNSYM_EPS)) return ANNSYM_ERR_PARAM;
+  /* 16 sqrt(EPSILON): the manipulability of the singularity policy is rounding noise below
+   * about sqrt(EPSILON); a smaller threshold lets a singular Jhat through to the exact
+   * solve of (15), a smaller damping underflows the damped one (generator.DLS_MIN) */
+  if (!(p->dls_threshold >= 2.384185791015625e-07 && p->dls_damping >= 2.384185791015625e-07)) return ANNSYM_ERR_PARAM;
+  if (!annsym_positive1(p->Ts)) return ANNSYM_ERR_SAMPLE_PERIOD;
   return ANNSYM_OK;
 }
 
@@ -308,7 +348,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_INPUT;
   }
-  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, L_W @16, alpha_V @17, trace_V @18, L_V @19, beta_W @20, w_W @23, beta_V @84, w_V @144, zbar @160, a @176 */
+  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, alpha_V @18, trace_V @19, mag_V @20, L_V @21, beta_W @22, w_W @25, beta_V @86, w_V @146, zbar @162, a @178 */
   /* 1. e1 (13), qd_d (15) with the singularity policy, e2, zbar, phi_hat_next (25) */
   arg[0] = in->q;
   arg[1] = in->qd;
@@ -327,7 +367,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   arg[14] = &p->Ts;
   res[0] = x + 3;
   res[1] = x + 6;
-  res[2] = x + 160;
+  res[2] = x + 162;
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, NULL, 0) != 0) goto numeric;
@@ -335,8 +375,8 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
    *    Tr(V Gv^-1 V^T) from the column sums of squares kept with V; the order of ctl_hidden
    *    and ctl_trace_V */
   {
-    const annsym_real *z = x + 160;
-    annsym_real *a = x + 176;
+    const annsym_real *z = x + 162;
+    annsym_real *a = x + 178;
     const annsym_real z0 = z[0];
     const annsym_real z1 = z[1];
     const annsym_real z2 = z[2];
@@ -377,14 +417,14 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
       a[i] = acc;
     }
     for (j = 0; j < ANNSYM_NZ; ++j) L = annsym_k_trace(L, s->colsq_V[j], p->gamma_v[j]);
-    x[19] = L;
+    x[21] = L;
   }
   /* 3. tau (18) and the rank-one coefficients of the sampled (26)-(27) with projection */
   arg[0] = x + 3;
   arg[1] = x + 6;
-  arg[2] = x + 160;
-  arg[3] = x + 176;
-  arg[4] = x + 19;
+  arg[2] = x + 162;
+  arg[3] = x + 178;
+  arg[4] = x + 21;
   arg[5] = s->W;
   arg[6] = p->K2;
   arg[7] = p->gamma_w;
@@ -397,28 +437,32 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   arg[14] = &p->Ts;
   res[0] = x + 0;
   res[1] = x + 14;
-  res[2] = x + 20;
-  res[3] = x + 23;
+  res[2] = x + 22;
+  res[3] = x + 25;
   res[4] = x + 15;
-  res[5] = x + 17;
-  res[6] = x + 84;
-  res[7] = x + 144;
-  res[8] = x + 18;
-  res[9] = x + 16;
+  res[5] = x + 16;
+  res[6] = x + 18;
+  res[7] = x + 86;
+  res[8] = x + 146;
+  res[9] = x + 19;
+  res[10] = x + 20;
+  res[11] = x + 17;
   if (annsym_ctl_output(arg, res, NULL, NULL, 0) != 0) goto numeric;
   /* 4. check before anything is committed: every small result finite, and no entry of
    *    alpha M - beta w^T can overflow: |M_ij| <= sqrt(L g_j) (L the current trace), so
    *    |alpha M_ij - beta_i w_j| <= |alpha| sqrt(L gmax) + |beta| |w|. */
-  if (!annsym_all_finite(x, 20)) goto numeric;
-  bound_W = ANNSYM_FABS(x[14]) * ANNSYM_SQRT(x[16]) * ANNSYM_SQRT(gmax_W)
-            + ANNSYM_SQRT(annsym_sumsq(x + 20, 3)) * ANNSYM_SQRT(annsym_sumsq(x + 23, 61));
-  bound_V = ANNSYM_FABS(x[17]) * ANNSYM_SQRT(x[19]) * ANNSYM_SQRT(gmax_V)
-            + ANNSYM_SQRT(annsym_sumsq(x + 84, 60)) * ANNSYM_SQRT(annsym_sumsq(x + 144, 16));
+  if (!annsym_all_finite(x, 22)) goto numeric;
+  bound_W = ANNSYM_FABS(x[14]) * ANNSYM_SQRT(x[17]) * ANNSYM_SQRT(gmax_W)
+            + ANNSYM_SQRT(annsym_sumsq(x + 22, 3)) * ANNSYM_SQRT(annsym_sumsq(x + 25, 61));
+  bound_V = ANNSYM_FABS(x[18]) * ANNSYM_SQRT(x[21]) * ANNSYM_SQRT(gmax_V)
+            + ANNSYM_SQRT(annsym_sumsq(x + 86, 60)) * ANNSYM_SQRT(annsym_sumsq(x + 146, 16));
   if (!(bound_W <= ANNSYM_REAL_MAX / 4 && bound_V <= ANNSYM_REAL_MAX / 4)) goto numeric;
+  if (!(annsym_trace_safe(x[15], x[16], p->W_m)
+        && annsym_trace_safe(x[19], x[20], p->V_m))) goto numeric;
   /* 5. commit: phi_hat, the weights in place, the signals of this sample */
   for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
-  annsym_rank_one_W(s->W, x[14], x + 20, x + 23);
-  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[17], x + 84, x + 144, s->colsq_V);
+  annsym_rank_one_W(s->W, x[14], x + 22, x + 25);
+  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[18], x + 86, x + 146, s->colsq_V);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
   for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];
   for (k = 0; k < 3; ++k) s->e2[k] = x[6 + k];
@@ -494,8 +538,8 @@ const char *annsym_strerror(int code) {
     case ANNSYM_OK: return "success";
     case ANNSYM_ERR_NULL: return "a required pointer argument is NULL";
     case ANNSYM_ERR_UNINIT: return "the state was not initialised by annsym_init";
-    case ANNSYM_ERR_GAIN: return "a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0";
-    case ANNSYM_ERR_PARAM: return "a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u must be finite and > 0, lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi";
+    case ANNSYM_ERR_GAIN: return "a gain (K1, K2, gamma_beta, gamma_w, gamma_v) is not finite and > 0 (gamma_w, gamma_v at least REAL_MIN)";
+    case ANNSYM_ERR_PARAM: return "a parameter is invalid: W_m, V_m, delta_M, epsilon, k_u, dls_threshold, dls_damping must be finite and > 0 (W_m, V_m at least REAL_MIN / EPSILON, dls_threshold and dls_damping at least 16 sqrt(EPSILON)), lambda, phi_lo, phi_hi finite, phi_lo <= phi_hi";
     case ANNSYM_ERR_SAMPLE_PERIOD: return "the sample period Ts is not finite and > 0";
     case ANNSYM_ERR_PHI0: return "the initial estimate phi0 is not finite or outside [phi_lo, phi_hi] (eq. 28)";
     case ANNSYM_ERR_W0: return "the initial weights W0 are not finite or Tr(W0 Gw^-1 W0^T) > W_m (eq. 29a)";

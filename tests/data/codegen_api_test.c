@@ -181,6 +181,9 @@ static void test_step_errors(void) {
     {"param_lambda_inf", -1, 0, INFINITY, 7, ANNSYM_ERR_PARAM},
     {"param_phi_box_empty", -1, 0, 0.1, 8, ANNSYM_ERR_PARAM},
     {"param_dls_threshold_zero", -1, 0, 0.0, 10, ANNSYM_ERR_PARAM},
+    {"param_dls_threshold_below_noise", -1, 0, 1e-9, 10, ANNSYM_ERR_PARAM},
+    {"param_gamma_w_subnormal", -1, 0, 1e-320, 2, ANNSYM_ERR_GAIN},
+    {"param_W_m_subnormal", -1, 0, 1e-320, 4, ANNSYM_ERR_PARAM},
     {"param_Ts_zero", -1, 0, 0.0, 9, ANNSYM_ERR_SAMPLE_PERIOD},
     {"param_Ts_nan", -1, 0, NAN, 9, ANNSYM_ERR_SAMPLE_PERIOD},
   };
@@ -256,23 +259,16 @@ static void test_damped(void) {
   check(all_damped, "singular_estimate_damped", "not every step returned ANNSYM_WARN_DAMPED");
   check(finite, "singular_estimate_finite_tau", "non-finite tau");
   expect(annsym_check_state(&s, &p), ANNSYM_OK, "singular_estimate_state_valid");
-  /* phi_hat = 0 makes the estimate zero. Double: damped as well. Float: the damping floor
-   * of the policy (mu^2 ~ 1e-32) squared underflows in its solve, so the step fails safely
-   * (ANNSYM_ERR_NUMERIC, state untouched) -- a documented limitation of the float build. */
+  /* phi_hat = 0 makes the estimate zero: damped as well (the damping keeps a floor, so the
+   * damped solve is regular in float too) */
   annsym_params_default(&p);
   for (k = 0; k < ANNSYM_P; ++k) p.phi0[k] = 0;
   annsym_init(&s, &p);
   sample_input(&in, 0);
   memcpy(&before, &s, sizeof s);
-  rc = annsym_step(&s, &p, &in, tau);
-  if (sizeof(annsym_real) == sizeof(double)) {
-    expect(rc, ANNSYM_WARN_DAMPED, "zero_estimate_damped");
-    check(all_finite(tau, ANNSYM_N), "zero_estimate_finite_tau", "non-finite tau");
-  } else {
-    expect(rc, ANNSYM_ERR_NUMERIC, "zero_estimate_fails_safely");
-    check(state_same(&before, &s), "zero_estimate_state_untouched", "state changed");
-    check(is_safe_torque(&p, &in, tau), "zero_estimate_safe_torque", "tau is not the safe torque");
-  }
+  expect(annsym_step(&s, &p, &in, tau), ANNSYM_WARN_DAMPED, "zero_estimate_damped");
+  check(all_finite(tau, ANNSYM_N), "zero_estimate_finite_tau", "non-finite tau");
+  expect(annsym_check_state(&s, &p), ANNSYM_OK, "zero_estimate_state_valid");
   /* a well-conditioned estimate (the defaults) is not flagged */
   annsym_params_default(&p);
   annsym_init(&s, &p);
@@ -281,44 +277,57 @@ static void test_damped(void) {
   check(annsym_last_damped(&s)[0] == 0, "regular_estimate_flag_zero", "damped flag set");
 }
 
-static void test_absurd_inputs(void) {
-  /* finite but absurd measurements: tau finite and the state within (28)-(29) after every
-   * successful step; a failed step leaves the state as it was */
+/* One run of 400 steps with absurd but finite measurements: returns the number of
+ * successful steps; *finite: tau finite after every step; *valid: annsym_check_state OK
+ * after every successful step; *untouched: every failed step was ANNSYM_ERR_NUMERIC and
+ * left the state as it was. */
+static int absurd_run(annsym_real bound, const double *scale_x, int *finite, int *valid, int *untouched) {
   static annsym_state s, before;
   static const double scale_q[] = {1e6, -1e6, 1e3, 0.0};
-  static const double scale_x[] = {1e3, -1e3, 1e6, 1e30};
   annsym_params p;
   annsym_input in;
   annsym_real tau[ANNSYM_N];
-  int i, k, rc, ok_finite = 1, ok_state = 1, ok_untouched = 1, successes = 0;
+  int i, k, rc, successes = 0;
   annsym_params_default(&p);
-  p.W_m = 50;
-  p.V_m = 50;
+  p.W_m = p.V_m = bound;
   annsym_init(&s, &p);
+  *finite = *valid = *untouched = 1;
   for (i = 0; i < 400; ++i) {
     sample_input(&in, 0.001 * i);
     for (k = 0; k < ANNSYM_N; ++k) in.q[k] = (annsym_real)(scale_q[i % 4] * (k + 1));
-    for (k = 0; k < ANNSYM_M; ++k) in.x[k] = (annsym_real)(scale_x[(i / 4) % 4] * (k % 2 ? -1 : 1));
-    for (k = 0; k < ANNSYM_N; ++k) in.qd[k] = (annsym_real)(i % 7 == 0 ? 1e4 : 0.5);
+    for (k = 0; k < ANNSYM_M; ++k) in.x[k] = (annsym_real)(scale_x[(i / 4) % 2] * (k % 2 ? -1 : 1));
+    for (k = 0; k < ANNSYM_N; ++k) in.qd[k] = (annsym_real)(i % 7 == 0 ? 1e3 : 0.5);
     memcpy(&before, &s, sizeof s);
     rc = annsym_step(&s, &p, &in, tau);
-    ok_finite = ok_finite && all_finite(tau, ANNSYM_N);
+    *finite = *finite && all_finite(tau, ANNSYM_N);
     if (rc >= 0) {
       ++successes;
-      ok_state = ok_state && annsym_check_state(&s, &p) == ANNSYM_OK;
+      *valid = *valid && annsym_check_state(&s, &p) == ANNSYM_OK;
     } else {
-      ok_untouched = ok_untouched && rc == ANNSYM_ERR_NUMERIC && state_same(&before, &s);
+      *untouched = *untouched && rc == ANNSYM_ERR_NUMERIC && state_same(&before, &s);
     }
   }
-  check(ok_finite, "absurd_tau_finite", "non-finite tau");
-  check(ok_state, "absurd_state_within_bounds", "annsym_check_state failed after a successful step");
-  check(ok_untouched, "absurd_failure_untouched", "a failed step changed the state or gave another code");
-  /* double: the absurd steps succeed; float: e1 = 1e3 drives phi_hat to the corner phi_hat = 0 of its box, where the
-   * float build fails safely (see test_damped), so only the safety properties are checked */
-  printf("absurd_successes %d of 400\n", successes);
-  if (sizeof(annsym_real) == sizeof(double)) {
-    check(successes >= 300, "absurd_mostly_succeed", "fewer than 300 of 400 absurd steps succeeded");
-  }
+  return successes;
+}
+
+static void test_absurd_inputs(void) {
+  /* |q| up to 1e6, |x| up to 1e6 (and q̇ 1e3) with the paper's bounds: every step succeeds,
+   * tau finite, the state within (28)-(29) */
+  static const double moderate[] = {1e3, -1e6};
+  static const double huge[] = {1e30, -1e3};
+  int finite, valid, untouched, n;
+  n = absurd_run(1000, moderate, &finite, &valid, &untouched);
+  check(n == 400, "absurd_all_succeed", "an absurd but finite step failed");
+  check(finite && valid, "absurd_tau_finite_state_valid", "non-finite tau or a state outside (28)-(29)");
+  /* |x| = 1e30 (overflows in float) and a small trace bound (50) against huge updates: only
+   * the safety properties -- tau finite, a successful step leaves a valid state, a failed
+   * one (ANNSYM_ERR_NUMERIC) the state untouched */
+  n = absurd_run(1000, huge, &finite, &valid, &untouched);
+  printf("absurd_huge_successes %d of 400\n", n);
+  check(finite && valid && untouched, "absurd_huge_safe", "unsafe result for |x| = 1e30");
+  n = absurd_run(50, moderate, &finite, &valid, &untouched);
+  printf("absurd_small_bound_successes %d of 400\n", n);
+  check(finite && valid && untouched, "absurd_small_bound_safe", "unsafe result with W_m = V_m = 50");
 }
 
 static void test_numeric_error(void) {

@@ -94,19 +94,20 @@ def test_params_reach_the_c_controller(workdir):
 
 @pytest.mark.needs_tool("gcc")
 def test_controller_error_is_reported(workdir):
-    """A controller error stops the C run with its message (rows so far attached): in the
-    float build φ̂(0) = 0 (inside the paper's box, Ĵ = 0) underflows the damped solve of the
-    singularity policy, so the first step fails safely with ANNSYM_ERR_NUMERIC."""
-    params = ControllerParams(phi0=(0.0, 0.0, 0.0, 0.0))
-    with pytest.raises(ClosedLoopCError, match="non-finite") as err:
-        run_closed_loop_c(0.01, RATE, "float", workdir, LOG_PERIOD, params)
+    """A controller error stops the C run with its message and exit status 3 (rows so far
+    attached): a singularity threshold below the rounding noise of the manipulability
+    (16 √ε), which ControllerParams accepts (> 0) but the C API refuses."""
+    params = ControllerParams(dls_threshold=1e-9)
+    with pytest.raises(ClosedLoopCError, match="parameter is invalid") as err:
+        run_closed_loop_c(0.01, RATE, "double", workdir, LOG_PERIOD, params)
     assert err.value.returncode == 3 and err.value.rows.shape[0] == 0
 
 
 @pytest.mark.needs_tool("gcc")
 def test_singular_estimate_is_damped_not_an_error(workdir):
-    """The singularity policy in the C loop (double): φ̂(0) = 0 makes Ĵ = 0, annsym_step
-    returns ANNSYM_WARN_DAMPED (a success), the run goes on and τ stays finite."""
+    """The singularity policy in the C loop, double and float: φ̂(0) = 0 makes Ĵ = 0,
+    annsym_step returns ANNSYM_WARN_DAMPED (a success), the run goes on and τ stays finite."""
     params = ControllerParams(phi0=(0.0, 0.0, 0.0, 0.0))
-    cols, rows = run_closed_loop_c(0.01, RATE, "double", workdir, LOG_PERIOD, params)
-    assert rows.shape[0] == 10 and np.all(np.isfinite(rows[:, _columns(cols, "tau")]))
+    for precision in ("double", "float"):
+        cols, rows = run_closed_loop_c(0.01, RATE, precision, workdir, LOG_PERIOD, params)
+        assert rows.shape[0] == 10 and np.all(np.isfinite(rows[:, _columns(cols, "tau")]))
