@@ -166,6 +166,7 @@ def seeds() -> dict[str, bytes]:
         out[f"tiny_{name}"] = _long(Program().step(**{name: (v.subnormal(3), v.smallest_normal(True), v.NEG_ZERO)}), 8)
     out["absurd_q_x"] = _long(Program().step(q=(v.power(6),) * 3, x=(v.power(3), v.power(3, True), v.power(3))), 64)
     out["large_e2"] = _long(Program().step(qd=(v.power(4), v.power(4, True), v.power(3))), 64)
+    out["absurd_qd"] = _long(Program().step(qd=(v.power(4), v.power(10, True), v.power(3))), 16)
     out["stretched_arm"] = _long(Program().step(q=(v.NOMINAL, v.raw_double(0.0), v.raw_double(1.5208))), 32)
     out["phi_zero"] = _long(Program(edits=[("phi0", k, v.ZERO) for k in range(3)]).step(), 32)
     out["phi_small"] = _long(
