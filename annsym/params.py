@@ -82,6 +82,18 @@ class ControllerParams:
         scalars += ("dls_threshold", "dls_damping")
         for name in scalars:
             _all_positive(name, getattr(self, name), "> 0")
+        # The generated C (double) rejects values whose reciprocals or squares lose meaning;
+        # reject them here too, so that a parameter file means the same in both.
+        tiny, eps = np.finfo(float).tiny, np.finfo(float).eps
+        for name in ("gamma_w", "gamma_v"):
+            if np.any(np.asarray(getattr(self, name), dtype=float) < tiny):
+                raise ParameterError(f"{name}: must be >= {tiny:.3g} (its reciprocal must be finite)")
+        for name in ("W_m", "V_m"):
+            if getattr(self, name) < tiny / eps:
+                raise ParameterError(f"{name}: must be >= {tiny / eps:.3g}")
+        for name in ("dls_threshold", "dls_damping"):
+            if getattr(self, name) < 16 * np.sqrt(eps):
+                raise ParameterError(f"{name}: must be >= {16 * np.sqrt(eps):.3g} (below that it is rounding noise)")
         _all_finite("lambda", self.lambda_)
         lo, hi, phi0 = (np.array(getattr(self, k)) for k in ("phi_lo", "phi_hi", "phi0"))
         _all_finite("phi_lo", lo)
