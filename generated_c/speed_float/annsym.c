@@ -161,16 +161,63 @@ static void annsym_colsq(const annsym_real *M, int rows, int cols, annsym_real *
 
 /* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on
  * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one; sq[j] =
- * the column sums of squares of the new M (as annsym_colsq). Four rows per iteration. */
+ * the column sums of squares of the new M (as annsym_colsq: down each column, row by row).
+ * Fused (no SIMD): eight columns at a time, row by row, with w_j and the eight sums in
+ * registers and beta_i loaded once per row. Otherwise a vectorisable update loop down each
+ * column, four rows per iteration, then annsym_colsq. */
 static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha,
                             const annsym_real *restrict beta, const annsym_real *restrict w,
                             annsym_real *restrict sq) {
+#if ANNSYM_FUSED_SUMSQ
+  int i, j;
+  for (j = 0; j < cols; j += 8) {
+    annsym_real *restrict m = M + rows * j;
+    annsym_real *restrict n = m + 4 * rows;
+    const annsym_real w0 = w[j], w1 = w[j + 1], w2 = w[j + 2], w3 = w[j + 3];
+    const annsym_real w4 = w[j + 4], w5 = w[j + 5], w6 = w[j + 6], w7 = w[j + 7];
+    annsym_real c0 = 0, c1 = 0, c2 = 0, c3 = 0, c4 = 0, c5 = 0, c6 = 0, c7 = 0;
+    for (i = 0; i < rows; ++i, ++m, ++n) {
+      const annsym_real b = beta[i];
+      const annsym_real m0 = annsym_k_update(m[0], alpha, b, w0);
+      const annsym_real m1 = annsym_k_update(m[rows], alpha, b, w1);
+      const annsym_real m2 = annsym_k_update(m[2 * rows], alpha, b, w2);
+      const annsym_real m3 = annsym_k_update(m[3 * rows], alpha, b, w3);
+      const annsym_real m4 = annsym_k_update(n[0], alpha, b, w4);
+      const annsym_real m5 = annsym_k_update(n[rows], alpha, b, w5);
+      const annsym_real m6 = annsym_k_update(n[2 * rows], alpha, b, w6);
+      const annsym_real m7 = annsym_k_update(n[3 * rows], alpha, b, w7);
+      m[0] = m0;
+      m[rows] = m1;
+      m[2 * rows] = m2;
+      m[3 * rows] = m3;
+      n[0] = m4;
+      n[rows] = m5;
+      n[2 * rows] = m6;
+      n[3 * rows] = m7;
+      c0 = annsym_k_sumsq(c0, m0);
+      c1 = annsym_k_sumsq(c1, m1);
+      c2 = annsym_k_sumsq(c2, m2);
+      c3 = annsym_k_sumsq(c3, m3);
+      c4 = annsym_k_sumsq(c4, m4);
+      c5 = annsym_k_sumsq(c5, m5);
+      c6 = annsym_k_sumsq(c6, m6);
+      c7 = annsym_k_sumsq(c7, m7);
+    }
+    sq[j] = c0;
+    sq[j + 1] = c1;
+    sq[j + 2] = c2;
+    sq[j + 3] = c3;
+    sq[j + 4] = c4;
+    sq[j + 5] = c5;
+    sq[j + 6] = c6;
+    sq[j + 7] = c7;
+  }
+#else
   int i, j;
   for (j = 0; j < cols; ++j) {
     annsym_real *restrict m = M + rows * j;
     const annsym_real *restrict b = beta;
     const annsym_real wj = w[j];
-    annsym_real c = 0;
     for (i = 0; i < rows; i += 4, m += 4, b += 4) {
       const annsym_real m0 = annsym_k_update(m[0], alpha, b[0], wj);
       const annsym_real m1 = annsym_k_update(m[1], alpha, b[1], wj);
@@ -180,20 +227,12 @@ static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_
       m[1] = m1;
       m[2] = m2;
       m[3] = m3;
-#if ANNSYM_FUSED_SUMSQ
-      c = annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(c, m0), m1), m2), m3);
-#endif
     }
-#if ANNSYM_FUSED_SUMSQ
-    sq[j] = c;
-#else
-    (void)c;
-#endif
   }
-#if !ANNSYM_FUSED_SUMSQ
   annsym_colsq(M, rows, cols, sq);
 #endif
 }
+typedef char annsym_check_cols[(ANNSYM_NZ % 8 == 0) ? 1 : -1];
 typedef char annsym_check_rows[(ANNSYM_NH % 4 == 0) ? 1 : -1];
 
 /* The same for W, whose 3 rows are written out. */

@@ -95,11 +95,12 @@ def test_params_reach_the_c_controller(workdir):
 @pytest.mark.needs_tool("gcc")
 def test_controller_error_is_reported(workdir):
     """A controller error stops the C run with its message and exit status 3 (rows so far
-    attached): a singularity threshold below the rounding noise of the manipulability
-    (16 √ε), which ControllerParams accepts (> 0) but the C API refuses."""
-    params = ControllerParams(dls_threshold=1e-9)
+    attached): a singularity threshold below the rounding noise of the manipulability in
+    single precision (16 √ε of float), which ControllerParams accepts (it holds the limits of
+    double) but the float C API refuses."""
+    params = ControllerParams(dls_threshold=1e-4)
     with pytest.raises(ClosedLoopCError, match="parameter is invalid") as err:
-        run_closed_loop_c(0.01, RATE, "double", workdir, LOG_PERIOD, params)
+        run_closed_loop_c(0.01, RATE, "float", workdir, LOG_PERIOD, params)
     assert err.value.returncode == 3 and err.value.rows.shape[0] == 0
 
 
