@@ -22,18 +22,6 @@ typedef char annsym_check_ctl_output[(ANNSYM_SZ_ARG >= annsym_ctl_output_SZ_ARG 
 
 #define ANNSYM_MAGIC 0x616e6e75u
 
-/* How the in-place update of V computes the column sums of squares of the new V (the same
- * operations in the same order either way, so the same bits): fused into the update loop
- * (one pass; best without SIMD, e.g. a Cortex-M4) or as a second pass over each column
- * after a vectorisable update loop (best with SIMD: a reduction does not vectorise in
- * order). */
-#ifndef ANNSYM_FUSED_SUMSQ
-#if defined(__SSE2__) || defined(__ARM_NEON) || defined(__ALTIVEC__) || defined(__VSX__)
-#define ANNSYM_FUSED_SUMSQ 0
-#else
-#define ANNSYM_FUSED_SUMSQ 1
-#endif
-#endif
 #define ANNSYM_REAL_MAX DBL_MAX
 #define ANNSYM_EPS DBL_EPSILON
 #define ANNSYM_REAL_MIN DBL_MIN
@@ -162,13 +150,12 @@ static void annsym_colsq(const annsym_real *M, int rows, int cols, annsym_real *
 /* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on
  * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one; sq[j] =
  * the column sums of squares of the new M (as annsym_colsq: down each column, row by row).
- * Fused (no SIMD): eight columns at a time, row by row, with w_j and the eight sums in
- * registers and beta_i loaded once per row. Otherwise a vectorisable update loop down each
- * column, four rows per iteration, then annsym_colsq. */
+ * Eight columns at a time, row by row: w_j and the eight sums stay in registers, beta_i is
+ * loaded once per row and every entry is read and written once (one pass, no second pass
+ * for the sums; with SIMD the eight columns pair up in lanes). */
 static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha,
                             const annsym_real *restrict beta, const annsym_real *restrict w,
                             annsym_real *restrict sq) {
-#if ANNSYM_FUSED_SUMSQ
   int i, j;
   for (j = 0; j < cols; j += 8) {
     annsym_real *restrict m = M + rows * j;
@@ -212,28 +199,8 @@ static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_
     sq[j + 6] = c6;
     sq[j + 7] = c7;
   }
-#else
-  int i, j;
-  for (j = 0; j < cols; ++j) {
-    annsym_real *restrict m = M + rows * j;
-    const annsym_real *restrict b = beta;
-    const annsym_real wj = w[j];
-    for (i = 0; i < rows; i += 4, m += 4, b += 4) {
-      const annsym_real m0 = annsym_k_update(m[0], alpha, b[0], wj);
-      const annsym_real m1 = annsym_k_update(m[1], alpha, b[1], wj);
-      const annsym_real m2 = annsym_k_update(m[2], alpha, b[2], wj);
-      const annsym_real m3 = annsym_k_update(m[3], alpha, b[3], wj);
-      m[0] = m0;
-      m[1] = m1;
-      m[2] = m2;
-      m[3] = m3;
-    }
-  }
-  annsym_colsq(M, rows, cols, sq);
-#endif
 }
 typedef char annsym_check_cols[(ANNSYM_NZ % 8 == 0) ? 1 : -1];
-typedef char annsym_check_rows[(ANNSYM_NH % 4 == 0) ? 1 : -1];
 
 /* The same for W, whose 3 rows are written out. */
 static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
