@@ -225,7 +225,8 @@ def _log_layout(n: int, m: int, p: int) -> list[dict[str, Any]]:
 
 def _sizeof_state(counts: dict[str, int], precision: str) -> dict[str, int]:
     """Bytes of annsym_state (the layout of annsym.h: the adaptive state, the column sums of
-    squares of V̂1 kept with it, the signals of the last sample, then the magic number),
+    squares of V̂1 and the parameters of the last committed step kept with it, the signals of
+    the last sample, then the magic number),
     padded to the alignment of annsym_real as C compilers do; checked against sizeof by the
     tests."""
     r = REAL_SIZE[precision]
@@ -370,7 +371,9 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
     plan = _stage_plan(variant, base, h_text)
     work = plan["work"]
     adaptive = sum(p["numel"] for p in base["ports"]["state"])
-    counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs), "cache": base["sizes"]["N_z"]}
+    checked = sum(p["numel"] for p in base["ports"]["params"]) + 1
+    cache = base["sizes"]["N_z"] + checked + 2  # colsq_V, params_ok
+    counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs), "cache": cache}
     r = REAL_SIZE[precision]
     stack = {
         "scratch": r * plan["scratch"],
@@ -392,6 +395,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
         "trace_rtol": TRACE_RTOL[precision],
         "dls_min": DLS_MIN[precision],
         "memory": _sizeof_state(counts, precision),
+        "params_checked": checked,
         "stack": stack,
         "params_bytes": _sizeof_params(base, precision),
         "files": list(BUILD_FILES),

@@ -200,6 +200,7 @@ static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_
     sq[j + 7] = c7;
   }
 }
+typedef char annsym_check_rows[(ANNSYM_NH % 4 == 0) ? 1 : -1];
 typedef char annsym_check_cols[(ANNSYM_NZ % 8 == 0) ? 1 : -1];
 
 /* The same for W, whose 3 rows are written out. */
@@ -260,6 +261,65 @@ static int annsym_params_code(const annsym_params *p, annsym_real *gmax_W, annsy
   return ANNSYM_OK;
 }
 
+/* The checked parameters of p, in annsym_params_code's order, and gmax_W, gmax_V, into
+ * kept[] (annsym_state.params_ok). */
+static void annsym_params_keep(const annsym_params *p, annsym_real gmax_W, annsym_real gmax_V, annsym_real *kept) {
+  int k;
+  for (k = 0; k < 3; ++k) kept[0 + k] = p->K1[k];
+  for (k = 0; k < 3; ++k) kept[3 + k] = p->K2[k];
+  for (k = 0; k < 3; ++k) kept[6 + k] = p->lambda[k];
+  for (k = 0; k < 4; ++k) kept[9 + k] = p->gamma_beta[k];
+  for (k = 0; k < 61; ++k) kept[13 + k] = p->gamma_w[k];
+  for (k = 0; k < 16; ++k) kept[74 + k] = p->gamma_v[k];
+  kept[90] = p->W_m;
+  kept[91] = p->V_m;
+  kept[92] = p->delta_M;
+  kept[93] = p->epsilon;
+  kept[94] = p->k_u;
+  for (k = 0; k < 4; ++k) kept[95 + k] = p->phi_lo[k];
+  for (k = 0; k < 4; ++k) kept[99 + k] = p->phi_hi[k];
+  kept[103] = p->dls_threshold;
+  kept[104] = p->dls_damping;
+  kept[105] = p->Ts;
+  kept[106] = gmax_W;
+  kept[107] = gmax_V;
+  (void)k;
+}
+
+/* Sum of |x_k - c_k|: 0 exactly when every x_k equals c_k as a number (c finite: a
+ * difference of finite numbers is 0 only for equal ones, subnormals included; NaN or Inf
+ * in x makes it NaN or Inf). */
+static annsym_real annsym_absdiff(const annsym_real *x, const annsym_real *c, int n) {
+  annsym_real d = 0;
+  int k;
+  for (k = 0; k < n; ++k) d += ANNSYM_FABS(x[k] - c[k]);
+  return d;
+}
+
+/* 1 when the checked parameters of p equal those kept[] of the last committed step (which
+ * passed annsym_params_code): every rule of annsym_params_code is a comparison of values
+ * (-0 and +0 alike), so p passes it too, with the same gmax_W, gmax_V. */
+static int annsym_params_kept(const annsym_params *p, const annsym_real *kept) {
+  annsym_real d = 0;
+  d += annsym_absdiff(p->K1, kept + 0, 3);
+  d += annsym_absdiff(p->K2, kept + 3, 3);
+  d += annsym_absdiff(p->lambda, kept + 6, 3);
+  d += annsym_absdiff(p->gamma_beta, kept + 9, 4);
+  d += annsym_absdiff(p->gamma_w, kept + 13, 61);
+  d += annsym_absdiff(p->gamma_v, kept + 74, 16);
+  d += annsym_absdiff(&p->W_m, kept + 90, 1);
+  d += annsym_absdiff(&p->V_m, kept + 91, 1);
+  d += annsym_absdiff(&p->delta_M, kept + 92, 1);
+  d += annsym_absdiff(&p->epsilon, kept + 93, 1);
+  d += annsym_absdiff(&p->k_u, kept + 94, 1);
+  d += annsym_absdiff(p->phi_lo, kept + 95, 4);
+  d += annsym_absdiff(p->phi_hi, kept + 99, 4);
+  d += annsym_absdiff(&p->dls_threshold, kept + 103, 1);
+  d += annsym_absdiff(&p->dls_damping, kept + 104, 1);
+  d += annsym_absdiff(&p->Ts, kept + 105, 1);
+  return d == 0;
+}
+
 int annsym_check_params(const annsym_params *p) {
   annsym_real gW, gV;
   if (p == NULL) return ANNSYM_ERR_NULL;
@@ -267,9 +327,10 @@ int annsym_check_params(const annsym_params *p) {
 }
 
 int annsym_init(annsym_state *s, const annsym_params *p) {
+  annsym_real gW, gV;
   int rc, k;
   if (s == NULL || p == NULL) return ANNSYM_ERR_NULL;
-  rc = annsym_check_params(p);
+  rc = annsym_params_code(p, &gW, &gV);
   if (rc != ANNSYM_OK) return rc;
   for (k = 0; k < ANNSYM_P; ++k) {
     if (!(isfinite(p->phi0[k]) && p->phi_lo[k] <= p->phi0[k] && p->phi0[k] <= p->phi_hi[k])) return ANNSYM_ERR_PHI0;
@@ -297,6 +358,7 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
     for (k = 0; k < 960; ++k) s->V[k] = p->V0[k];
   }
   annsym_colsq(s->V, ANNSYM_NH, ANNSYM_NZ, s->colsq_V);
+  annsym_params_keep(p, gW, gV, s->params_ok);
   s->magic = ANNSYM_MAGIC;
   return ANNSYM_OK;
 }
@@ -336,7 +398,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   annsym_real x[ANNSYM_SZ_SCRATCH]; /* stage outputs, see the offsets below */
   annsym_real w[ANNSYM_SZ_W];
   annsym_real gmax_W, gmax_V, bound_W, bound_V;
-  int rc, k;
+  int rc, k, kept;
   if (tau == NULL) return ANNSYM_ERR_NULL;
   if (s == NULL || p == NULL || in == NULL) {
     annsym_safe_torque(p, in, tau);
@@ -346,10 +408,17 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_UNINIT;
   }
-  rc = annsym_params_code(p, &gmax_W, &gmax_V);
-  if (rc != ANNSYM_OK) {
-    annsym_safe_torque(p, in, tau);
-    return rc;
+  /* parameters equal to those of the last committed step passed the check then */
+  kept = annsym_params_kept(p, s->params_ok);
+  if (kept) {
+    gmax_W = s->params_ok[106];
+    gmax_V = s->params_ok[107];
+  } else {
+    rc = annsym_params_code(p, &gmax_W, &gmax_V);
+    if (rc != ANNSYM_OK) {
+      annsym_safe_torque(p, in, tau);
+      return rc;
+    }
   }
   if (!annsym_input_finite(in)) {
     annsym_safe_torque(p, in, tau);
@@ -378,7 +447,8 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, w, 0) != 0) goto numeric;
-  /* 2. a = V zbar (row by row, zbar in registers, reading V where it lives) and
+  /* 2. a = V zbar (four rows at a time, zbar in registers, reading V where it lives: each
+   *    a_i sums over j in order, the four rows are contiguous in V's columns) and
    *    Tr(V Gv^-1 V^T) from the column sums of squares kept with V; the order of ctl_hidden
    *    and ctl_trace_V */
   {
@@ -402,26 +472,77 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     const annsym_real z15 = z[15];
     annsym_real L = 0;
     int i, j;
-    for (i = 0; i < ANNSYM_NH; ++i) {
+    for (i = 0; i < ANNSYM_NH; i += 4) {
       const annsym_real *v = s->V + i;
-      annsym_real acc = 0;
-      acc = annsym_k_hidden(acc, v[0], z0);
-      acc = annsym_k_hidden(acc, v[60], z1);
-      acc = annsym_k_hidden(acc, v[120], z2);
-      acc = annsym_k_hidden(acc, v[180], z3);
-      acc = annsym_k_hidden(acc, v[240], z4);
-      acc = annsym_k_hidden(acc, v[300], z5);
-      acc = annsym_k_hidden(acc, v[360], z6);
-      acc = annsym_k_hidden(acc, v[420], z7);
-      acc = annsym_k_hidden(acc, v[480], z8);
-      acc = annsym_k_hidden(acc, v[540], z9);
-      acc = annsym_k_hidden(acc, v[600], z10);
-      acc = annsym_k_hidden(acc, v[660], z11);
-      acc = annsym_k_hidden(acc, v[720], z12);
-      acc = annsym_k_hidden(acc, v[780], z13);
-      acc = annsym_k_hidden(acc, v[840], z14);
-      acc = annsym_k_hidden(acc, v[900], z15);
-      a[i] = acc;
+      annsym_real acc0 = 0, acc1 = 0, acc2 = 0, acc3 = 0;
+      acc0 = annsym_k_hidden(acc0, v[0], z0);
+      acc1 = annsym_k_hidden(acc1, v[1], z0);
+      acc2 = annsym_k_hidden(acc2, v[2], z0);
+      acc3 = annsym_k_hidden(acc3, v[3], z0);
+      acc0 = annsym_k_hidden(acc0, v[60], z1);
+      acc1 = annsym_k_hidden(acc1, v[61], z1);
+      acc2 = annsym_k_hidden(acc2, v[62], z1);
+      acc3 = annsym_k_hidden(acc3, v[63], z1);
+      acc0 = annsym_k_hidden(acc0, v[120], z2);
+      acc1 = annsym_k_hidden(acc1, v[121], z2);
+      acc2 = annsym_k_hidden(acc2, v[122], z2);
+      acc3 = annsym_k_hidden(acc3, v[123], z2);
+      acc0 = annsym_k_hidden(acc0, v[180], z3);
+      acc1 = annsym_k_hidden(acc1, v[181], z3);
+      acc2 = annsym_k_hidden(acc2, v[182], z3);
+      acc3 = annsym_k_hidden(acc3, v[183], z3);
+      acc0 = annsym_k_hidden(acc0, v[240], z4);
+      acc1 = annsym_k_hidden(acc1, v[241], z4);
+      acc2 = annsym_k_hidden(acc2, v[242], z4);
+      acc3 = annsym_k_hidden(acc3, v[243], z4);
+      acc0 = annsym_k_hidden(acc0, v[300], z5);
+      acc1 = annsym_k_hidden(acc1, v[301], z5);
+      acc2 = annsym_k_hidden(acc2, v[302], z5);
+      acc3 = annsym_k_hidden(acc3, v[303], z5);
+      acc0 = annsym_k_hidden(acc0, v[360], z6);
+      acc1 = annsym_k_hidden(acc1, v[361], z6);
+      acc2 = annsym_k_hidden(acc2, v[362], z6);
+      acc3 = annsym_k_hidden(acc3, v[363], z6);
+      acc0 = annsym_k_hidden(acc0, v[420], z7);
+      acc1 = annsym_k_hidden(acc1, v[421], z7);
+      acc2 = annsym_k_hidden(acc2, v[422], z7);
+      acc3 = annsym_k_hidden(acc3, v[423], z7);
+      acc0 = annsym_k_hidden(acc0, v[480], z8);
+      acc1 = annsym_k_hidden(acc1, v[481], z8);
+      acc2 = annsym_k_hidden(acc2, v[482], z8);
+      acc3 = annsym_k_hidden(acc3, v[483], z8);
+      acc0 = annsym_k_hidden(acc0, v[540], z9);
+      acc1 = annsym_k_hidden(acc1, v[541], z9);
+      acc2 = annsym_k_hidden(acc2, v[542], z9);
+      acc3 = annsym_k_hidden(acc3, v[543], z9);
+      acc0 = annsym_k_hidden(acc0, v[600], z10);
+      acc1 = annsym_k_hidden(acc1, v[601], z10);
+      acc2 = annsym_k_hidden(acc2, v[602], z10);
+      acc3 = annsym_k_hidden(acc3, v[603], z10);
+      acc0 = annsym_k_hidden(acc0, v[660], z11);
+      acc1 = annsym_k_hidden(acc1, v[661], z11);
+      acc2 = annsym_k_hidden(acc2, v[662], z11);
+      acc3 = annsym_k_hidden(acc3, v[663], z11);
+      acc0 = annsym_k_hidden(acc0, v[720], z12);
+      acc1 = annsym_k_hidden(acc1, v[721], z12);
+      acc2 = annsym_k_hidden(acc2, v[722], z12);
+      acc3 = annsym_k_hidden(acc3, v[723], z12);
+      acc0 = annsym_k_hidden(acc0, v[780], z13);
+      acc1 = annsym_k_hidden(acc1, v[781], z13);
+      acc2 = annsym_k_hidden(acc2, v[782], z13);
+      acc3 = annsym_k_hidden(acc3, v[783], z13);
+      acc0 = annsym_k_hidden(acc0, v[840], z14);
+      acc1 = annsym_k_hidden(acc1, v[841], z14);
+      acc2 = annsym_k_hidden(acc2, v[842], z14);
+      acc3 = annsym_k_hidden(acc3, v[843], z14);
+      acc0 = annsym_k_hidden(acc0, v[900], z15);
+      acc1 = annsym_k_hidden(acc1, v[901], z15);
+      acc2 = annsym_k_hidden(acc2, v[902], z15);
+      acc3 = annsym_k_hidden(acc3, v[903], z15);
+      a[i] = acc0;
+      a[i + 1] = acc1;
+      a[i + 2] = acc2;
+      a[i + 3] = acc3;
     }
     for (j = 0; j < ANNSYM_NZ; ++j) L = annsym_k_trace(L, s->colsq_V[j], p->gamma_v[j]);
     x[21] = L;
@@ -466,8 +587,9 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   if (!(bound_W <= ANNSYM_REAL_MAX / 4 && bound_V <= ANNSYM_REAL_MAX / 4)) goto numeric;
   if (!(annsym_trace_safe(x[15], x[16], p->W_m)
         && annsym_trace_safe(x[19], x[20], p->V_m))) goto numeric;
-  /* 5. commit: phi_hat, the weights in place, the signals of this sample */
+  /* 5. commit: phi_hat, the weights in place, the signals of this sample, new parameters */
   for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
+  if (!kept) annsym_params_keep(p, gmax_W, gmax_V, s->params_ok);
   annsym_rank_one_W(s->W, x[14], x + 22, x + 25);
   annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[18], x + 86, x + 146, s->colsq_V);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];

@@ -125,13 +125,15 @@ typedef struct {
 
 /** Controller state: the adaptive state (phi_hat, W, V: updated in place by annsym_step
  *  once a sample has been checked), the column sums of squares of V (computed while V is
- *  updated, so the next sample's trace needs no pass over V), the signals of the last
+ *  updated, so the next sample's trace needs no pass over V), a copy of the parameters the
+ *  last committed step checked (unchanged parameters are not checked again), the signals of the last
  *  successful sample, and bookkeeping. Contents are private: use the accessors below. Copyable by value. */
 typedef struct {
   annsym_real phi_hat[4];
   annsym_real W[183];
   annsym_real V[960];
   annsym_real colsq_V[ANNSYM_NZ]; /* sum_i V_ij^2 per column: Tr(V Gv^-1 V^T) without a pass */
+  annsym_real params_ok[108]; /* the checked parameters of the last committed step, the largest gamma_w, gamma_v */
   annsym_real tau[3];
   annsym_real e1[3];
   annsym_real e2[3];
