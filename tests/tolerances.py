@@ -83,7 +83,7 @@ EMBEDDED_E1_ABS = 1e-6
 SOAK_TRACE_RATIO_MAX = 1 + 1e-4
 #: max ||e1|| per report period after the initial transient (x(0) - x_d(0) = 8.7 cm),
 #: back-and-forth line with the paper's disturbance, 4 kHz [m]. The hour at 4 kHz (double and
-#: float; generated C of 90600f7 and eaeae5e, identical figures) stays within 7.2-9.95 mm
+#: float; generated C of 90600f7, eaeae5e, 15c7fd0: identical figures) stays in 7.2-9.95 mm
 #: per minute without growth; twice that, so that a controller losing track fails.
 SOAK_E1_STEADY_MAX = 0.02
 #: ||e1_float - e1_double|| of the two closed loops over one 20 s period [m]: float
