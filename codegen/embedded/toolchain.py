@@ -7,8 +7,11 @@ Targets:
   FPU (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16``), newlib;
 - ``host``: the host's ``gcc`` (``$CC`` overrides it).
 
-Optimisation follows the variant: ``-O2`` for "speed" (unrolled SX code), ``-Os`` for "size"
-(MX code with loops). Both build with ``-std=c99``, which in GCC also means
+Optimisation follows the target and the variant: on the host ``-O2`` for "speed" (unrolled SX
+code), ``-Os`` for "size" (MX code with loops); on the Cortex-M4 ``-Os`` for both, which for
+the unrolled code is also the faster level there (``python -m codegen.bench_embedded``:
+19,678 guest instructions per step against 22,634 at -O2 and 22,268 at -O3, and 3.3 KB less
+flash than -O2). Both build with ``-std=c99``, which in GCC also means
 ``-ffp-contract=off``: no fused multiply-adds, so the Cortex-M4 and the host round every
 float operation identically and their closed loops can be compared (see ``codegen.qemu``).
 ``-fno-math-errno`` lets ``sqrtf`` compile to the FPU's ``vsqrt.f32`` (errno is never read).
@@ -27,8 +30,11 @@ from pathlib import Path
 #: The Cortex-M4F: Thumb-2, hardware single-precision FPU, hard-float calling convention.
 M4_ARCH_FLAGS: tuple[str, ...] = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16")
 
-#: -O level per generator variant.
+#: -O level per generator variant, on the host.
 OPT_FLAGS: dict[str, str] = {"speed": "-O2", "size": "-Os"}
+
+#: -O level per generator variant on the Cortex-M4 (see the module docstring).
+M4_OPT_FLAGS: dict[str, str] = {"speed": "-Os", "size": "-Os"}
 
 #: Flags shared by every compilation (library, firmware, host program).
 COMMON_FLAGS: tuple[str, ...] = ("-std=c99", "-fno-math-errno", "-ffunction-sections", "-fdata-sections", "-g")
@@ -63,7 +69,8 @@ class Toolchain:
         """Compile flags for code of ``variant`` ("speed" or "size")."""
         if variant not in OPT_FLAGS:
             raise ValueError(f"variant must be one of {tuple(OPT_FLAGS)}, got {variant!r}")
-        return [*self.arch_flags, OPT_FLAGS[variant], *COMMON_FLAGS]
+        opt = (M4_OPT_FLAGS if self.is_embedded else OPT_FLAGS)[variant]
+        return [*self.arch_flags, opt, *COMMON_FLAGS]
 
 
 def toolchain(target: str) -> Toolchain:
