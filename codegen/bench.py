@@ -64,6 +64,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--runs", type=int, default=7, help="timed runs, the median is reported (default 7)")
     parser.add_argument("--no-callgrind", action="store_true", help="skip the instruction count")
     parser.add_argument("--json", type=Path, help="also write the rows to this JSON file")
+    parser.add_argument("--no-m4", action="store_true", help="skip the Cortex-M4 rows (QEMU)")
 
 
 #: recorded closed-loop samples replayed by the timed runs (10 s of the paper's scenario at
@@ -188,10 +189,22 @@ def format_table(rows: Sequence[dict[str, Any]], columns: dict[str, str] = COLUM
 def run(args: argparse.Namespace) -> int:
     builds = [b.strip() for b in args.builds.split(",") if b.strip()]
     rows = host_rows(args.tree, builds, args.steps, args.runs, callgrind=not args.no_callgrind)
-    print(format_table(rows))
+    columns = dict(COLUMNS)
+    note = ""
+    if not args.no_m4:
+        from codegen import bench_embedded
+
+        try:
+            rows += bench_embedded.embedded_rows()
+            columns |= bench_embedded.COLUMNS
+        except Exception as exc:  # missing cross tools: report and go on
+            tools = "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
+            note = f"\nCortex-M4 rows skipped: {exc} (apt-get install -y {tools})"
+    print(format_table(rows, columns))
     print(
         f"\nsteps per timed run: {args.steps}, runs: {args.runs}; target for speed/double: "
-        f"<= {TARGET_INSN_PER_STEP} insn and <= {TARGET_NS_PER_STEP} ns per step"
+        f"<= {TARGET_INSN_PER_STEP} insn and <= {TARGET_NS_PER_STEP} ns per step; M4 rate: 1 instruction per "
+        "cycle assumed (an estimate)" + note
     )
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2) + "\n")
