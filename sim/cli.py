@@ -7,8 +7,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from annsym.cli import UserError
 from annsym.params import ControllerParams, ParameterError
 from annsym.robots import PUMA560
@@ -108,11 +106,8 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, params: Cont
             columns, rows = run_closed_loop_qemu(
                 config.duration, rate, Path(tmp), config.log_period, params=params, disturbance=config.disturbance
             )
-    timing = config.timing(params)
     backend = f"c-{args.precision}" if args.backend == "c" else "qemu-float"
-    return SimulationResult(
-        list(columns), np.asarray(rows), config, params, timing, time.perf_counter() - started, False, backend=backend
-    )
+    return SimulationResult.from_backend(columns, rows, config, params, time.perf_counter() - started, backend)
 
 
 def run(args: argparse.Namespace) -> int:

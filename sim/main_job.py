@@ -87,15 +87,8 @@ def run(args: argparse.Namespace) -> int:
         cols, rows = run_closed_loop_c(
             args.duration, params.sample_rate, precision, out / f"c-{precision}" / "build", cfg.log_period, params
         )
-        c_runs[precision] = SimulationResult(
-            list(cols),
-            np.asarray(rows),
-            cfg,
-            params,
-            cfg.timing(params),
-            time.perf_counter() - t0,
-            False,
-            backend=f"c-{precision}",
+        c_runs[precision] = SimulationResult.from_backend(
+            cols, rows, cfg, params, time.perf_counter() - t0, f"c-{precision}"
         )
         report["steps"][f"c_{precision}"] = write_outputs(c_runs[precision], out / f"c-{precision}")
     checks = {
@@ -115,16 +108,7 @@ def run(args: argparse.Namespace) -> int:
         cols, rows = run_closed_loop_qemu(
             args.qemu_seconds, params.sample_rate, out / "qemu" / "build", cfg.log_period, params=params
         )
-        qemu = SimulationResult(
-            list(cols),
-            np.asarray(rows),
-            cfg,
-            params,
-            cfg.timing(params),
-            time.perf_counter() - t0,
-            False,
-            backend="qemu-float",
-        )
+        qemu = SimulationResult.from_backend(cols, rows, cfg, params, time.perf_counter() - t0, "qemu-float")
         report["steps"]["qemu_float"] = write_outputs(qemu, out / "qemu")
         checks["qemu_float_vs_c_float"] = compare(qemu, c_runs["float"])
         checks["qemu_float_vs_c_float"]["passes"] = checks["qemu_float_vs_c_float"]["tau_max_rel"] <= QEMU_TAU_REL

@@ -89,6 +89,21 @@ class SimulationResult:
     final_state: dict[str, np.ndarray] = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
 
+    @classmethod
+    def from_backend(
+        cls,
+        columns: list[str],
+        rows: np.ndarray,
+        config: SimulationConfig,
+        params: ControllerParams,
+        wall_time_s: float,
+        backend: str,
+    ) -> SimulationResult:
+        """Rows logged by another backend (the C or QEMU closed loop) on ``config``'s grid."""
+        return cls(
+            list(columns), np.asarray(rows), config, params, config.timing(params), wall_time_s, False, backend=backend
+        )
+
     def column(self, name: str) -> np.ndarray:
         return self.rows[:, self.columns.index(name)]
 
