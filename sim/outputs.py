@@ -52,7 +52,7 @@ def summary(result: SimulationResult) -> dict[str, Any]:
         "wall_time_s": result.wall_time_s,
         "compiled_artefact_cached": result.compile_cached,
         "diverged": result.diverged,
-        "simulation": _plain(result.config.__dict__),
+        "simulation": dict(result.config.__dict__),
         "parameters": result.params.to_dict(),
     }
     out.update(result.extra)
@@ -65,10 +65,6 @@ def _chatter(t: np.ndarray, tau: np.ndarray, late: np.ndarray) -> list[float] | 
     if late.sum() < 2:
         return None
     return np.mean(np.abs(np.diff(tau[late], axis=0)), axis=0).tolist()
-
-
-def _plain(d: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in d.items()}
 
 
 def write_csv(path: Path, result: SimulationResult) -> None:
