@@ -320,9 +320,6 @@ class ControllerBuilder:
         outs = {"e1": e1, "e2": e2, "zbar": zbar, "phi_hat_next": phi_next, "damped": damped}
         return self._stage("ctl_kinematics", ins, outs, True)
 
-    def _matrix_symbol(self, name: str, rows: int, cols: int) -> Sym:
-        return self.sym.sym(name, rows, cols)
-
     def _stage_hidden(self) -> ca.Function:
         """``ctl_hidden(V, zbar) -> a``: a = V̂1 Z̄1 (one pass over V̂1)."""
         N_h, N_z = self.sizes["N_h"], self.sizes["N_z"]
