@@ -1,35 +1,24 @@
 """Every numerical tolerance of the test suite, named, with the reason for its size."""
 
 # --- symbolic model (issue: verified PUMA 560 model) ---------------------------------------
-#: x(0) against the closed form (a2 + a3, -d3, d4): pure rounding of a few products.
-FK_ZERO_ABS = 1e-12
-#: Property 1 residual J v - Y phi: the same polynomial evaluated two ways.
-REGRESSOR_ABS = 1e-12
-#: central finite differences of h, step 1e-6: truncation O(h^2) + rounding O(eps/h).
-JACOBIAN_FD_REL = 1e-8
-#: skew-symmetry of Mdot - 2V (Property 3), relative to |M| |qd|.
-SKEW_ABS = 1e-10
-#: energy drift of a frictionless free swing over 2 s (RK4, 1e-4 s).
-ENERGY_REL = 1e-6
-#: h against a plain numpy DH product: the same products in another order [m].
-FK_DH_ABS = 1e-12
-#: |M - M^T| relative to |M|: both triangles are sums of the same rounded products.
-MASS_SYMMETRY_REL = 1e-14
-#: M - M(Jm = 0) - diag(Jm G^2) [kg m^2]: one rounding of an O(10) kg m^2 sum.
-MOTOR_INERTIA_ABS = 1e-12
-#: Mdot (jtimes) against central differences of M along qd, step 1e-6, relative to |Mdot|.
-MDOT_FD_REL = 1e-8
-#: V qd against the Lagrangian Coriolis vector, relative to |M| |qd|^2.
-CORIOLIS_REL = 1e-10
-#: G against central differences of the potential energy, step 1e-6, relative to |G|.
-GRAVITY_FD_REL = 1e-8
-#: model against a closed form derived by hand: rounding only, relative to the largest entry.
-CLOSED_FORM_REL = 1e-12
-#: a literature value printed with 4 decimals: half a unit of the last digit [N m].
-LITERATURE_ABS = 5e-5
-#: largest one-step energy increase of a free swing with friction, relative to the peak
-#: kinetic energy: RK4 (1e-4 s) error only, friction itself never adds energy.
-ENERGY_MONOTONE_REL = 1e-12
+# `annsym verify` applies the same bounds at run time: they are defined once, with their
+# reasons, in annsym/verify.py.
+from annsym.verify import (  # noqa: F401 (re-exported for the tests)
+    CLOSED_FORM_REL,
+    CORIOLIS_REL,
+    ENERGY_MONOTONE_REL,
+    ENERGY_REL,
+    FK_DH_ABS,
+    FK_ZERO_ABS,
+    GRAVITY_FD_REL,
+    JACOBIAN_FD_REL,
+    LITERATURE_ABS,
+    MASS_SYMMETRY_REL,
+    MDOT_FD_REL,
+    MOTOR_INERTIA_ABS,
+    REGRESSOR_ABS,
+    SKEW_ABS,
+)
 
 # --- controller and update laws (issue: controller simulated) -----------------------------
 #: the rank-one trace expansion of the sampled step against a direct evaluation.
