@@ -16,6 +16,7 @@ its start; :data:`LOG_COLUMNS` names that row.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -37,6 +38,16 @@ def log_columns(n: int, m: int, p: int) -> list[str]:
     signals = [("x", m), ("xd", m), ("e1", m), ("q", n), ("qd", n), ("tau", n), ("e2", n), ("phi_hat", p)]
     norms = ["e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V"]
     return ["t"] + [c for name, k in signals for c in vec(name, k)] + norms
+
+
+#: Largest plant RK4 sub-step between controller samples [s] **(choice)**.
+PLANT_STEP = 1e-4
+
+
+def plant_substeps(sample_period: float, plant_step: float = PLANT_STEP) -> int:
+    """Plant RK4 steps per sample: the fewest of at most ``plant_step`` [s] each. One rule
+    for the Python simulation, the generated C harness, the soak and the firmware."""
+    return max(1, math.ceil(sample_period / plant_step - 1e-9))
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from annsym import closed_loop
 from annsym.params import ControllerParams
 from annsym.registry import registry
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
@@ -41,10 +42,9 @@ def params_file_text(params: ControllerParams) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plant_substeps(rate: float, plant_step: float = 1e-4) -> int:
-    """RK4 plant steps per sample: the fewest of at most ``plant_step`` [s] each, the rule
-    of the Python simulation (``sim.simulate.SimulationConfig.timing``)."""
-    return max(1, int(np.ceil((1.0 / rate) / plant_step - 1e-9)))
+def plant_substeps(rate: float) -> int:
+    """RK4 plant steps per sample at ``rate`` [Hz]: :func:`annsym.closed_loop.plant_substeps`."""
+    return closed_loop.plant_substeps(1.0 / rate)
 
 
 def _tree(workdir: Path, source: Path | None) -> Path:

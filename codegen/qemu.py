@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.closed_loop import log_columns
+from annsym.closed_loop import log_columns, plant_substeps
 from annsym.params import ControllerParams
 from annsym.robots import PUMA560
 from codegen.embedded.build import BuildResult, build_cached
@@ -41,9 +41,6 @@ MACHINE = "mps2-an386"
 #: Virtual nanoseconds per guest instruction is 2**ICOUNT_SHIFT.
 ICOUNT_SHIFT = 0
 
-#: Largest plant RK4 sub-step [s] between samples: the simulation's default
-#: (sim.simulate.SimulationConfig.plant_step), so both see the same plant discretisation.
-PLANT_MAX_STEP = 1e-4
 
 #: Wall-clock allowance of one QEMU run: a fixed part plus a part per million guest
 #: instructions (estimated before the run; QEMU executes hundreds of millions per second).
@@ -134,13 +131,13 @@ def _bits(value: float, real_bytes: int) -> str:
 
 def closed_loop_args(duration: float, rate: float, log_period: float, disturbance: bool = True) -> ClosedLoopArgs:
     """Rows at t = 0, Δ, …, duration as the simulation logs them (sim.simulate): Δ rounded
-    to whole samples, plant sub-steps of at most :data:`PLANT_MAX_STEP`."""
+    to whole samples, plant sub-steps by :func:`annsym.closed_loop.plant_substeps`."""
     for name, value in (("duration", duration), ("rate", rate), ("log_period", log_period)):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))
-    n_sub = max(1, math.ceil(Ts / PLANT_MAX_STEP - 1e-9))
+    n_sub = plant_substeps(Ts)
     n_rows = max(1, round(duration / (per_log * Ts))) + 1
     return ClosedLoopArgs(n_rows, per_log, n_sub, Ts, 1.0 if disturbance else 0.0)
 

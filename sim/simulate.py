@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from annsym.closed_loop import ClosedLoop, Timing, log_columns
+from annsym.closed_loop import PLANT_STEP, ClosedLoop, Timing, log_columns, plant_substeps
 from annsym.controller import ControllerBuilder
 from annsym.dynamics import FrictionModel
 from annsym.params import ControllerParams
@@ -42,7 +42,7 @@ class SimulationConfig:
     duration: float = 10.0
     rate: float | None = None
     continuous_step: float = 2.5e-4
-    plant_step: float = 1e-4
+    plant_step: float = PLANT_STEP
     log_period: float = 1e-3
     trajectory: str = "line"
     disturbance: bool = True
@@ -68,7 +68,7 @@ class SimulationConfig:
             dt, n_sub = self.continuous_step, 1
         else:
             dt = 1.0 / (self.rate if self.rate is not None else params.sample_rate)
-            n_sub = max(1, math.ceil(dt / self.plant_step - 1e-9))
+            n_sub = plant_substeps(dt, self.plant_step)
         steps_per_log = max(1, round(self.log_period / dt))
         return Timing(self.mode, dt, n_sub, steps_per_log)
 

@@ -81,6 +81,6 @@ def test_divergence_names_time_and_signal_and_keeps_rows(tmp_path, capsys):
     assert status == 1
     err = capsys.readouterr().err
     assert "diverged at t =" in err and "is not finite" in err
-    columns, rows = read_csv(tmp_path / "o" / "trajectory.csv")
+    _, rows = read_csv(tmp_path / "o" / "trajectory.csv")
     assert 0 < len(rows) < 2001 and np.all(np.isfinite(rows))
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["diverged"].startswith("simulation diverged")
