@@ -21,12 +21,15 @@ from annsym.params import ControllerParams
 from sim.cli import prepare_out_dir, write_outputs
 from sim.simulate import SimulationConfig, SimulationResult, simulate
 
+#: The bounds below are the test suite's (tests/tolerances.py), applied to the full run.
 #: C (double) against Python, sampled mode: τ and e1 relative to their largest magnitude.
 C_DOUBLE_REL = 1e-9
-#: C float against C double: e1 [m].
-C_FLOAT_E1_ABS = 1e-4
-#: QEMU (newlib's libm) against the host float build (glibc's libm): τ relative to max |τ|.
-QEMU_TAU_REL = 1e-3
+#: C float against C double over the 10 s scenario: e1 [m] (CODEGEN_FLOAT_E1_ABS).
+C_FLOAT_E1_ABS = 1e-5
+#: QEMU (float controller and float plant, newlib) against the host C float controller with
+#: the double plant: τ relative to max |τ| — the firmware-against-double bound
+#: (EMBEDDED_TAU_FLOAT_DOUBLE_REL), since the plants differ in precision.
+QEMU_TAU_REL = 3e-4
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
