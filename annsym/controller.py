@@ -85,7 +85,7 @@ class ControllerBuilder:
         if dls is not None:
             threshold, damping = dls
             s2 = ca.sumsqr(J) / m
-            w = ca.sqrt(ca.fmax(ca.det(JJt), 0)) / ca.fmax(s2 ** (m / 2), 1e-30)
+            w = ca.sqrt(ca.fmax(ca.det(JJt), 0)) / ca.fmax(self._half_power(s2, m), 1e-30)
             mu2 = damping * damping * (s2 + DLS_FLOOR) * (1 - w / threshold)
             damped = w < threshold
             JJt_d = JJt + ca.if_else(damped, mu2, 0) * ca.DM.eye(m)
@@ -101,6 +101,15 @@ class ControllerBuilder:
         qd_d = ca.mtimes(J.T, ca.solve(A, v))
         qd_d += lam - ca.mtimes(J.T, ca.solve(A, ca.mtimes(J, lam)))
         return e1, qd_d, (damped if dls is not None else 0)
+
+    @staticmethod
+    def _half_power(x: Sym, m: int) -> Sym:
+        """x^(m/2) for x ≥ 0 as a product of m square roots (no call of pow, ~100 instructions)."""
+        root = ca.sqrt(x)
+        out = root
+        for _ in range(m - 1):
+            out = out * root
+        return out
 
     @staticmethod
     def robust(e2: Sym, delta_M: Sym, epsilon: Sym, k_u: Sym) -> Sym:
@@ -130,9 +139,13 @@ class ControllerBuilder:
         self, e1: Sym, qd_d: Sym, e2: Sym, zbar: Sym, net: network.NetworkEval, par: dict[str, Sym]
     ) -> TorqueTerms:
         """τ = F̂1 − K2 e2 − γ1 (18) with F̂1 = Ŵ1 σ(V̂1 Z̄1) (21) already in ``net``."""
-        gamma = self.robust(e2, par["delta_M"], par["epsilon"], par["k_u"])
-        tau = net.y - par["K2"] * e2 - gamma
+        tau, gamma = self.torque(net.y, e2, par)
         return TorqueTerms(tau, e1, e2, qd_d, zbar, net, gamma)
+
+    def torque(self, y: Sym, e2: Sym, par: dict[str, Sym]) -> tuple[Sym, Sym]:
+        """τ = y − K2 e2 − γ1 (18) for the network output y = F̂1, and γ1 (23)."""
+        gamma = self.robust(e2, par["delta_M"], par["epsilon"], par["k_u"])
+        return y - par["K2"] * e2 - gamma, gamma
 
     def torque_terms(self, meas: dict[str, Sym], state: dict[str, Sym], par: dict[str, Sym]) -> TorqueTerms:
         """All signals of (13)–(23) at one instant."""
@@ -166,13 +179,14 @@ class ControllerBuilder:
         """The laws (26)–(27) in rank-one form, shared by the continuous and sampled forms.
 
         Ŵ̇1 = −e2 (s1∘γ_w)ᵀ + κ_W Ŵ1 and V̂̇1 = −u (Z̄1∘γ_v)ᵀ + κ_V V̂1 with
-        u = (Ŵ1ᵀ e2)_(2..) ∘ σ′(a) (SPEC §4.6), c_W = e2ᵀŴ1 s1, c_V = uᵀ a, and the
-        traces L_W, L_V of the current weights (L_V given: it needs a pass over V̂1).
+        u = (Ŵ1ᵀ e2)_(2..) ∘ σ′(a) (SPEC §4.6), c_W = e2ᵀŴ1 s1 = s1ᵀ(Ŵ1ᵀ e2), c_V = uᵀ a,
+        and the traces L_W, L_V of the current weights (L_V given: it needs a pass over V̂1).
         """
         net = t.net
-        u = ca.mtimes(W[:, 1:].T, t.e2) * net.dsigma
+        v = ca.mtimes(W.T, t.e2)
+        u = v[1:] * net.dsigma
         L_W = self.weighted_trace(W, par["gamma_w"])
-        c_W = ca.dot(t.e2, ca.mtimes(W, net.s1))
+        c_W = ca.dot(net.s1, v)
         c_V = ca.dot(u, net.a)
         return {
             "u": u,
@@ -185,6 +199,24 @@ class ControllerBuilder:
             "kappa_W": self._projection_rate(L_W, par["W_m"], c_W),
             "kappa_V": self._projection_rate(L_V, par["V_m"], c_V),
         }
+
+    @classmethod
+    def rank_one_coefficients(cls, L: Sym, c: Sym, uu: Sym, sw: Sym, bound: Sym, Ts: Sym) -> dict[str, Sym]:
+        """The sampled update of one weight matrix as M⁺ = α M − k u wᵀ (SPEC §7), from sums.
+
+        With w = s∘γ (s = s1 for Ŵ1, Z̄1 for V̂1), the Euler step of (26)/(27) is
+        (1 + Ts κ) M − Ts u wᵀ; its trace is expanded exactly, Tr = α² L − 2αTs c + Ts² ‖u‖²
+        Σ_j w_j²/γ_j, where Σ_j w_j²/γ_j = Σ_j s_j w_j = ``sw``, and the projection scale
+        s = √(bound/Tr) (when Tr > bound) is folded into α and k = s Ts. ``L`` = Tr(MΓ⁻¹Mᵀ),
+        ``c`` of (26)/(27), ``uu`` = ‖u‖². Returns alpha, k, trace (before the projection)
+        and mag = α²L + Ts²‖u‖²Σ_j s_j w_j, the size of its terms (it bounds the rounding
+        error of the trace of the computed M⁺, relative to which the expansion may cancel).
+        """
+        alpha = 1 + Ts * cls._projection_rate(L, bound, c)
+        old, new = alpha * alpha * L, Ts * Ts * uu * sw
+        trace = old - 2 * alpha * Ts * c + new
+        scale = ca.if_else(trace > bound, ca.sqrt(bound / ca.fmax(trace, bound)), 1)
+        return {"alpha": scale * alpha, "k": scale * Ts, "trace": trace, "mag": old + new}
 
     # --- Functions ----------------------------------------------------------------------
     def _function(self, name: str, ins: dict[str, Sym], outs: dict[str, Sym]) -> ca.Function:
@@ -259,31 +291,18 @@ class ControllerBuilder:
         return ca.fmin(ca.fmax(phi_hat + Ts * rate, par["phi_lo"]), par["phi_hi"])
 
     def update_coefficients(self, t: TorqueTerms, W: Sym, L_V: Sym, par: dict[str, Sym], Ts: Sym) -> dict[str, Sym]:
-        """The sampled weight update as two rank-one steps M⁺ = α M − β wᵀ (SPEC §7).
-
-        Euler step of (26)/(27): αM − Ts u wᵀ with α = 1 + Ts κ. Its trace is expanded
-        exactly, Tr = α² L − 2αTs c + Ts² ‖u‖² Σ_j w_j²/γ_j (O(N_h + N_z), no second pass
-        over the matrix), and the projection scale s = √(bound/Tr) (when Tr > bound) is
-        folded into α and β = s Ts u. Returns alpha_W, beta_W (n), w_W (N_h+1), alpha_V,
-        beta_V (N_h), w_V (N_z), and for checking a step before it is committed the expanded
-        trace before the projection (trace_W, trace_V), the size of its terms α²L + Ts²‖u‖²
-        Σ_j w_j²/γ_j (mag_W, mag_V: they bound the rounding error of the trace of the computed
-        M⁺, relative to which the expansion may cancel) and the current trace L_W (L_V is
-        given).
+        """The sampled weight update as two rank-one steps M⁺ = α M − β wᵀ (SPEC §7), see
+        :meth:`rank_one_coefficients`. Returns alpha_W, beta_W (n), w_W (N_h+1), alpha_V,
+        beta_V (N_h), w_V (N_z), the expanded traces before the projection (trace_W,
+        trace_V), their magnitudes (mag_W, mag_V) and the current trace L_W (L_V is given).
         """
         r = self.weight_rates(t, W, L_V, par)
         out = {}
-        for key, u, bound, gamma in (
-            ("W", t.e2, par["W_m"], par["gamma_w"]),
-            ("V", r["u"], par["V_m"], par["gamma_v"]),
-        ):
-            w, L, c, kappa = r[f"w_{key}"], r[f"L_{key}"], r[f"c_{key}"], r[f"kappa_{key}"]
-            alpha = 1 + Ts * kappa
-            old, new = alpha * alpha * L, Ts * Ts * ca.dot(u, u) * ca.dot(w * w, 1 / gamma)
-            trace = old - 2 * alpha * Ts * c + new
-            scale = ca.if_else(trace > bound, ca.sqrt(bound / ca.fmax(trace, bound)), 1)
-            out |= {f"alpha_{key}": scale * alpha, f"beta_{key}": u * (scale * Ts), f"w_{key}": w}
-            out |= {f"trace_{key}": trace, f"mag_{key}": old + new}
+        for key, u, s, bound in (("W", t.e2, t.net.s1, par["W_m"]), ("V", r["u"], t.zbar, par["V_m"])):
+            w = r[f"w_{key}"]
+            co = self.rank_one_coefficients(r[f"L_{key}"], r[f"c_{key}"], ca.dot(u, u), ca.dot(s, w), bound, Ts)
+            out |= {f"alpha_{key}": co["alpha"], f"beta_{key}": u * co["k"], f"w_{key}": w}
+            out |= {f"trace_{key}": co["trace"], f"mag_{key}": co["mag"]}
         return out | {"L_W": r["L_W"]}
 
     @staticmethod
@@ -348,18 +367,123 @@ class ControllerBuilder:
         mapped = column.map(cols, [False, True, True, False], [False])
         return self._stage(name, {"M": M, "alpha": a, "beta": b, "w": w}, {"M_next": mapped(M, a, b, w.T)})
 
+    # The output stage is one pass over the columns of Ŵ1 (ctl_bias for the bias column, then
+    # ctl_column per hidden neuron) that accumulates the network output and every sum the
+    # update needs, followed by ctl_finish on those sums: in C a loop of two small kernels
+    # that keeps the sums in registers, instead of an unrolled graph that reloads Ŵ1 and the
+    # sigmoid's denominators for each product it appears in.
+
+    #: the sums of the pass after y (n entries), in the order of the accumulator vector
+    COLUMN_SUMS = ("L_W", "c_W", "c_V", "uu_V", "sw_W", "ww_W")
+
+    def _column_sums(
+        self, acc: Sym, w: Sym, e2: Sym, gamma: Sym, a: Sym | None = None, decay: Sym | None = None
+    ) -> tuple[Sym, Sym, Sym]:
+        """Column j of Ŵ1 (``w``, n entries) in the pass of the output stage.
+
+        ``acc`` = [y (n), L_W, c_W, c_V, uu_V, sw_W, ww_W] with, summed over the columns so
+        far: y = Ŵ1 σ̂ (9); L_W = Σ_j ‖Ŵ_j‖²/γ_j = Tr(Ŵ1Γ_w⁻¹Ŵ1ᵀ); c_W = Σ_j s1_j (Ŵ_jᵀe2) =
+        e2ᵀŴ1 s1; c_V = uᵀa and uu_V = ‖u‖² over the neurons with u_j = (Ŵ_jᵀe2) σ′(a_j);
+        sw_W = Σ_j s1_j w_j = Σ_j w_j²/γ_j and ww_W = ‖w_W‖² for w_j = s1_j γ_j. ``a`` is the
+        neuron's pre-activation and ``decay`` = e^(−a); None for the bias column (σ̂_0 = s1_0 = 1,
+        no neuron). Returns the new acc, w_j and u_j (None for the bias column).
+        """
+        n = self.sizes["n"]
+        y = acc[:n]
+        L, cW, cV, uu, sw, ww = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
+        v = ca.mtimes(w.T, e2)
+        if a is None:
+            s1, u, y = 1, None, y + w
+        else:
+            sig, dsig, s1 = network.neuron(a, decay)
+            u = v * dsig
+            y = y + w * sig
+            cV, uu = cV + u * a, uu + u * u
+        wj = s1 * gamma
+        acc = ca.vertcat(y, L + ca.sum1(w * w) / gamma, cW + s1 * v, cV, uu, sw + s1 * wj, ww + wj * wj)
+        return acc, wj, u
+
+    @cached_property
+    def column_kernels(self) -> dict[str, ca.Function]:
+        """The kernels of the pass over Ŵ1's columns (SX, small vectors):
+
+        - ``ctl_decay(a) -> decay``: e^(−a) of one neuron, for all neurons before the pass
+          (a library call inside the pass would make the compiler save and restore the sums
+          around it: every floating-point register is caller-saved on x86-64);
+        - ``ctl_bias(w, e2, gamma) -> acc_next, w_W``: column 0 from acc = 0;
+        - ``ctl_column(acc, a, decay, w, e2, gamma) -> acc_next, w_W, u``: one neuron's column.
+        """
+        n, S = self.sizes["n"], ca.SX.sym
+        nacc = n + len(self.COLUMN_SUMS)
+        w, e2, g, a, d, acc = S("w", n), S("e2", n), S("gamma"), S("a"), S("decay"), S("acc", nacc)
+        acc0, w0, _ = self._column_sums(ca.SX.zeros(nacc), w, e2, g)
+        acc1, w1, u = self._column_sums(acc, w, e2, g, a, d)
+        ins = {"acc": acc, "a": a, "decay": d, "w": w, "e2": e2, "gamma": g}
+        return {
+            "ctl_decay": self._stage("ctl_decay", {"a": a}, {"decay": ca.exp(-a)}),
+            "ctl_bias": self._stage("ctl_bias", {"w": w, "e2": e2, "gamma": g}, {"acc_next": acc0, "w_W": w0}),
+            "ctl_column": self._stage("ctl_column", ins, {"acc_next": acc1, "w_W": w1, "u": u}),
+        }
+
+    _FINISH_PARAMS = ("K2", "gamma_v", "W_m", "V_m", "delta_M", "epsilon", "k_u")
+
+    @cached_property
+    def stage_finish(self) -> ca.Function:
+        """``ctl_finish(acc, e2, zbar, L_V, K2, gamma_v, W_m, V_m, delta_M, epsilon, k_u, Ts)
+        -> tau, alpha_W, beta_W, trace_W, mag_W, L_W, alpha_V, k_V, w_V, trace_V, mag_V,
+        outer_W, outer_V`` — τ (18) and the rank-one coefficients of (26)–(27)
+        (:meth:`rank_one_coefficients`) from the sums of the pass (``acc``, see
+        :meth:`_column_sums`); β_V = k_V u. ``outer_W`` = ‖β_W‖‖w_W‖ and ``outer_V`` =
+        ‖β_V‖‖w_V‖ bound the entries of the outer products (checked before a commit). Always SX.
+        """
+        sz, S = self.sizes, ca.SX.sym
+        n = sz["n"]
+        acc, e2, zbar, L_V, Ts = S("acc", n + len(self.COLUMN_SUMS)), S("e2", n), S("zbar", sz["N_z"]), S("L_V"), S("Ts")
+        par = {p.name: S(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in self._FINISH_PARAMS}
+        L_W, c_W, c_V, uu_V, sw_W, ww_W = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
+        tau, _ = self.torque(acc[:n], e2, par)
+        cW = self.rank_one_coefficients(L_W, c_W, ca.dot(e2, e2), sw_W, par["W_m"], Ts)
+        w_V = zbar * par["gamma_v"]
+        cV = self.rank_one_coefficients(L_V, c_V, uu_V, ca.dot(zbar, w_V), par["V_m"], Ts)
+        beta_W = e2 * cW["k"]
+        outs = {"tau": tau, "alpha_W": cW["alpha"], "beta_W": beta_W, "trace_W": cW["trace"], "mag_W": cW["mag"]}
+        outs |= {"L_W": L_W, "alpha_V": cV["alpha"], "k_V": cV["k"], "w_V": w_V, "trace_V": cV["trace"]}
+        outs |= {"mag_V": cV["mag"], "outer_W": ca.norm_2(beta_W) * ca.sqrt(ww_W)}
+        outs["outer_V"] = ca.fabs(cV["k"]) * ca.sqrt(uu_V) * ca.norm_2(w_V)
+        ins = {"acc": acc, "e2": e2, "zbar": zbar, "L_V": L_V} | par | {"Ts": Ts}
+        return self._stage("ctl_finish", ins, outs, True)
+
     def _stage_output(self) -> ca.Function:
-        """``ctl_output(e1, e2, zbar, a, L_V, W, K2, gamma_w, gamma_v, W_m, V_m, delta_M,
-        epsilon, k_u, Ts) -> tau, alpha_W, beta_W, w_W, trace_W, alpha_V, beta_V, w_V, trace_V,
-        L_W`` (18)–(27), see :meth:`update_coefficients`."""
+        """``ctl_output(e2, zbar, a, L_V, W, K2, gamma_w, gamma_v, W_m, V_m, delta_M, epsilon,
+        k_u, Ts) -> tau, alpha_W, beta_W, w_W, trace_W, mag_W, L_W, alpha_V, beta_V, w_V,
+        trace_V, mag_V`` (18)–(27), see :meth:`update_coefficients`: ctl_bias, ctl_decay and
+        ctl_column for each neuron in order, ctl_finish (unrolled for SX, ``mapaccum`` for MX)."""
         sz, S = self.sizes, self.sym
-        e1, e2, zbar = S.sym("e1", sz["m"]), S.sym("e2", sz["n"]), S.sym("zbar", sz["N_z"])
-        a, L_V, W, Ts = S.sym("a", sz["N_h"]), S.sym("L_V"), S.sym("W", sz["n"], sz["N_h"] + 1), S.sym("Ts")
-        names = ("K2", "gamma_w", "gamma_v", "W_m", "V_m", "delta_M", "epsilon", "k_u")
+        N_h = sz["N_h"]
+        e2, zbar, a, L_V = S.sym("e2", sz["n"]), S.sym("zbar", sz["N_z"]), S.sym("a", N_h), S.sym("L_V")
+        W, Ts = S.sym("W", sz["n"], N_h + 1), S.sym("Ts")
+        names = ("K2", "gamma_w", *self._FINISH_PARAMS[1:])
         par = {p.name: S.sym(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in names}
-        t = self.torque_from(e1, None, e2, zbar, network.from_preactivation(W, a), par)
-        outs = {"tau": t.tau} | self.update_coefficients(t, W, L_V, par, Ts)
-        ins = {"e1": e1, "e2": e2, "zbar": zbar, "a": a, "L_V": L_V, "W": W} | par | {"Ts": Ts}
+        k, gw = self.column_kernels, par["gamma_w"]
+        acc, w0 = k["ctl_bias"](W[:, 0], e2, gw[0])
+        if S is ca.SX:
+            ws, us = [w0], []
+            for j in range(1, N_h + 1):
+                acc, wj, uj = k["ctl_column"](acc, a[j - 1], k["ctl_decay"](a[j - 1]), W[:, j], e2, gw[j])
+                ws.append(wj)
+                us.append(uj)
+            w_W, u = ca.vertcat(*ws), ca.vertcat(*us)
+        else:
+            decay = k["ctl_decay"].map(N_h)(a.T)
+            accs, ws, us = k["ctl_column"].mapaccum(N_h)(acc, a.T, decay, W[:, 1:], ca.repmat(e2, 1, N_h), gw[1:].T)
+            acc, w_W, u = accs[:, -1], ca.vertcat(w0, ws.T), us.T
+        fin = self.stage_finish
+        args = {"acc": acc, "e2": e2, "zbar": zbar, "L_V": L_V, "Ts": Ts} | par
+        f = fin.call({name: args[name] for name in fin.name_in()})
+        outs = {"tau": f["tau"], "alpha_W": f["alpha_W"], "beta_W": f["beta_W"], "w_W": w_W}
+        outs |= {key: f[key] for key in ("trace_W", "mag_W", "L_W", "alpha_V")}
+        outs |= {"beta_V": u * f["k_V"], "w_V": f["w_V"], "trace_V": f["trace_V"], "mag_V": f["mag_V"]}
+        ins = {"e2": e2, "zbar": zbar, "a": a, "L_V": L_V, "W": W} | par | {"Ts": Ts}
         return self._stage("ctl_output", ins, outs)
 
     @cached_property

@@ -38,13 +38,20 @@ def evaluate(W: Sym, V: Sym, zbar: Sym) -> NetworkEval:
     return from_preactivation(W, ca.mtimes(V, zbar))
 
 
+def neuron(a: Sym, decay: Sym | None = None) -> tuple[Sym, Sym, Sym]:
+    """σ(a), σ′(a) = σ(1 − σ) and σ − σ′ a for pre-activations a (elementwise; SPEC §4.6).
+
+    ``decay`` = e^(−a) when computed elsewhere (σ = 1 / (1 + decay), the same operations).
+    """
+    sig = sigmoid(a) if decay is None else 1 / (1 + decay)
+    dsig = sig * (1 - sig)
+    return sig, dsig, sig - dsig * a
+
+
 def from_preactivation(W: Sym, a: Sym) -> NetworkEval:
     """The same, given the hidden pre-activations a = V z̄ (N_h) computed elsewhere."""
-    sig = sigmoid(a)
-    dsig = sig * (1 - sig)
-    sigma_hat = ca.vertcat(1, sig)
-    s1 = ca.vertcat(1, sig - dsig * a)
-    return NetworkEval(ca.mtimes(W, sigma_hat), a, sigma_hat, dsig, s1)
+    sig, dsig, s1 = neuron(a)
+    return NetworkEval(ca.mtimes(W, ca.vertcat(1, sig)), a, ca.vertcat(1, sig), dsig, ca.vertcat(1, s1))
 
 
 def build_network(n_out: int, n_hidden: int, n_in: int) -> ca.Function:

@@ -38,8 +38,8 @@ VARIANTS = ("speed", "size")
 #: unrolled SX reloads every operand (a store may alias any input), a loop keeps Z̄1 and
 #: the coefficients in registers.
 EXPORTED_STAGES: dict[str, tuple[str, ...]] = {
-    "speed": ("ctl_kinematics", "ctl_output"),
-    "size": ("ctl_kinematics", "ctl_output"),
+    "speed": ("ctl_kinematics", "ctl_finish"),
+    "size": ("ctl_kinematics", "ctl_finish"),
 }
 
 
@@ -71,8 +71,8 @@ def registry(variant: str = "speed", n_hidden: int = 60) -> Registry:
     loop = ClosedLoop(robot, scalar, straight_line(), paper_disturbance(), Timing("sampled", 1e-3))
     return Registry(
         controller={"controller_step": builder.controller_step},
-        stages={name: builder.stages[name] for name in EXPORTED_STAGES[variant]},
-        kernels=dict(builder.entry_kernels),
+        stages={name: (builder.stages | {"ctl_finish": builder.stage_finish})[name] for name in EXPORTED_STAGES[variant]},
+        kernels=builder.entry_kernels | builder.column_kernels,
         plant={"plant_step": loop.plant_step, "disturbance": paper_disturbance()},
         model={
             "fk": robot.fk,

@@ -143,34 +143,46 @@ _KERNEL_OPS: dict[int, tuple[int, str]] = {
     ca.OP_NEG: (1, "(-{0})"),
     ca.OP_SQ: (1, "({0}*{0})"),
     ca.OP_TWICE: (1, "(2.*{0})"),
+    ca.OP_INV: (1, "(1./{0})"),
+    ca.OP_EXP: (1, "exp({0})"),
 }
 
 
 class KernelError(ValueError):
-    """A kernel Function is not a scalar SX function of the operations C kernels support."""
+    """A kernel Function is not a dense SX function of the operations C kernels support."""
 
 
 def inline_kernel(f: ca.Function, name: str) -> str:
-    """``f`` (SX, scalar inputs, one scalar output) as a ``static inline`` C function
-    ``casadi_real name(casadi_real <input names>)``, operation by operation in the order of
-    the SX algorithm (so the compiler evaluates exactly what CasADi's code would), for a
-    loop over the entries of a matrix in the caller (see
-    :attr:`annsym.controller.ControllerBuilder.entry_kernels`)."""
-    if not f.is_a("SXFunction") or f.n_out() != 1 or f.numel_out(0) != 1:
-        raise KernelError(f"{f.name()}: a kernel is an SX Function with one scalar output")
-    if any(f.numel_in(k) != 1 for k in range(f.n_in())):
-        raise KernelError(f"{f.name()}: kernel inputs must be scalars")
+    """``f`` (SX, dense) as a ``static inline`` C function ``name``, operation by operation in
+    the order of the SX algorithm (so the compiler evaluates exactly what CasADi's code
+    would), for a loop over the entries or columns of a matrix in the caller (see
+    :attr:`annsym.controller.ControllerBuilder.entry_kernels` and ``column_kernels``).
+
+    Scalar inputs are passed by value, vector inputs as ``const casadi_real *``. A single
+    scalar output is returned; otherwise the function returns nothing and writes each output
+    through a ``casadi_real *`` of the output's name after every operation, so an output may
+    be the same array as an input (an accumulator updated in place)."""
+    if not f.is_a("SXFunction"):
+        raise KernelError(f"{f.name()}: a kernel is an SX Function")
+    for k in range(f.n_in()):
+        if not f.sparsity_in(k).is_dense() or f.size2_in(k) != 1:
+            raise KernelError(f"{f.name()}: kernel input {f.name_in(k)} must be a dense column")
+    for k in range(f.n_out()):
+        if not f.sparsity_out(k).is_dense() or f.size2_out(k) != 1:
+            raise KernelError(f"{f.name()}: kernel output {f.name_out(k)} must be a dense column")
+    vector_in = [f.numel_in(k) != 1 for k in range(f.n_in())]
+    returns = f.n_out() == 1 and f.numel_out(0) == 1
     slots: dict[int, str] = {}
     lines: list[str] = []
-    result = None
+    stores: dict[tuple[int, int], str] = {}
     for k in range(f.n_instructions()):
         op, ins, outs = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
         if op == ca.OP_INPUT:
-            slots[outs[0]] = f.name_in(ins[0])
+            slots[outs[0]] = f"{f.name_in(ins[0])}[{ins[1]}]" if vector_in[ins[0]] else f.name_in(ins[0])
         elif op == ca.OP_CONST:
             slots[outs[0]] = repr(float(f.instruction_constant(k)))
         elif op == ca.OP_OUTPUT:
-            result = slots[ins[0]]
+            stores[(outs[0], outs[1])] = slots[ins[0]]
         elif op in _KERNEL_OPS:
             arity, fmt = _KERNEL_OPS[op]
             var = f"t{len(lines)}"
@@ -178,11 +190,20 @@ def inline_kernel(f: ca.Function, name: str) -> str:
             slots[outs[0]] = var
         else:
             raise KernelError(f"{f.name()}: operation {op} is not supported in a C kernel")
-    if result is None:
-        raise KernelError(f"{f.name()}: no output")
-    params = ", ".join(f"casadi_real {f.name_in(k)}" for k in range(f.n_in()))
-    body = "\n".join([*lines, f"  return {result};"])
-    return f"/* {f} */\nstatic inline casadi_real {name}({params}) {{\n{body}\n}}\n"
+    missing = [(i, nz) for i in range(f.n_out()) for nz in range(f.numel_out(i)) if (i, nz) not in stores]
+    if missing:
+        raise KernelError(f"{f.name()}: outputs {missing} are not computed")
+    params = [
+        f"const casadi_real *{f.name_in(k)}" if vector_in[k] else f"casadi_real {f.name_in(k)}" for k in range(f.n_in())
+    ]
+    if returns:
+        body = [*lines, f"  return {stores[(0, 0)]};"]
+        head = f"static inline casadi_real {name}({', '.join(params)})"
+    else:
+        params += [f"casadi_real *{f.name_out(i)}" for i in range(f.n_out())]
+        body = lines + [f"  {f.name_out(i)}[{nz}] = {expr};" for (i, nz), expr in stores.items()]
+        head = f"static inline void {name}({', '.join(params)})"
+    return f"/* {f} */\n{head} {{\n" + "\n".join(body) + "\n}\n"
 
 
 def inline_kernels(kernels: Mapping[str, ca.Function], precision: str, banner: str, guard: str) -> str:

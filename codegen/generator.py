@@ -63,6 +63,9 @@ KERNEL_NAMES = {
     "ctl_hidden_entry": "annsym_k_hidden",
     "ctl_sumsq_entry": "annsym_k_sumsq",
     "ctl_trace_entry": "annsym_k_trace",
+    "ctl_decay": "annsym_k_decay",
+    "ctl_bias": "annsym_k_bias",
+    "ctl_column": "annsym_k_column",
 }
 HOST_DIR = "host"
 
@@ -271,7 +274,8 @@ def _sources(base: dict[str, Any]) -> dict[str, str]:
 
 
 #: stage outputs that annsym_step checks (finite) before it commits anything, in the order
-#: of its scratch array; the others (zbar, a) follow unchecked
+#: of its scratch array. The vectors follow unchecked: each is covered by a checked norm
+#: (beta_W, w_W by outer_W = |beta_W| |w_W|; beta_V = k_V u, w_V by outer_V), see ctl_finish.
 CHECKED = (
     "tau",
     "e1",
@@ -282,13 +286,16 @@ CHECKED = (
     "trace_W",
     "mag_W",
     "L_W",
+    "outer_W",
     "alpha_V",
+    "k_V",
     "trace_V",
     "mag_V",
     "L_V",
+    "outer_V",
 )
-#: rank-one coefficients checked through their sums of squares (finite and no overflow)
-SQUARED = ("beta_W", "w_W", "beta_V", "w_V")
+#: the unchecked vectors of the scratch array, after CHECKED
+UNCHECKED = ("beta_W", "w_W", "beta_V", "w_V", "zbar", "a", "decay", "acc", "u")
 
 
 #: stage port -> the name annsym_step knows it by (generic stages name their ports M, gamma, L)
@@ -304,9 +311,11 @@ def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, A
         for k in range(f.n_out()):
             sizes[STAGE_ALIASES.get(name, {}).get(f.name_out(k), f.name_out(k))] = int(f.numel_out(k))
     sz = base["sizes"]
-    sizes.setdefault("a", sz["N_h"])
-    sizes.setdefault("L_V", 1)
-    order = [*CHECKED, *SQUARED, "zbar", "a"]
+    # filled by annsym_step's own loops: a = V zbar, L_V, the pass over W (acc, w_W, u), beta_V
+    kernels = reg.kernels
+    sizes |= {"a": sz["N_h"], "L_V": 1, "beta_V": sz["N_h"], "u": sz["N_h"], "w_W": sz["N_h"] + 1, "decay": sz["N_h"]}
+    sizes["acc"] = int(kernels["ctl_column"].numel_in(0))
+    order = [*CHECKED, *UNCHECKED]
     if set(order) != set(sizes):
         raise GenerationError(f"stage outputs {sorted(sizes)} differ from annsym_step's scratch {sorted(order)}")
     slots, offset = {}, 0

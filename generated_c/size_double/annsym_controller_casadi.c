@@ -40,24 +40,17 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
-#define casadi_clear CASADI_PREFIX(clear)
-#define casadi_copy CASADI_PREFIX(copy)
-#define casadi_dot CASADI_PREFIX(dot)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_fill CASADI_PREFIX(fill)
+#define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
-#define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sq CASADI_PREFIX(sq)
-#define casadi_zeros CASADI_PREFIX(zeros)
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
@@ -69,58 +62,13 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   return x<y ? x : y; /* x is NaN: y, as fmin; y is never NaN in this code */
 }
 
-static void casadi_clear(casadi_real* x, casadi_int n) {
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = 0;
-  }
-}
-
-static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = alpha;
-  }
-}
-
-static void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
-  casadi_int i, j, k;
-  if (tr) {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<ncol_x; ++j) {
-        for (k=0; k<nrow_x; ++k) {
-          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
-        }
-      }
-    }
-  } else {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<nrow_x; ++j) {
-        for (k=0; k<ncol_x; ++k) {
-          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
-        }
-      }
-    }
-  }
-}
-
-static void casadi_copy(const casadi_real* x, casadi_int n, casadi_real* y) {
-  casadi_int i;
-  if (y) {
-    if (x) {
-      for (i=0; i<n; ++i) *y++ = *x++;
-    } else {
-      for (i=0; i<n; ++i) *y++ = 0.;
-    }
-  }
-}
-
-static casadi_real casadi_dot(casadi_int n, const casadi_real* x, const casadi_real* y) {
-  casadi_int i;
-  casadi_real r = 0;
-  for (i=0; i<n; ++i) r += *x++ * *y++;
-  return r;
+static casadi_real casadi_fabs(casadi_real x) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return fabs(x);
+#endif
 }
 
 /* Configuration this file was compiled with */
@@ -136,12 +84,7 @@ static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {16, 1, 1};
-static const casadi_int casadi_s4[3] = {60, 1, 1};
-static const casadi_int casadi_s5[3] = {3, 61, 1};
-static const casadi_int casadi_s6[3] = {61, 1, 1};
-
-static const casadi_real casadi_zeros[183] = 
-  {0.};
+static const casadi_int casadi_s4[3] = {9, 1, 1};
 
 /* annsym_ctl_kinematics:(q[3],qd[3],x[3],xd[3],xd_dot[3],xd_ddot[3],phi_hat[4],K1[3],lambda[3],gamma_beta[4],phi_lo[4],phi_hi[4],dls_threshold,dls_damping,Ts)->(e1[3],e2[3],zbar[16],phi_hat_next[4],damped) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -313,8 +256,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a24=(a24+a50);
   a50=3.;
   a24=(a24/a50);
-  a50=1.5000000000000000e+00;
-  a50=pow(a24,a50);
+  a50=sqrt(a24);
+  a50=(a24*a50);
   a47=1.0000000000000001e-30;
   a50=casadi_fmax(a50,a47);
   a52=(a52/a50);
@@ -758,280 +701,341 @@ int annsym_ctl_kinematics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
   return 0;
 }
 
-/* annsym_ctl_output:(e1[3],e2[3],zbar[16],a[60],L_V,W[3x61],K2[3],gamma_w[61],gamma_v[16],W_m,V_m,delta_M,epsilon,k_u,Ts)->(tau[3],alpha_W,beta_W[3],w_W[61],trace_W,mag_W,alpha_V,beta_V[60],w_V[16],trace_V,mag_V,L_W) */
+/* annsym_ctl_finish:(acc[9],e2[3],zbar[16],L_V,K2[3],gamma_v[16],W_m,V_m,delta_M,epsilon,k_u,Ts)->(tau[3],alpha_W,beta_W[3],trace_W,mag_W,L_W,alpha_V,k_V,w_V[16],trace_V,mag_V,outer_W,outer_V) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_int i, j;
-  casadi_real *rr, *w00=w+60, w02, *w03=w+63, *w05=w+123, *w06=w+183, *w07=w+244, *w08=w+247, w09, w10, *w11=w+250, *w12=w+433;
-  casadi_real *w13=w+494, w14, w15, *w16=w+555, w17, w18, w19, w20, *w22=w+615, *w23=w+795, *w24=w+811, *w25=w+827;
-  const casadi_real *cr, *cs, *wr01, *wr04, *wr12, *wr21, *wr23, *wr24;
-  casadi_clear(w00, 3);
-  wr01 = arg[5] ? arg[5] : casadi_zeros;
-  w02 = 1.;
-  casadi_fill(w03, 60, 1.);
-  wr04 = arg[3] ? arg[3] : casadi_zeros;
-  for (i=0, rr=w05, cs=wr04; i<60; ++i) *rr++ = (- *cs++ );
-  for (i=0, rr=w05, cs=w05; i<60; ++i) *rr++ = exp( *cs++ );
-  for (i=0, rr=w03, cs=w05; i<60; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w05, cs=w03; i<60; ++i) *rr++ = (1./ *cs++ );
-  rr=w06;
-  *rr++ = w02;
-  for (i=0, cs=w05; i<60; ++i) *rr++ = *cs++;
-  casadi_mtimes_dense(wr01, 3, 61, w06, 1, w00, 0);
-  casadi_copy(arg[6], 3, w07);
-  casadi_copy(arg[1], 3, w08);
-  for (i=0, rr=w07, cs=w08; i<3; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w00, cs=w07; i<3; ++i) (*rr++) -= (*cs++);
-  w02 = arg[11] ? arg[11][0] : 0;
-  w09 = arg[13] ? arg[13][0] : 0;
-  w09 = (2.* w09 );
-  w09 *= w02;
-  for (i=0, rr=w07, cs=w08; i<3; ++i) (*rr++)  = (w09*(*cs++));
-  w09 = arg[12] ? arg[12][0] : 0;
-  for (i=0, rr=w07; i<3; ++i) (*rr++) /= w09;
-  for (i=0, rr=w07, cs=w07; i<3; ++i) *rr++ = tanh( *cs++ );
-  for (i=0, rr=w07, cs=w07; i<3; ++i) (*rr++)  = (w02*(*cs++));
-  for (i=0, rr=w00, cs=w07; i<3; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w00, 3, res[0]);
-  w02 = arg[9] ? arg[9][0] : 0;
-  w09 = 1.;
-  w10 = 0.;
-  casadi_clear(w06, 61);
-  casadi_fill(w00, 3, 1.);
-  for (i=0, rr=w11, cs=wr01; i<183; ++i) *rr++ = casadi_sq( *cs++ );
-  casadi_mtimes_dense(w00, 1, 3, w11, 61, w06, 0);
-  wr12 = arg[7] ? arg[7] : casadi_zeros;
-  for (i=0, rr=w13, cs=wr12; i<61; ++i) *rr++ = (1./ *cs++ );
-  casadi_mtimes_dense(w06, 1, 61, w13, 1, (&w10), 0);
-  w14  = (w02<=w10);
-  casadi_clear(w00, 3);
-  w15 = 1.;
-  casadi_fill(w16, 60, 1.);
-  for (i=0, rr=w16, cs=w05; i<60; ++i) (*rr++) -= (*cs++);
-  for (i=0, rr=w16, cs=w03; i<60; ++i) (*rr++) /= (*cs++);
-  for (i=0, rr=w03, cr=w16, cs=wr04; i<60; ++i) (*rr++)  = ((*cr++)*(*cs++));
-  for (i=0, rr=w05, cs=w03; i<60; ++i) (*rr++) -= (*cs++);
-  rr=w06;
-  *rr++ = w15;
-  for (i=0, cs=w05; i<60; ++i) *rr++ = *cs++;
-  casadi_mtimes_dense(wr01, 3, 61, w06, 1, w00, 0);
-  w15 = casadi_dot(3, w08, w00);
-  w17 = 0.;
-  w17  = (w15<=w17);
-  w14  = (w14&&w17);
-  w17 = arg[14] ? arg[14][0] : 0;
-  w18  = casadi_fmax(w10,w02);
-  w18  = (w15/w18);
-  w18  = (w17*w18);
-  w14  = (w14?w18:0);
-  w09 += w14;
-  w14 = casadi_sq( w09 );
-  w14 *= w10;
-  w18 = (2.* w09 );
-  w18 *= w17;
-  w18 *= w15;
-  w18  = (w14-w18);
-  w15 = casadi_sq( w17 );
-  w19 = casadi_dot(3, w08, w08);
-  w15 *= w19;
-  for (i=0, rr=w06, cs=wr12; i<61; ++i) (*rr++) *= (*cs++);
-  for (i=0, rr=w13, cs=w06; i<61; ++i) *rr++ = casadi_sq( *cs++ );
-  for (i=0, rr=w12, cs=wr12; i<61; ++i) *rr++ = (1./ *cs++ );
-  w19 = casadi_dot(61, w13, w12);
-  w15 *= w19;
-  w18 += w15;
-  w19  = (w02<w18);
-  w20  = casadi_fmax(w18,w02);
-  w02 /= w20;
-  w02 = sqrt( w02 );
-  w02  = (w19?w02:0);
-  w19 = (! w19 );
-  w20 = 1.;
-  w19  = (w19?w20:0);
-  w02 += w19;
-  w09  = (w02*w09);
-  if (res[1]) res[1][0] = w09;
-  w02 *= w17;
-  for (i=0, rr=w00, cr=w08; i<3; ++i) (*rr++)  = ((*cr++)*w02);
-  casadi_copy(w00, 3, res[2]);
-  casadi_copy(w06, 61, res[3]);
-  if (res[4]) res[4][0] = w18;
-  w14 += w15;
-  if (res[5]) res[5][0] = w14;
-  w14 = arg[10] ? arg[10][0] : 0;
-  w15 = 1.;
-  w18 = arg[4] ? arg[4][0] : 0;
-  w02  = (w14<=w18);
-  casadi_clear(w05, 60);
-  wr21 = wr01+3;
-  for (i=0, rr=w22, cs=wr21; i<60; ++i) for (j=0; j<3; ++j) rr[i+j*60] = *cs++;
-  casadi_mtimes_dense(w22, 60, 3, w08, 1, w05, 0);
-  for (i=0, rr=w05, cs=w16; i<60; ++i) (*rr++) *= (*cs++);
-  w09 = casadi_dot(60, w05, wr04);
-  w19 = 0.;
-  w19  = (w09<=w19);
-  w02  = (w02&&w19);
-  w19  = casadi_fmax(w18,w14);
-  w19  = (w09/w19);
-  w19  = (w17*w19);
-  w02  = (w02?w19:0);
-  w15 += w02;
-  w02 = casadi_sq( w15 );
-  w02 *= w18;
-  w18 = (2.* w15 );
-  w18 *= w17;
-  w18 *= w09;
-  w18  = (w02-w18);
-  w09 = casadi_sq( w17 );
-  w19 = casadi_dot(60, w05, w05);
-  w09 *= w19;
-  wr23 = arg[2] ? arg[2] : casadi_zeros;
-  wr24 = arg[8] ? arg[8] : casadi_zeros;
-  for (i=0, rr=w23, cr=wr23, cs=wr24; i<16; ++i) (*rr++)  = ((*cr++)*(*cs++));
-  for (i=0, rr=w25, cs=w23; i<16; ++i) *rr++ = casadi_sq( *cs++ );
-  for (i=0, rr=w24, cs=wr24; i<16; ++i) *rr++ = (1./ *cs++ );
-  w19 = casadi_dot(16, w25, w24);
-  w09 *= w19;
-  w18 += w09;
-  w19  = (w14<w18);
-  w20  = casadi_fmax(w18,w14);
-  w14 /= w20;
-  w14 = sqrt( w14 );
-  w14  = (w19?w14:0);
-  w19 = (! w19 );
-  w20 = 1.;
-  w19  = (w19?w20:0);
-  w14 += w19;
-  w15  = (w14*w15);
-  if (res[6]) res[6][0] = w15;
-  w14 *= w17;
-  for (i=0, rr=w05; i<60; ++i) (*rr++) *= w14;
-  casadi_copy(w05, 60, res[7]);
-  casadi_copy(w23, 16, res[8]);
-  if (res[9]) res[9][0] = w18;
-  w02 += w09;
-  if (res[10]) res[10][0] = w02;
-  if (res[11]) res[11][0] = w10;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28;
+  a01=(arg[4][0]*arg[1][0]);
+  a00=(arg[0][0]-a01);
+  a03=(2.*arg[10][0]);
+  a03=(a03*arg[8][0]);
+  a04=(a03*arg[1][0]);
+  a04=(a04/arg[9][0]);
+  a04=tanh(a04);
+  a04=(arg[8][0]*a04);
+  a00=(a00-a04);
+  res[0][0]=a00;
+  a04=(arg[4][1]*arg[1][1]);
+  a00=(arg[0][1]-a04);
+  a04=(a03*arg[1][1]);
+  a04=(a04/arg[9][0]);
+  a04=tanh(a04);
+  a04=(arg[8][0]*a04);
+  a00=(a00-a04);
+  res[0][1]=a00;
+  a04=(arg[4][2]*arg[1][2]);
+  a00=(arg[0][2]-a04);
+  a03=(a03*arg[1][2]);
+  a03=(a03/arg[9][0]);
+  a03=tanh(a03);
+  a01=(arg[8][0]*a03);
+  a00=(a00-a01);
+  res[0][2]=a00;
+  a01=1.;
+  a05=(arg[6][0]<=arg[0][3]);
+  a08=0.;
+  a09=(arg[0][4]<=a08);
+  a05=(a05&&a09);
+  a10=casadi_fmax(arg[0][3],arg[6][0]);
+  a10=(arg[0][4]/a10);
+  a10=(arg[11][0]*a10);
+  a05=(a05?a10:0);
+  a05=(a01+a05);
+  a10=casadi_sq(a05);
+  a10=(a10*arg[0][3]);
+  a11=(2.*a05);
+  a11=(a11*arg[11][0]);
+  a11=(a11*arg[0][4]);
+  a11=(a10-a11);
+  a04=casadi_sq(arg[11][0]);
+  a12=casadi_sq(arg[1][0]);
+  a13=casadi_sq(arg[1][1]);
+  a12=(a12+a13);
+  a13=casadi_sq(arg[1][2]);
+  a12=(a12+a13);
+  a12=(a04*a12);
+  a12=(a12*arg[0][7]);
+  a11=(a11+a12);
+  a13=(arg[6][0]<a11);
+  a14=casadi_fmax(a11,arg[6][0]);
+  a00=(arg[6][0]/a14);
+  a00=sqrt(a00);
+  a00=(a13?a00:0);
+  a13=(!a13);
+  a13=(a13?a01:0);
+  a00=(a00+a13);
+  a05=(a00*a05);
+  res[1][0]=a05;
+  a00=(a00*arg[11][0]);
+  a02=(arg[1][0]*a00);
+  res[2][0]=a02;
+  a06=(arg[1][1]*a00);
+  res[2][1]=a06;
+  a07=(arg[1][2]*a00);
+  res[2][2]=a07;
+  res[3][0]=a11;
+  a10=(a10+a12);
+  res[4][0]=a10;
+  res[5][0]=arg[0][3];
+  a12=(arg[7][0]<=arg[3][0]);
+  a08=(arg[0][5]<=a08);
+  a12=(a12&&a08);
+  a08=casadi_fmax(arg[3][0],arg[7][0]);
+  a08=(arg[0][5]/a08);
+  a08=(arg[11][0]*a08);
+  a12=(a12?a08:0);
+  a12=(a01+a12);
+  a08=casadi_sq(a12);
+  a08=(a08*arg[3][0]);
+  a10=(2.*a12);
+  a10=(a10*arg[11][0]);
+  a10=(a10*arg[0][5]);
+  a10=(a08-a10);
+  a04=(a04*arg[0][6]);
+  a05=(arg[2][0]*arg[5][0]);
+  a00=(arg[2][0]*a05);
+  a14=(arg[2][1]*arg[5][1]);
+  a13=(arg[2][1]*a14);
+  a00=(a00+a13);
+  a15=(arg[2][2]*arg[5][2]);
+  a13=(arg[2][2]*a15);
+  a00=(a00+a13);
+  a16=(arg[2][3]*arg[5][3]);
+  a13=(arg[2][3]*a16);
+  a00=(a00+a13);
+  a17=(arg[2][4]*arg[5][4]);
+  a13=(arg[2][4]*a17);
+  a00=(a00+a13);
+  a18=(arg[2][5]*arg[5][5]);
+  a13=(arg[2][5]*a18);
+  a00=(a00+a13);
+  a19=(arg[2][6]*arg[5][6]);
+  a13=(arg[2][6]*a19);
+  a00=(a00+a13);
+  a20=(arg[2][7]*arg[5][7]);
+  a13=(arg[2][7]*a20);
+  a00=(a00+a13);
+  a21=(arg[2][8]*arg[5][8]);
+  a13=(arg[2][8]*a21);
+  a00=(a00+a13);
+  a22=(arg[2][9]*arg[5][9]);
+  a13=(arg[2][9]*a22);
+  a00=(a00+a13);
+  a23=(arg[2][10]*arg[5][10]);
+  a13=(arg[2][10]*a23);
+  a00=(a00+a13);
+  a24=(arg[2][11]*arg[5][11]);
+  a13=(arg[2][11]*a24);
+  a00=(a00+a13);
+  a25=(arg[2][12]*arg[5][12]);
+  a13=(arg[2][12]*a25);
+  a00=(a00+a13);
+  a26=(arg[2][13]*arg[5][13]);
+  a13=(arg[2][13]*a26);
+  a00=(a00+a13);
+  a27=(arg[2][14]*arg[5][14]);
+  a13=(arg[2][14]*a27);
+  a00=(a00+a13);
+  a28=(arg[2][15]*arg[5][15]);
+  a13=(arg[2][15]*a28);
+  a00=(a00+a13);
+  a04=(a04*a00);
+  a10=(a10+a04);
+  a00=(arg[7][0]<a10);
+  a13=casadi_fmax(a10,arg[7][0]);
+  a03=(arg[7][0]/a13);
+  a03=sqrt(a03);
+  a03=(a00?a03:0);
+  a00=(!a00);
+  a00=(a00?a01:0);
+  a03=(a03+a00);
+  a12=(a03*a12);
+  res[6][0]=a12;
+  a03=(a03*arg[11][0]);
+  res[7][0]=a03;
+  res[8][0]=a05;
+  res[8][1]=a14;
+  res[8][2]=a15;
+  res[8][3]=a16;
+  res[8][4]=a17;
+  res[8][5]=a18;
+  res[8][6]=a19;
+  res[8][7]=a20;
+  res[8][8]=a21;
+  res[8][9]=a22;
+  res[8][10]=a23;
+  res[8][11]=a24;
+  res[8][12]=a25;
+  res[8][13]=a26;
+  res[8][14]=a27;
+  res[8][15]=a28;
+  res[9][0]=a10;
+  a08=(a08+a04);
+  res[10][0]=a08;
+  a02=casadi_sq(a02);
+  a06=casadi_sq(a06);
+  a02=(a02+a06);
+  a07=casadi_sq(a07);
+  a02=(a02+a07);
+  a02=sqrt(a02);
+  a07=sqrt(arg[0][8]);
+  a02=(a02*a07);
+  res[11][0]=a02;
+  a03=casadi_fabs(a03);
+  a11=sqrt(arg[0][6]);
+  a03=(a03*a11);
+  a05=casadi_sq(a05);
+  a14=casadi_sq(a14);
+  a05=(a05+a14);
+  a15=casadi_sq(a15);
+  a05=(a05+a15);
+  a16=casadi_sq(a16);
+  a05=(a05+a16);
+  a17=casadi_sq(a17);
+  a05=(a05+a17);
+  a18=casadi_sq(a18);
+  a05=(a05+a18);
+  a19=casadi_sq(a19);
+  a05=(a05+a19);
+  a20=casadi_sq(a20);
+  a05=(a05+a20);
+  a21=casadi_sq(a21);
+  a05=(a05+a21);
+  a22=casadi_sq(a22);
+  a05=(a05+a22);
+  a23=casadi_sq(a23);
+  a05=(a05+a23);
+  a24=casadi_sq(a24);
+  a05=(a05+a24);
+  a25=casadi_sq(a25);
+  a05=(a05+a25);
+  a26=casadi_sq(a26);
+  a05=(a05+a26);
+  a27=casadi_sq(a27);
+  a05=(a05+a27);
+  a28=casadi_sq(a28);
+  a05=(a05+a28);
+  a05=sqrt(a05);
+  a03=(a03*a05);
+  res[12][0]=a03;
   return 0;
 }
 
-int annsym_ctl_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int annsym_ctl_finish(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int annsym_ctl_output_checkout(void) {
+int annsym_ctl_finish_checkout(void) {
   return 0;
 }
 
-void annsym_ctl_output_release(int mem) {
+void annsym_ctl_finish_release(int mem) {
 }
 
-void annsym_ctl_output_incref(void) {
+void annsym_ctl_finish_incref(void) {
 }
 
-void annsym_ctl_output_decref(void) {
+void annsym_ctl_finish_decref(void) {
 }
 
-casadi_int annsym_ctl_output_n_in(void) { return 15;}
+casadi_int annsym_ctl_finish_n_in(void) { return 12;}
 
-casadi_int annsym_ctl_output_n_out(void) { return 12;}
+casadi_int annsym_ctl_finish_n_out(void) { return 13;}
 
-casadi_real annsym_ctl_output_default_in(casadi_int i) {
+casadi_real annsym_ctl_finish_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* annsym_ctl_output_name_in(casadi_int i) {
+const char* annsym_ctl_finish_name_in(casadi_int i) {
   switch (i) {
-    case 0: return "e1";
+    case 0: return "acc";
     case 1: return "e2";
     case 2: return "zbar";
-    case 3: return "a";
-    case 4: return "L_V";
-    case 5: return "W";
-    case 6: return "K2";
-    case 7: return "gamma_w";
-    case 8: return "gamma_v";
-    case 9: return "W_m";
-    case 10: return "V_m";
-    case 11: return "delta_M";
-    case 12: return "epsilon";
-    case 13: return "k_u";
-    case 14: return "Ts";
+    case 3: return "L_V";
+    case 4: return "K2";
+    case 5: return "gamma_v";
+    case 6: return "W_m";
+    case 7: return "V_m";
+    case 8: return "delta_M";
+    case 9: return "epsilon";
+    case 10: return "k_u";
+    case 11: return "Ts";
     default: return 0;
   }
 }
 
-const char* annsym_ctl_output_name_out(casadi_int i) {
+const char* annsym_ctl_finish_name_out(casadi_int i) {
   switch (i) {
     case 0: return "tau";
     case 1: return "alpha_W";
     case 2: return "beta_W";
-    case 3: return "w_W";
-    case 4: return "trace_W";
-    case 5: return "mag_W";
+    case 3: return "trace_W";
+    case 4: return "mag_W";
+    case 5: return "L_W";
     case 6: return "alpha_V";
-    case 7: return "beta_V";
+    case 7: return "k_V";
     case 8: return "w_V";
     case 9: return "trace_V";
     case 10: return "mag_V";
-    case 11: return "L_W";
+    case 11: return "outer_W";
+    case 12: return "outer_V";
     default: return 0;
   }
 }
 
-const casadi_int* annsym_ctl_output_sparsity_in(casadi_int i) {
+const casadi_int* annsym_ctl_finish_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s0;
+    case 0: return casadi_s4;
     case 1: return casadi_s0;
     case 2: return casadi_s3;
-    case 3: return casadi_s4;
+    case 3: return casadi_s2;
+    case 4: return casadi_s0;
+    case 5: return casadi_s3;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
+    case 8: return casadi_s2;
+    case 9: return casadi_s2;
+    case 10: return casadi_s2;
+    case 11: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* annsym_ctl_finish_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s2;
+    case 2: return casadi_s0;
+    case 3: return casadi_s2;
     case 4: return casadi_s2;
-    case 5: return casadi_s5;
-    case 6: return casadi_s0;
-    case 7: return casadi_s6;
+    case 5: return casadi_s2;
+    case 6: return casadi_s2;
+    case 7: return casadi_s2;
     case 8: return casadi_s3;
     case 9: return casadi_s2;
     case 10: return casadi_s2;
     case 11: return casadi_s2;
     case 12: return casadi_s2;
-    case 13: return casadi_s2;
-    case 14: return casadi_s2;
     default: return 0;
   }
 }
 
-const casadi_int* annsym_ctl_output_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s2;
-    case 2: return casadi_s0;
-    case 3: return casadi_s6;
-    case 4: return casadi_s2;
-    case 5: return casadi_s2;
-    case 6: return casadi_s2;
-    case 7: return casadi_s4;
-    case 8: return casadi_s3;
-    case 9: return casadi_s2;
-    case 10: return casadi_s2;
-    case 11: return casadi_s2;
-    default: return 0;
-  }
-}
-
-int annsym_ctl_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 18;
+int annsym_ctl_finish_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12;
   if (sz_res) *sz_res = 13;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 843;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
-int annsym_ctl_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
+int annsym_ctl_finish_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 12*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 13*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 843*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 

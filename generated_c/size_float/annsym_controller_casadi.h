@@ -37,24 +37,24 @@ int annsym_ctl_kinematics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
 #define annsym_ctl_kinematics_SZ_RES 5
 #define annsym_ctl_kinematics_SZ_IW 0
 #define annsym_ctl_kinematics_SZ_W 0
-int annsym_ctl_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int annsym_ctl_output_checkout(void);
-void annsym_ctl_output_release(int mem);
-void annsym_ctl_output_incref(void);
-void annsym_ctl_output_decref(void);
-casadi_int annsym_ctl_output_n_in(void);
-casadi_int annsym_ctl_output_n_out(void);
-casadi_real annsym_ctl_output_default_in(casadi_int i);
-const char* annsym_ctl_output_name_in(casadi_int i);
-const char* annsym_ctl_output_name_out(casadi_int i);
-const casadi_int* annsym_ctl_output_sparsity_in(casadi_int i);
-const casadi_int* annsym_ctl_output_sparsity_out(casadi_int i);
-int annsym_ctl_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int annsym_ctl_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define annsym_ctl_output_SZ_ARG 18
-#define annsym_ctl_output_SZ_RES 13
-#define annsym_ctl_output_SZ_IW 0
-#define annsym_ctl_output_SZ_W 843
+int annsym_ctl_finish(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int annsym_ctl_finish_checkout(void);
+void annsym_ctl_finish_release(int mem);
+void annsym_ctl_finish_incref(void);
+void annsym_ctl_finish_decref(void);
+casadi_int annsym_ctl_finish_n_in(void);
+casadi_int annsym_ctl_finish_n_out(void);
+casadi_real annsym_ctl_finish_default_in(casadi_int i);
+const char* annsym_ctl_finish_name_in(casadi_int i);
+const char* annsym_ctl_finish_name_out(casadi_int i);
+const casadi_int* annsym_ctl_finish_sparsity_in(casadi_int i);
+const casadi_int* annsym_ctl_finish_sparsity_out(casadi_int i);
+int annsym_ctl_finish_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int annsym_ctl_finish_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define annsym_ctl_finish_SZ_ARG 12
+#define annsym_ctl_finish_SZ_RES 13
+#define annsym_ctl_finish_SZ_IW 0
+#define annsym_ctl_finish_SZ_W 0
 void annsym_ctl_size_float_casadi_version(int* major, int* minor, int* patch);
 int annsym_ctl_size_float_casadi_int_size(void);
 int annsym_ctl_size_float_casadi_real_size(void);

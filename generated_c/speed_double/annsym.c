@@ -18,7 +18,7 @@
 
 /* The work arrays annsym_step reserves (annsym.h) cover every stage it calls. */
 typedef char annsym_check_ctl_kinematics[(ANNSYM_SZ_ARG >= annsym_ctl_kinematics_SZ_ARG && ANNSYM_SZ_RES >= annsym_ctl_kinematics_SZ_RES && ANNSYM_SZ_IW >= annsym_ctl_kinematics_SZ_IW && ANNSYM_SZ_W >= annsym_ctl_kinematics_SZ_W) ? 1 : -1];
-typedef char annsym_check_ctl_output[(ANNSYM_SZ_ARG >= annsym_ctl_output_SZ_ARG && ANNSYM_SZ_RES >= annsym_ctl_output_SZ_RES && ANNSYM_SZ_IW >= annsym_ctl_output_SZ_IW && ANNSYM_SZ_W >= annsym_ctl_output_SZ_W) ? 1 : -1];
+typedef char annsym_check_ctl_finish[(ANNSYM_SZ_ARG >= annsym_ctl_finish_SZ_ARG && ANNSYM_SZ_RES >= annsym_ctl_finish_SZ_RES && ANNSYM_SZ_IW >= annsym_ctl_finish_SZ_IW && ANNSYM_SZ_W >= annsym_ctl_finish_SZ_W) ? 1 : -1];
 
 #define ANNSYM_MAGIC 0x616e6e75u
 
@@ -106,15 +106,6 @@ static int annsym_positive_normal(const annsym_real *x, int n, annsym_real *max)
 /* The same for one value (NaN fails both comparisons). */
 static int annsym_positive1(annsym_real x) {
   return (x > 0) & (x <= ANNSYM_REAL_MAX);
-}
-
-/* Sum of squares of x[0..n): finite exactly when every x is finite and no square or the
- * sum overflows (then every |x_k| <= sqrt of it). */
-static annsym_real annsym_sumsq(const annsym_real *x, int n) {
-  annsym_real a = 0;
-  int k;
-  for (k = 0; k < n; ++k) a += x[k] * x[k];
-  return a;
 }
 
 /* Tr(M G^-1 M^T) = sum_j (sum_i M_ij^2) / g_j for an rows x cols column-major M. */
@@ -288,12 +279,17 @@ static void annsym_params_keep(const annsym_params *p, annsym_real gmax_W, annsy
 
 /* Sum of |x_k - c_k|: 0 exactly when every x_k equals c_k as a number (c finite: a
  * difference of finite numbers is 0 only for equal ones, subnormals included; NaN or Inf
- * in x makes it NaN or Inf). */
+ * in x makes it NaN or Inf). The terms are >= 0 or NaN, so that holds in any order of
+ * summation: two partial sums, which the compiler can pair in SIMD lanes. */
 static annsym_real annsym_absdiff(const annsym_real *x, const annsym_real *c, int n) {
-  annsym_real d = 0;
+  annsym_real d0 = 0, d1 = 0;
   int k;
-  for (k = 0; k < n; ++k) d += ANNSYM_FABS(x[k] - c[k]);
-  return d;
+  for (k = 0; k + 1 < n; k += 2) {
+    d0 += ANNSYM_FABS(x[k] - c[k]);
+    d1 += ANNSYM_FABS(x[k + 1] - c[k + 1]);
+  }
+  if (k < n) d0 += ANNSYM_FABS(x[k] - c[k]);
+  return d0 + d1;
 }
 
 /* 1 when the checked parameters of p equal those kept[] of the last committed step (which
@@ -381,15 +377,29 @@ static void annsym_safe_torque(const annsym_params *p, const annsym_input *in, a
   }
 }
 
+/* 1 when every input entry is finite: the product 0 * x * ... of annsym_all_finite, unrolled
+ * (the inputs are a few short vectors). */
 static int annsym_input_finite(const annsym_input *in) {
-  return 1
-    && annsym_all_finite(in->q, 3)
-    && annsym_all_finite(in->qd, 3)
-    && annsym_all_finite(in->x, 3)
-    && annsym_all_finite(in->xd, 3)
-    && annsym_all_finite(in->xd_dot, 3)
-    && annsym_all_finite(in->xd_ddot, 3)
-    ;
+  annsym_real z = 0;
+  z *= in->q[0];
+  z *= in->q[1];
+  z *= in->q[2];
+  z *= in->qd[0];
+  z *= in->qd[1];
+  z *= in->qd[2];
+  z *= in->x[0];
+  z *= in->x[1];
+  z *= in->x[2];
+  z *= in->xd[0];
+  z *= in->xd[1];
+  z *= in->xd[2];
+  z *= in->xd_dot[0];
+  z *= in->xd_dot[1];
+  z *= in->xd_dot[2];
+  z *= in->xd_ddot[0];
+  z *= in->xd_ddot[1];
+  z *= in->xd_ddot[2];
+  return isfinite(z) ? 1 : 0;
 }
 
 int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in, annsym_real tau[ANNSYM_N]) {
@@ -423,7 +433,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_INPUT;
   }
-  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, alpha_V @18, trace_V @19, mag_V @20, L_V @21, beta_W @22, w_W @25, beta_V @86, w_V @146, zbar @162, a @178 */
+  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, outer_W @18, alpha_V @19, k_V @20, trace_V @21, mag_V @22, L_V @23, outer_V @24, beta_W @25, w_W @28, beta_V @89, w_V @149, zbar @165, a @181, decay @241, acc @301, u @310 */
   /* 1. e1 (13), qd_d (15) with the singularity policy, e2, zbar, phi_hat_next (25) */
   arg[0] = in->q;
   arg[1] = in->qd;
@@ -442,7 +452,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   arg[14] = &p->Ts;
   res[0] = x + 3;
   res[1] = x + 6;
-  res[2] = x + 162;
+  res[2] = x + 165;
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, NULL, 0) != 0) goto numeric;
@@ -451,8 +461,8 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
    *    Tr(V Gv^-1 V^T) from the column sums of squares kept with V; the order of ctl_hidden
    *    and ctl_trace_V */
   {
-    const annsym_real *z = x + 162;
-    annsym_real *a = x + 178;
+    const annsym_real *z = x + 165;
+    annsym_real *a = x + 181;
     const annsym_real z0 = z[0];
     const annsym_real z1 = z[1];
     const annsym_real z2 = z[2];
@@ -544,53 +554,67 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
       a[i + 3] = acc3;
     }
     for (j = 0; j < ANNSYM_NZ; ++j) L = annsym_k_trace(L, s->colsq_V[j], p->gamma_v[j]);
-    x[21] = L;
+    x[23] = L;
   }
-  /* 3. tau (18) and the rank-one coefficients of the sampled (26)-(27) with projection */
-  arg[0] = x + 3;
+  /* 3. one pass over W's columns (kernels ctl_bias, ctl_column: sigma, the network output
+   *    (9) and every sum of the update, w_W and u, summed in column order in registers),
+   *    then tau (18) and the rank-one coefficients of the sampled (26)-(27) with projection
+   *    (ctl_finish) and beta_V = k_V u; the order of ctl_output */
+  {
+    const annsym_real *e2 = x + 6, *a = x + 181, *gw = p->gamma_w;
+    annsym_real *acc = x + 301, *wW = x + 28, *u = x + 310;
+    annsym_real *d = x + 241;
+    annsym_real sum[9];
+    int j;
+    for (j = 0; j < ANNSYM_NH; ++j) d[j] = annsym_k_decay(a[j]);
+    annsym_k_bias(s->W, e2, gw[0], sum, wW);
+    for (j = 1; j <= ANNSYM_NH; ++j) {
+      annsym_k_column(sum, a[j - 1], d[j - 1], s->W + ANNSYM_N * j, e2, gw[j], sum, wW + j, u + j - 1);
+    }
+    for (k = 0; k < 9; ++k) acc[k] = sum[k];
+  }
+  arg[0] = x + 301;
   arg[1] = x + 6;
-  arg[2] = x + 162;
-  arg[3] = x + 178;
-  arg[4] = x + 21;
-  arg[5] = s->W;
-  arg[6] = p->K2;
-  arg[7] = p->gamma_w;
-  arg[8] = p->gamma_v;
-  arg[9] = &p->W_m;
-  arg[10] = &p->V_m;
-  arg[11] = &p->delta_M;
-  arg[12] = &p->epsilon;
-  arg[13] = &p->k_u;
-  arg[14] = &p->Ts;
+  arg[2] = x + 165;
+  arg[3] = x + 23;
+  arg[4] = p->K2;
+  arg[5] = p->gamma_v;
+  arg[6] = &p->W_m;
+  arg[7] = &p->V_m;
+  arg[8] = &p->delta_M;
+  arg[9] = &p->epsilon;
+  arg[10] = &p->k_u;
+  arg[11] = &p->Ts;
   res[0] = x + 0;
   res[1] = x + 14;
-  res[2] = x + 22;
-  res[3] = x + 25;
-  res[4] = x + 15;
-  res[5] = x + 16;
-  res[6] = x + 18;
-  res[7] = x + 86;
-  res[8] = x + 146;
-  res[9] = x + 19;
-  res[10] = x + 20;
-  res[11] = x + 17;
-  if (annsym_ctl_output(arg, res, NULL, NULL, 0) != 0) goto numeric;
-  /* 4. check before anything is committed: every small result finite, and no entry of
-   *    alpha M - beta w^T can overflow: |M_ij| <= sqrt(L g_j) (L the current trace), so
-   *    |alpha M_ij - beta_i w_j| <= |alpha| sqrt(L gmax) + |beta| |w|. */
-  if (!annsym_all_finite(x, 22)) goto numeric;
-  bound_W = ANNSYM_FABS(x[14]) * ANNSYM_SQRT(x[17]) * ANNSYM_SQRT(gmax_W)
-            + ANNSYM_SQRT(annsym_sumsq(x + 22, 3)) * ANNSYM_SQRT(annsym_sumsq(x + 25, 61));
-  bound_V = ANNSYM_FABS(x[18]) * ANNSYM_SQRT(x[21]) * ANNSYM_SQRT(gmax_V)
-            + ANNSYM_SQRT(annsym_sumsq(x + 86, 60)) * ANNSYM_SQRT(annsym_sumsq(x + 146, 16));
+  res[2] = x + 25;
+  res[3] = x + 15;
+  res[4] = x + 16;
+  res[5] = x + 17;
+  res[6] = x + 19;
+  res[7] = x + 20;
+  res[8] = x + 149;
+  res[9] = x + 21;
+  res[10] = x + 22;
+  res[11] = x + 18;
+  res[12] = x + 24;
+  if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
+  for (k = 0; k < ANNSYM_NH; ++k) x[89 + k] = x[310 + k] * x[20];
+  /* 4. check before anything is committed: every small result finite (the vectors through
+   *    the norms outer_W, outer_V), and no entry of alpha M - beta w^T can overflow:
+   *    |M_ij| <= sqrt(L g_j) (L the current trace), so |alpha M_ij - beta_i w_j| <=
+   *    |alpha| sqrt(L gmax) + |beta| |w|. */
+  if (!annsym_all_finite(x, 25)) goto numeric;
+  bound_W = ANNSYM_FABS(x[14]) * ANNSYM_SQRT(x[17]) * ANNSYM_SQRT(gmax_W) + x[18];
+  bound_V = ANNSYM_FABS(x[19]) * ANNSYM_SQRT(x[23]) * ANNSYM_SQRT(gmax_V) + x[24];
   if (!(bound_W <= ANNSYM_REAL_MAX / 4 && bound_V <= ANNSYM_REAL_MAX / 4)) goto numeric;
   if (!(annsym_trace_safe(x[15], x[16], p->W_m)
-        && annsym_trace_safe(x[19], x[20], p->V_m))) goto numeric;
+        && annsym_trace_safe(x[21], x[22], p->V_m))) goto numeric;
   /* 5. commit: phi_hat, the weights in place, the signals of this sample, new parameters */
   for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
   if (!kept) annsym_params_keep(p, gmax_W, gmax_V, s->params_ok);
-  annsym_rank_one_W(s->W, x[14], x + 22, x + 25);
-  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[18], x + 86, x + 146, s->colsq_V);
+  annsym_rank_one_W(s->W, x[14], x + 25, x + 28);
+  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[19], x + 89, x + 149, s->colsq_V);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
   for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];
   for (k = 0; k < 3; ++k) s->e2[k] = x[6 + k];

@@ -103,8 +103,10 @@ def test_float_build_has_no_double_operations(objects, build):
         assert not (undefined & MATH_DOUBLE), undefined & MATH_DOUBLE
         asm = subprocess.run(["objdump", "-d", str(obj)], capture_output=True, text=True, check=True).stdout
         assert not DOUBLE_OPS.findall(asm), sorted(set(DOUBLE_OPS.findall(asm)))
-    casadi = objects[DEFAULT_OUT.joinpath(build, "annsym_controller_casadi.c").relative_to(DEFAULT_OUT)]
-    assert {"expf", "tanhf"} <= {sym for kind, sym in nm(casadi, "-u")}
+    called = set()
+    for name in ("annsym.c", "annsym_controller_casadi.c"):
+        called |= {sym for kind, sym in nm(objects[DEFAULT_OUT.joinpath(build, name).relative_to(DEFAULT_OUT)], "-u")}
+    assert {"expf", "tanhf"} <= called
 
 
 @pytest.mark.needs_tool("gcc")

@@ -54,7 +54,7 @@ def libraries(tmp_path_factory):
 
 def _inputs(f: ca.Function, rng: np.random.Generator) -> list[np.ndarray]:
     """Random inputs of plausible size: angles and rates O(1), lengths in the φ box,
-    gains and bounds positive, time steps small."""
+    gains, bounds, traces and sums of squares positive, time steps small."""
     values = []
     for k in range(f.n_in()):
         name, shape = f.name_in(k), f.size_in(k)
@@ -65,6 +65,8 @@ def _inputs(f: ca.Function, rng: np.random.Generator) -> list[np.ndarray]:
             v = np.full(shape, 2.5e-4)
         elif name in ("W", "V"):
             v = rng.uniform(-0.5, 0.5, shape)
+        elif name in ("L_V", "acc"):
+            v = rng.uniform(0.1, 10.0, shape)  # traces and sums of squares (acc: ControllerBuilder.COLUMN_SUMS)
         elif name in ("K1", "K2", "gamma_beta", "gamma_w", "gamma_v", "delta_M", "epsilon", "k_u", "W_m", "V_m"):
             v = rng.uniform(0.5, 2.0, shape) * {"K2": 50.0, "gamma_w": 10.0, "gamma_v": 10.0, "delta_M": 20.0}.get(
                 name, 1.0
