@@ -438,7 +438,8 @@ class ControllerBuilder:
         """
         sz, S = self.sizes, ca.SX.sym
         n = sz["n"]
-        acc, e2, zbar, L_V, Ts = S("acc", n + len(self.COLUMN_SUMS)), S("e2", n), S("zbar", sz["N_z"]), S("L_V"), S("Ts")
+        acc, e2, zbar = S("acc", n + len(self.COLUMN_SUMS)), S("e2", n), S("zbar", sz["N_z"])
+        L_V, Ts = S("L_V"), S("Ts")
         par = {p.name: S(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in self._FINISH_PARAMS}
         L_W, c_W, c_V, uu_V, sw_W, ww_W = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
         tau, _ = self.torque(acc[:n], e2, par)

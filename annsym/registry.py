@@ -69,9 +69,10 @@ def registry(variant: str = "speed", n_hidden: int = 60) -> Registry:
     builder = ControllerBuilder(robot, n_hidden, sym=sym)
     scalar = builder if variant == "speed" else ControllerBuilder(robot, n_hidden)
     loop = ClosedLoop(robot, scalar, straight_line(), paper_disturbance(), Timing("sampled", 1e-3))
+    stages = builder.stages | {"ctl_finish": builder.stage_finish}
     return Registry(
         controller={"controller_step": builder.controller_step},
-        stages={name: (builder.stages | {"ctl_finish": builder.stage_finish})[name] for name in EXPORTED_STAGES[variant]},
+        stages={name: stages[name] for name in EXPORTED_STAGES[variant]},
         kernels=builder.entry_kernels | builder.column_kernels,
         plant={"plant_step": loop.plant_step, "disturbance": paper_disturbance()},
         model={
