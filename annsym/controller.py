@@ -295,13 +295,16 @@ class ControllerBuilder:
         :meth:`rank_one_coefficients`. Returns alpha_W, beta_W (n), w_W (N_h+1), alpha_V,
         beta_V (N_h), w_V (N_z), the expanded traces before the projection (trace_W,
         trace_V), their magnitudes (mag_W, mag_V) and the current trace L_W (L_V is given).
+        The factor k of k u wᵀ multiplies the shorter vector at the paper's sizes: β_W = k e2,
+        w_W = s1∘γ_w; β_V = u, w_V = k (Z̄1∘γ_v).
         """
         r = self.weight_rates(t, W, L_V, par)
         out = {}
         for key, u, s, bound in (("W", t.e2, t.net.s1, par["W_m"]), ("V", r["u"], t.zbar, par["V_m"])):
             w = r[f"w_{key}"]
             co = self.rank_one_coefficients(r[f"L_{key}"], r[f"c_{key}"], ca.dot(u, u), ca.dot(s, w), bound, Ts)
-            out |= {f"alpha_{key}": co["alpha"], f"beta_{key}": u * co["k"], f"w_{key}": w}
+            beta, w = (u * co["k"], w) if key == "W" else (u, w * co["k"])
+            out |= {f"alpha_{key}": co["alpha"], f"beta_{key}": beta, f"w_{key}": w}
             out |= {f"trace_{key}": co["trace"], f"mag_{key}": co["mag"]}
         return out | {"L_W": r["L_W"]}
 
@@ -374,23 +377,23 @@ class ControllerBuilder:
     # sigmoid's denominators for each product it appears in.
 
     #: the sums of the pass after y (n entries), in the order of the accumulator vector
-    COLUMN_SUMS = ("L_W", "c_W", "c_V", "uu_V", "sw_W", "ww_W")
+    COLUMN_SUMS = ("L_W", "c_W", "c_V", "uu_V", "sw_W")
 
     def _column_sums(
         self, acc: Sym, w: Sym, e2: Sym, gamma: Sym, a: Sym | None = None, decay: Sym | None = None
     ) -> tuple[Sym, Sym, Sym]:
         """Column j of Ŵ1 (``w``, n entries) in the pass of the output stage.
 
-        ``acc`` = [y (n), L_W, c_W, c_V, uu_V, sw_W, ww_W] with, summed over the columns so
+        ``acc`` = [y (n), L_W, c_W, c_V, uu_V, sw_W] with, summed over the columns so
         far: y = Ŵ1 σ̂ (9); L_W = Σ_j ‖Ŵ_j‖²/γ_j = Tr(Ŵ1Γ_w⁻¹Ŵ1ᵀ); c_W = Σ_j s1_j (Ŵ_jᵀe2) =
         e2ᵀŴ1 s1; c_V = uᵀa and uu_V = ‖u‖² over the neurons with u_j = (Ŵ_jᵀe2) σ′(a_j);
-        sw_W = Σ_j s1_j w_j = Σ_j w_j²/γ_j and ww_W = ‖w_W‖² for w_j = s1_j γ_j. ``a`` is the
+        sw_W = Σ_j s1_j w_j = Σ_j w_j²/γ_j for w_j = s1_j γ_j. ``a`` is the
         neuron's pre-activation and ``decay`` = e^(−a); None for the bias column (σ̂_0 = s1_0 = 1,
         no neuron). Returns the new acc, w_j and u_j (None for the bias column).
         """
         n = self.sizes["n"]
         y = acc[:n]
-        L, cW, cV, uu, sw, ww = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
+        L, cW, cV, uu, sw = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
         v = ca.mtimes(w.T, e2)
         if a is None:
             s1, u, y = 1, None, y + w
@@ -400,7 +403,7 @@ class ControllerBuilder:
             y = y + w * sig
             cV, uu = cV + u * a, uu + u * u
         wj = s1 * gamma
-        acc = ca.vertcat(y, L + ca.sum1(w * w) / gamma, cW + s1 * v, cV, uu, sw + s1 * wj, ww + wj * wj)
+        acc = ca.vertcat(y, L + ca.sum1(w * w) / gamma, cW + s1 * v, cV, uu, sw + s1 * wj)
         return acc, wj, u
 
     @cached_property
@@ -430,27 +433,29 @@ class ControllerBuilder:
     @cached_property
     def stage_finish(self) -> ca.Function:
         """``ctl_finish(acc, e2, zbar, L_V, K2, gamma_v, W_m, V_m, delta_M, epsilon, k_u, Ts)
-        -> tau, alpha_W, beta_W, trace_W, mag_W, L_W, alpha_V, k_V, w_V, trace_V, mag_V,
-        outer_W, outer_V`` — τ (18) and the rank-one coefficients of (26)–(27)
-        (:meth:`rank_one_coefficients`) from the sums of the pass (``acc``, see
-        :meth:`_column_sums`); β_V = k_V u. ``outer_W`` = ‖β_W‖‖w_W‖ and ``outer_V`` =
-        ‖β_V‖‖w_V‖ bound the entries of the outer products (checked before a commit). Always SX.
+        -> tau, alpha_W, beta_W, trace_W, mag_W, L_W, alpha_V, w_V, trace_V, mag_V, outer_W,
+        outer_V, sw_V`` — τ (18) and the rank-one coefficients of (26)–(27)
+        (:meth:`rank_one_coefficients`, :meth:`update_coefficients`) from the sums of the pass
+        (``acc``, see :meth:`_column_sums`); β_V = u. For the check before a commit:
+        ``outer_W`` = ‖β_W‖ (Σ_j w_j²/γ_j)^½, so that |β_W,i w_j| ≤ √γ_max outer_W, and
+        ``outer_V`` = ‖u‖‖w_V‖ ≥ |u_i w_V,j|; ``sw_V`` = Σ_j Z̄_j² γ_v,j (for the trace bound of
+        the generated C). Always SX.
         """
         sz, S = self.sizes, ca.SX.sym
         n = sz["n"]
         acc, e2, zbar = S("acc", n + len(self.COLUMN_SUMS)), S("e2", n), S("zbar", sz["N_z"])
         L_V, Ts = S("L_V"), S("Ts")
         par = {p.name: S(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in self._FINISH_PARAMS}
-        L_W, c_W, c_V, uu_V, sw_W, ww_W = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
+        L_W, c_W, c_V, uu_V, sw_W = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
         tau, _ = self.torque(acc[:n], e2, par)
         cW = self.rank_one_coefficients(L_W, c_W, ca.dot(e2, e2), sw_W, par["W_m"], Ts)
         w_V = zbar * par["gamma_v"]
         cV = self.rank_one_coefficients(L_V, c_V, uu_V, ca.dot(zbar, w_V), par["V_m"], Ts)
-        beta_W = e2 * cW["k"]
+        beta_W, w_V = e2 * cW["k"], w_V * cV["k"]
         outs = {"tau": tau, "alpha_W": cW["alpha"], "beta_W": beta_W, "trace_W": cW["trace"], "mag_W": cW["mag"]}
-        outs |= {"L_W": L_W, "alpha_V": cV["alpha"], "k_V": cV["k"], "w_V": w_V, "trace_V": cV["trace"]}
-        outs |= {"mag_V": cV["mag"], "outer_W": ca.norm_2(beta_W) * ca.sqrt(ww_W)}
-        outs["outer_V"] = ca.fabs(cV["k"]) * ca.sqrt(uu_V) * ca.norm_2(w_V)
+        outs |= {"L_W": L_W, "alpha_V": cV["alpha"], "w_V": w_V, "trace_V": cV["trace"], "mag_V": cV["mag"]}
+        outs |= {"outer_W": ca.norm_2(beta_W) * ca.sqrt(sw_W), "outer_V": ca.sqrt(uu_V) * ca.norm_2(w_V)}
+        outs["sw_V"] = ca.dot(zbar, zbar * par["gamma_v"])
         ins = {"acc": acc, "e2": e2, "zbar": zbar, "L_V": L_V} | par | {"Ts": Ts}
         return self._stage("ctl_finish", ins, outs, True)
 
@@ -483,7 +488,7 @@ class ControllerBuilder:
         f = fin.call({name: args[name] for name in fin.name_in()})
         outs = {"tau": f["tau"], "alpha_W": f["alpha_W"], "beta_W": f["beta_W"], "w_W": w_W}
         outs |= {key: f[key] for key in ("trace_W", "mag_W", "L_W", "alpha_V")}
-        outs |= {"beta_V": u * f["k_V"], "w_V": f["w_V"], "trace_V": f["trace_V"], "mag_V": f["mag_V"]}
+        outs |= {"beta_V": u, "w_V": f["w_V"], "trace_V": f["trace_V"], "mag_V": f["mag_V"]}
         ins = {"e2": e2, "zbar": zbar, "a": a, "L_V": L_V, "W": W} | par | {"Ts": Ts}
         return self._stage("ctl_output", ins, outs)
 

@@ -124,7 +124,7 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
         -10,
         "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned",
     ),
-    ("ANNSYM_ERR_STATE", -11, "a state entry is not finite, or the column sums kept with V do not match V"),
+    ("ANNSYM_ERR_STATE", -11, "a state entry is not finite, or the trace bound kept with V is below V's trace"),
     ("ANNSYM_ERR_STATE_PHI", -12, "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)"),
     ("ANNSYM_ERR_STATE_TRACE", -13, "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)"),
 )
@@ -275,7 +275,7 @@ def _sources(base: dict[str, Any]) -> dict[str, str]:
 
 #: stage outputs that annsym_step checks (finite) before it commits anything, in the order
 #: of its scratch array. The vectors follow unchecked: each is covered by a checked norm
-#: (beta_W, w_W by outer_W = |beta_W| |w_W|; beta_V = k_V u, w_V by outer_V), see ctl_finish.
+#: (beta_W, w_W by outer_W; beta_V = u, w_V by outer_V), see ctl_finish.
 CHECKED = (
     "tau",
     "e1",
@@ -288,14 +288,13 @@ CHECKED = (
     "L_W",
     "outer_W",
     "alpha_V",
-    "k_V",
     "trace_V",
     "mag_V",
     "L_V",
     "outer_V",
 )
 #: the unchecked vectors of the scratch array, after CHECKED
-UNCHECKED = ("beta_W", "w_W", "beta_V", "w_V", "zbar", "a", "decay", "acc", "u")
+UNCHECKED = ("beta_W", "w_W", "w_V", "sw_V", "zbar", "a", "decay", "acc", "u")
 
 
 #: stage port -> the name annsym_step knows it by (generic stages name their ports M, gamma, L)
@@ -311,9 +310,9 @@ def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, A
         for k in range(f.n_out()):
             sizes[STAGE_ALIASES.get(name, {}).get(f.name_out(k), f.name_out(k))] = int(f.numel_out(k))
     sz = base["sizes"]
-    # filled by annsym_step's own loops: a = V zbar, L_V, the pass over W (acc, w_W, u), beta_V
+    # filled by annsym_step's own loops: a = V zbar, L_V, the pass over W (acc, w_W, u = beta_V)
     kernels = reg.kernels
-    sizes |= {"a": sz["N_h"], "L_V": 1, "beta_V": sz["N_h"], "u": sz["N_h"], "w_W": sz["N_h"] + 1, "decay": sz["N_h"]}
+    sizes |= {"a": sz["N_h"], "L_V": 1, "u": sz["N_h"], "w_W": sz["N_h"] + 1, "decay": sz["N_h"]}
     sizes["acc"] = int(kernels["ctl_column"].numel_in(0))
     order = [*CHECKED, *UNCHECKED]
     if set(order) != set(sizes):
@@ -381,7 +380,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
     work = plan["work"]
     adaptive = sum(p["numel"] for p in base["ports"]["state"])
     checked = sum(p["numel"] for p in base["ports"]["params"]) + 1
-    cache = base["sizes"]["N_z"] + checked + 2  # colsq_V, params_ok
+    cache = 1 + checked + 4  # trace_bound_V, params_ok
     counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs), "cache": cache}
     r = REAL_SIZE[precision]
     stack = {

@@ -90,8 +90,8 @@ static int annsym_positive(const annsym_real *x, int n, annsym_real *max) {
 }
 
 /* The same for the diagonals of Gamma_w1, Gamma_v1, whose inverses enter the traces of
- * (29): at least REAL_MIN, so that 1 / gamma is finite. */
-static int annsym_positive_normal(const annsym_real *x, int n, annsym_real *max) {
+ * (29): at least REAL_MIN, so that 1 / gamma is finite; ext = {largest, smallest}. */
+static int annsym_positive_normal(const annsym_real *x, int n, annsym_real *ext) {
   annsym_real z = 0, lo = x[0], hi = x[0];
   int k;
   for (k = 0; k < n; ++k) {
@@ -99,7 +99,8 @@ static int annsym_positive_normal(const annsym_real *x, int n, annsym_real *max)
     lo = x[k] < lo ? x[k] : lo;
     hi = x[k] > hi ? x[k] : hi;
   }
-  *max = hi;
+  ext[0] = hi;
+  ext[1] = lo;
   return (z == 0) & (lo >= ANNSYM_REAL_MIN);
 }
 
@@ -138,74 +139,162 @@ static void annsym_colsq(const annsym_real *M, int rows, int cols, annsym_real *
   }
 }
 
-/* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on
- * M_ij alone, so each is overwritten once, by the kernel of controller.rank_one; sq[j] =
- * the column sums of squares of the new M (as annsym_colsq: down each column, row by row).
- * Eight columns at a time, row by row: w_j and the eight sums stay in registers, beta_i is
- * loaded once per row and every entry is read and written once (one pass, no second pass
- * for the sums; with SIMD the eight columns pair up in lanes). */
-static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha,
-                            const annsym_real *restrict beta, const annsym_real *restrict w,
-                            annsym_real *restrict sq) {
+/* Tr(V Gv^-1 V^T) in the order of ctl_trace_V: the column sums of squares down each
+ * column, then weighted and summed over the columns (kernel ctl_trace_entry). */
+static annsym_real annsym_trace_V(const annsym_real *V, const annsym_real *gamma_v) {
+  annsym_real sq[ANNSYM_NZ], L = 0;
+  int j;
+  annsym_colsq(V, ANNSYM_NH, ANNSYM_NZ, sq);
+  for (j = 0; j < ANNSYM_NZ; ++j) L = annsym_k_trace(L, sq[j], gamma_v[j]);
+  return L;
+}
+
+/* The trace bound kept with V (annsym_state.trace_bound_V) is at least the exact trace of
+ * V. The trace computed in floating point (annsym_trace_V: N_h + N_z + 1 rounded operations
+ * on non-negative terms in any chain) exceeds the exact one by at most (N_h + N_z + 1) eps
+ * relative, plus what rounding in the subnormal range adds: each of the N_h N_z squares by
+ * at most REAL_MIN EPS, divided by gamma_j >= gmin (annsym_trace_tiny). So
+ * annsym_trace_V(V) <= annsym_trace_upper(bound, tiny), and the exact trace is at most
+ * annsym_trace_upper(annsym_trace_V(V), tiny). */
+#define ANNSYM_TRACE_SLACK ((annsym_real)(2 * (ANNSYM_NH + ANNSYM_NZ + 4)) * ANNSYM_EPS)
+static annsym_real annsym_trace_tiny(annsym_real gmin) {
+  return (annsym_real)(2 * (ANNSYM_NH * ANNSYM_NZ + ANNSYM_NZ + 4)) * ANNSYM_EPS * (ANNSYM_REAL_MIN / gmin + ANNSYM_REAL_MIN);
+}
+static annsym_real annsym_trace_upper(annsym_real bound, annsym_real tiny) {
+  return bound * (1 + ANNSYM_TRACE_SLACK) + tiny;
+}
+
+/* A bound of the exact trace of the committed M+ = s (alpha M - Ts u w^T) from the expanded
+ * trace and mag of ctl_finish, computed with an L at least the exact trace of M or with the
+ * trace of M in floating point (whose exact value is at most annsym_trace_upper of it, and
+ * alpha^2 L <= mag): each computed entry is within 3 eps (|s alpha m| + |s Ts u_i w_j|) of
+ * the exact one, so the exact trace of the computed M+ is within 12 eps s^2 mag of the exact
+ * expansion, which the computed one (a few roundings of terms bounded by mag, the cross term
+ * by Cauchy-Schwarz) is within 10 eps s^2 mag of; 32 eps for both, 8 eps for the rounding of
+ * s^2 and of this bound; alpha_s = s alpha. The subnormal range adds annsym_expansion_tiny. */
+static annsym_real annsym_next_trace_bound(annsym_real trace, annsym_real mag, annsym_real bound, annsym_real alpha_s, annsym_real tiny) {
+  const annsym_real s2 = trace > bound ? bound / trace : 1;
+  return s2 * (trace + (ANNSYM_TRACE_SLACK + 32 * ANNSYM_EPS) * mag) * (1 + 8 * ANNSYM_EPS) + alpha_s * alpha_s * tiny;
+}
+
+/* What rounding in the subnormal range can take from the expanded trace (each product or
+ * square of the sums c, |u|^2 = uu and sum_j z_j w_j = sw, and of their products with Ts,
+ * by at most REAL_MIN EPS: a bound of it, generous) and from the entries of M+ below
+ * REAL_MIN (5 REAL_MIN EPS each, over gamma_j >= REAL_MIN). */
+static annsym_real annsym_expansion_tiny(annsym_real Ts, annsym_real uu, annsym_real sw, const annsym_real *z) {
+  annsym_real z1 = 1;
+  int k;
+  for (k = 0; k < ANNSYM_NZ; ++k) z1 += ANNSYM_FABS(z[k]);
+  return (annsym_real)(8 * (ANNSYM_NH * ANNSYM_NZ + ANNSYM_NH + ANNSYM_NZ)) * (ANNSYM_REAL_MIN * ANNSYM_EPS)
+         * ((1 + Ts) * (1 + Ts)) * (1 + uu) * (1 + sw) * z1;
+}
+
+/* M <- alpha M - beta w^T in place for M = V (column-major): entry (i, j) depends on M_ij
+ * alone, so each is overwritten once, by the kernel of controller.rank_one; down each
+ * column, eight rows at a time (contiguous: the compiler pairs them in SIMD lanes). The
+ * _unit copy is the same with alpha = 1, where alpha * m = m exactly (no multiplication):
+ * alpha differs from 1 only while the projection of (26)/(27) acts. */
+static void annsym_rank_one_V(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
+                                const annsym_real *restrict w) {
   int i, j;
-  for (j = 0; j < cols; j += 8) {
-    annsym_real *restrict m = M + rows * j;
-    annsym_real *restrict n = m + 4 * rows;
-    const annsym_real w0 = w[j], w1 = w[j + 1], w2 = w[j + 2], w3 = w[j + 3];
-    const annsym_real w4 = w[j + 4], w5 = w[j + 5], w6 = w[j + 6], w7 = w[j + 7];
-    annsym_real c0 = 0, c1 = 0, c2 = 0, c3 = 0, c4 = 0, c5 = 0, c6 = 0, c7 = 0;
-    for (i = 0; i < rows; ++i, ++m, ++n) {
-      const annsym_real b = beta[i];
-      const annsym_real m0 = annsym_k_update(m[0], alpha, b, w0);
-      const annsym_real m1 = annsym_k_update(m[rows], alpha, b, w1);
-      const annsym_real m2 = annsym_k_update(m[2 * rows], alpha, b, w2);
-      const annsym_real m3 = annsym_k_update(m[3 * rows], alpha, b, w3);
-      const annsym_real m4 = annsym_k_update(n[0], alpha, b, w4);
-      const annsym_real m5 = annsym_k_update(n[rows], alpha, b, w5);
-      const annsym_real m6 = annsym_k_update(n[2 * rows], alpha, b, w6);
-      const annsym_real m7 = annsym_k_update(n[3 * rows], alpha, b, w7);
-      m[0] = m0;
-      m[rows] = m1;
-      m[2 * rows] = m2;
-      m[3 * rows] = m3;
-      n[0] = m4;
-      n[rows] = m5;
-      n[2 * rows] = m6;
-      n[3 * rows] = m7;
-      c0 = annsym_k_sumsq(c0, m0);
-      c1 = annsym_k_sumsq(c1, m1);
-      c2 = annsym_k_sumsq(c2, m2);
-      c3 = annsym_k_sumsq(c3, m3);
-      c4 = annsym_k_sumsq(c4, m4);
-      c5 = annsym_k_sumsq(c5, m5);
-      c6 = annsym_k_sumsq(c6, m6);
-      c7 = annsym_k_sumsq(c7, m7);
+  for (j = 0; j < ANNSYM_NZ; ++j) {
+    annsym_real *restrict m = M + ANNSYM_NH * j;
+    const annsym_real wj = w[j];
+    for (i = 0; i + 8 <= ANNSYM_NH; i += 8) {
+      m[i + 0] = annsym_k_update(m[i + 0], alpha, beta[i + 0], wj);
+      m[i + 1] = annsym_k_update(m[i + 1], alpha, beta[i + 1], wj);
+      m[i + 2] = annsym_k_update(m[i + 2], alpha, beta[i + 2], wj);
+      m[i + 3] = annsym_k_update(m[i + 3], alpha, beta[i + 3], wj);
+      m[i + 4] = annsym_k_update(m[i + 4], alpha, beta[i + 4], wj);
+      m[i + 5] = annsym_k_update(m[i + 5], alpha, beta[i + 5], wj);
+      m[i + 6] = annsym_k_update(m[i + 6], alpha, beta[i + 6], wj);
+      m[i + 7] = annsym_k_update(m[i + 7], alpha, beta[i + 7], wj);
     }
-    sq[j] = c0;
-    sq[j + 1] = c1;
-    sq[j + 2] = c2;
-    sq[j + 3] = c3;
-    sq[j + 4] = c4;
-    sq[j + 5] = c5;
-    sq[j + 6] = c6;
-    sq[j + 7] = c7;
+    for (; i < ANNSYM_NH; i += 4) {
+      m[i + 0] = annsym_k_update(m[i + 0], alpha, beta[i + 0], wj);
+      m[i + 1] = annsym_k_update(m[i + 1], alpha, beta[i + 1], wj);
+      m[i + 2] = annsym_k_update(m[i + 2], alpha, beta[i + 2], wj);
+      m[i + 3] = annsym_k_update(m[i + 3], alpha, beta[i + 3], wj);
+    }
+  }
+}
+
+/* The same for W, whose 3 rows are written out, two columns at a time. */
+static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
+                                const annsym_real *restrict w) {
+  int j;
+  const annsym_real b0 = beta[0];
+  const annsym_real b1 = beta[1];
+  const annsym_real b2 = beta[2];
+  for (j = 0; j + 2 <= ANNSYM_NH + 1; j += 2) {
+    annsym_real *restrict col = M + ANNSYM_N * j;
+    const annsym_real w0 = w[j], w1 = w[j + 1];
+    col[0] = annsym_k_update(col[0], alpha, b0, w0);
+    col[1] = annsym_k_update(col[1], alpha, b1, w0);
+    col[2] = annsym_k_update(col[2], alpha, b2, w0);
+    col[3] = annsym_k_update(col[3], alpha, b0, w1);
+    col[4] = annsym_k_update(col[4], alpha, b1, w1);
+    col[5] = annsym_k_update(col[5], alpha, b2, w1);
+  }
+  for (; j < ANNSYM_NH + 1; ++j) {
+    annsym_real *restrict col = M + ANNSYM_N * j;
+    const annsym_real wj = w[j];
+    col[0] = annsym_k_update(col[0], alpha, b0, wj);
+    col[1] = annsym_k_update(col[1], alpha, b1, wj);
+    col[2] = annsym_k_update(col[2], alpha, b2, wj);
+  }
+}
+static void annsym_rank_one_V_unit(annsym_real *restrict M, const annsym_real *restrict beta,
+                                const annsym_real *restrict w) {
+  int i, j;
+  for (j = 0; j < ANNSYM_NZ; ++j) {
+    annsym_real *restrict m = M + ANNSYM_NH * j;
+    const annsym_real wj = w[j];
+    for (i = 0; i + 8 <= ANNSYM_NH; i += 8) {
+      m[i + 0] = annsym_k_update(m[i + 0], 1, beta[i + 0], wj);
+      m[i + 1] = annsym_k_update(m[i + 1], 1, beta[i + 1], wj);
+      m[i + 2] = annsym_k_update(m[i + 2], 1, beta[i + 2], wj);
+      m[i + 3] = annsym_k_update(m[i + 3], 1, beta[i + 3], wj);
+      m[i + 4] = annsym_k_update(m[i + 4], 1, beta[i + 4], wj);
+      m[i + 5] = annsym_k_update(m[i + 5], 1, beta[i + 5], wj);
+      m[i + 6] = annsym_k_update(m[i + 6], 1, beta[i + 6], wj);
+      m[i + 7] = annsym_k_update(m[i + 7], 1, beta[i + 7], wj);
+    }
+    for (; i < ANNSYM_NH; i += 4) {
+      m[i + 0] = annsym_k_update(m[i + 0], 1, beta[i + 0], wj);
+      m[i + 1] = annsym_k_update(m[i + 1], 1, beta[i + 1], wj);
+      m[i + 2] = annsym_k_update(m[i + 2], 1, beta[i + 2], wj);
+      m[i + 3] = annsym_k_update(m[i + 3], 1, beta[i + 3], wj);
+    }
+  }
+}
+
+/* The same for W, whose 3 rows are written out, two columns at a time. */
+static void annsym_rank_one_W_unit(annsym_real *restrict M, const annsym_real *restrict beta,
+                                const annsym_real *restrict w) {
+  int j;
+  const annsym_real b0 = beta[0];
+  const annsym_real b1 = beta[1];
+  const annsym_real b2 = beta[2];
+  for (j = 0; j + 2 <= ANNSYM_NH + 1; j += 2) {
+    annsym_real *restrict col = M + ANNSYM_N * j;
+    const annsym_real w0 = w[j], w1 = w[j + 1];
+    col[0] = annsym_k_update(col[0], 1, b0, w0);
+    col[1] = annsym_k_update(col[1], 1, b1, w0);
+    col[2] = annsym_k_update(col[2], 1, b2, w0);
+    col[3] = annsym_k_update(col[3], 1, b0, w1);
+    col[4] = annsym_k_update(col[4], 1, b1, w1);
+    col[5] = annsym_k_update(col[5], 1, b2, w1);
+  }
+  for (; j < ANNSYM_NH + 1; ++j) {
+    annsym_real *restrict col = M + ANNSYM_N * j;
+    const annsym_real wj = w[j];
+    col[0] = annsym_k_update(col[0], 1, b0, wj);
+    col[1] = annsym_k_update(col[1], 1, b1, wj);
+    col[2] = annsym_k_update(col[2], 1, b2, wj);
   }
 }
 typedef char annsym_check_rows[(ANNSYM_NH % 4 == 0) ? 1 : -1];
-typedef char annsym_check_cols[(ANNSYM_NZ % 8 == 0) ? 1 : -1];
-
-/* The same for W, whose 3 rows are written out. */
-static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
-                              const annsym_real *restrict w) {
-  int j;
-  for (j = 0; j < ANNSYM_NH + 1; ++j) {
-    annsym_real *restrict col = M + ANNSYM_N * j;
-    const annsym_real wj = w[j];
-    col[0] = annsym_k_update(col[0], alpha, beta[0], wj);
-    col[1] = annsym_k_update(col[1], alpha, beta[1], wj);
-    col[2] = annsym_k_update(col[2], alpha, beta[2], wj);
-  }
-}
 
 /* Whether the projection onto Tr <= bound survives rounding. The step writes M+ = s (alpha M
  * - Ts u w^T) with s^2 = min(1, bound / trace) and trace its expanded trace; every computed
@@ -219,17 +308,20 @@ static int annsym_trace_safe(annsym_real trace, annsym_real mag, annsym_real bou
   return s2 * (trace + 12 * ANNSYM_EPS * mag) <= bound * (1 + ANNSYM_TRACE_RTOL / 2);
 }
 
-/* The rules of annsym_check_params; gmax_W, gmax_V = the largest entries of gamma_w,
- * gamma_v (for the overflow bound of annsym_step). */
-static int annsym_params_code(const annsym_params *p, annsym_real *gmax_W, annsym_real *gmax_V) {
+/* The rules of annsym_check_params; g = the largest and smallest entries of gamma_w, then
+ * of gamma_v (ANNSYM_G_*: for the overflow bound and the trace bound of annsym_step). */
+#define ANNSYM_G_MAX_W 0
+#define ANNSYM_G_MAX_V 2
+#define ANNSYM_G_MIN_V 3
+static int annsym_params_code(const annsym_params *p, annsym_real g[4]) {
   annsym_real mx;
   int k, box = 1;
   if (!annsym_positive(p->K1, 3, &mx)) return ANNSYM_ERR_GAIN; /* K1 > 0 */
   if (!annsym_positive(p->K2, 3, &mx)) return ANNSYM_ERR_GAIN; /* K2 > 0 */
   if (!annsym_all_finite(p->lambda, 3)) return ANNSYM_ERR_PARAM; /* lambda finite */
   if (!annsym_positive(p->gamma_beta, 4, &mx)) return ANNSYM_ERR_GAIN; /* gamma_beta > 0 */
-  if (!annsym_positive_normal(p->gamma_w, 61, gmax_W)) return ANNSYM_ERR_GAIN; /* gamma_w >= REAL_MIN */
-  if (!annsym_positive_normal(p->gamma_v, 16, gmax_V)) return ANNSYM_ERR_GAIN; /* gamma_v >= REAL_MIN */
+  if (!annsym_positive_normal(p->gamma_w, 61, g + 0)) return ANNSYM_ERR_GAIN; /* gamma_w >= REAL_MIN */
+  if (!annsym_positive_normal(p->gamma_v, 16, g + 2)) return ANNSYM_ERR_GAIN; /* gamma_v >= REAL_MIN */
   if (!annsym_positive1(p->W_m)) return ANNSYM_ERR_PARAM; /* W_m > 0 */
   if (!annsym_positive1(p->V_m)) return ANNSYM_ERR_PARAM; /* V_m > 0 */
   if (!annsym_positive1(p->delta_M)) return ANNSYM_ERR_PARAM; /* delta_M > 0 */
@@ -252,9 +344,9 @@ static int annsym_params_code(const annsym_params *p, annsym_real *gmax_W, annsy
   return ANNSYM_OK;
 }
 
-/* The checked parameters of p, in annsym_params_code's order, and gmax_W, gmax_V, into
- * kept[] (annsym_state.params_ok). */
-static void annsym_params_keep(const annsym_params *p, annsym_real gmax_W, annsym_real gmax_V, annsym_real *kept) {
+/* The checked parameters of p, in annsym_params_code's order, and its g, into kept[]
+ * (annsym_state.params_ok). */
+static void annsym_params_keep(const annsym_params *p, const annsym_real g[4], annsym_real *kept) {
   int k;
   for (k = 0; k < 3; ++k) kept[0 + k] = p->K1[k];
   for (k = 0; k < 3; ++k) kept[3 + k] = p->K2[k];
@@ -272,9 +364,7 @@ static void annsym_params_keep(const annsym_params *p, annsym_real gmax_W, annsy
   kept[103] = p->dls_threshold;
   kept[104] = p->dls_damping;
   kept[105] = p->Ts;
-  kept[106] = gmax_W;
-  kept[107] = gmax_V;
-  (void)k;
+  for (k = 0; k < 4; ++k) kept[106 + k] = g[k];
 }
 
 /* Sum of |x_k - c_k|: 0 exactly when every x_k equals c_k as a number (c finite: a
@@ -294,7 +384,7 @@ static annsym_real annsym_absdiff(const annsym_real *x, const annsym_real *c, in
 
 /* 1 when the checked parameters of p equal those kept[] of the last committed step (which
  * passed annsym_params_code): every rule of annsym_params_code is a comparison of values
- * (-0 and +0 alike), so p passes it too, with the same gmax_W, gmax_V. */
+ * (-0 and +0 alike), so p passes it too, with the same g. */
 static int annsym_params_kept(const annsym_params *p, const annsym_real *kept) {
   annsym_real d = 0;
   d += annsym_absdiff(p->K1, kept + 0, 3);
@@ -317,16 +407,16 @@ static int annsym_params_kept(const annsym_params *p, const annsym_real *kept) {
 }
 
 int annsym_check_params(const annsym_params *p) {
-  annsym_real gW, gV;
+  annsym_real g[4];
   if (p == NULL) return ANNSYM_ERR_NULL;
-  return annsym_params_code(p, &gW, &gV);
+  return annsym_params_code(p, g);
 }
 
 int annsym_init(annsym_state *s, const annsym_params *p) {
-  annsym_real gW, gV;
+  annsym_real g[4];
   int rc, k;
   if (s == NULL || p == NULL) return ANNSYM_ERR_NULL;
-  rc = annsym_params_code(p, &gW, &gV);
+  rc = annsym_params_code(p, g);
   if (rc != ANNSYM_OK) return rc;
   for (k = 0; k < ANNSYM_P; ++k) {
     if (!(isfinite(p->phi0[k]) && p->phi_lo[k] <= p->phi0[k] && p->phi0[k] <= p->phi_hi[k])) return ANNSYM_ERR_PHI0;
@@ -353,8 +443,8 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   if (p->V0 != NULL) {
     for (k = 0; k < 960; ++k) s->V[k] = p->V0[k];
   }
-  annsym_colsq(s->V, ANNSYM_NH, ANNSYM_NZ, s->colsq_V);
-  annsym_params_keep(p, gW, gV, s->params_ok);
+  s->trace_bound_V = annsym_trace_upper(annsym_trace_V(s->V, p->gamma_v), annsym_trace_tiny(g[ANNSYM_G_MIN_V]));
+  annsym_params_keep(p, g, s->params_ok);
   s->magic = ANNSYM_MAGIC;
   return ANNSYM_OK;
 }
@@ -406,8 +496,8 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   const annsym_real *arg[ANNSYM_SZ_ARG];
   annsym_real *res[ANNSYM_SZ_RES];
   annsym_real x[ANNSYM_SZ_SCRATCH]; /* stage outputs, see the offsets below */
-  annsym_real gmax_W, gmax_V, bound_W, bound_V;
-  int rc, k, kept;
+  annsym_real g[4], bound_W, bound_V, tiny_V;
+  int rc, k, kept, exact_V;
   if (tau == NULL) return ANNSYM_ERR_NULL;
   if (s == NULL || p == NULL || in == NULL) {
     annsym_safe_torque(p, in, tau);
@@ -420,10 +510,9 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   /* parameters equal to those of the last committed step passed the check then */
   kept = annsym_params_kept(p, s->params_ok);
   if (kept) {
-    gmax_W = s->params_ok[106];
-    gmax_V = s->params_ok[107];
+    for (k = 0; k < 4; ++k) g[k] = s->params_ok[106 + k];
   } else {
-    rc = annsym_params_code(p, &gmax_W, &gmax_V);
+    rc = annsym_params_code(p, g);
     if (rc != ANNSYM_OK) {
       annsym_safe_torque(p, in, tau);
       return rc;
@@ -433,7 +522,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_INPUT;
   }
-  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, outer_W @18, alpha_V @19, k_V @20, trace_V @21, mag_V @22, L_V @23, outer_V @24, beta_W @25, w_W @28, beta_V @89, w_V @149, zbar @165, a @181, decay @241, acc @301, u @310 */
+  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, outer_W @18, alpha_V @19, trace_V @20, mag_V @21, L_V @22, outer_V @23, beta_W @24, w_W @27, w_V @88, sw_V @104, zbar @105, a @121, decay @181, acc @241, u @249 */
   /* 1. e1 (13), qd_d (15) with the singularity policy, e2, zbar, phi_hat_next (25) */
   arg[0] = in->q;
   arg[1] = in->qd;
@@ -452,17 +541,16 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   arg[14] = &p->Ts;
   res[0] = x + 3;
   res[1] = x + 6;
-  res[2] = x + 165;
+  res[2] = x + 105;
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, NULL, 0) != 0) goto numeric;
   /* 2. a = V zbar (four rows at a time, zbar in registers, reading V where it lives: each
-   *    a_i sums over j in order, the four rows are contiguous in V's columns) and
-   *    Tr(V Gv^-1 V^T) from the column sums of squares kept with V; the order of ctl_hidden
-   *    and ctl_trace_V */
+   *    a_i sums over j in order, the four rows are contiguous in V's columns); the order of
+   *    ctl_hidden */
   {
-    const annsym_real *z = x + 165;
-    annsym_real *a = x + 181;
+    const annsym_real *z = x + 105;
+    annsym_real *a = x + 121;
     const annsym_real z0 = z[0];
     const annsym_real z1 = z[1];
     const annsym_real z2 = z[2];
@@ -479,8 +567,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     const annsym_real z13 = z[13];
     const annsym_real z14 = z[14];
     const annsym_real z15 = z[15];
-    annsym_real L = 0;
-    int i, j;
+    int i;
     for (i = 0; i < ANNSYM_NH; i += 4) {
       const annsym_real *v = s->V + i;
       annsym_real acc0 = 0, acc1 = 0, acc2 = 0, acc3 = 0;
@@ -553,68 +640,121 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
       a[i + 2] = acc2;
       a[i + 3] = acc3;
     }
-    for (j = 0; j < ANNSYM_NZ; ++j) L = annsym_k_trace(L, s->colsq_V[j], p->gamma_v[j]);
-    x[23] = L;
   }
   /* 3. one pass over W's columns (kernels ctl_bias, ctl_column: sigma, the network output
    *    (9) and every sum of the update, w_W and u, summed in column order in registers),
    *    then tau (18) and the rank-one coefficients of the sampled (26)-(27) with projection
-   *    (ctl_finish) and beta_V = k_V u; the order of ctl_output */
+   *    (ctl_finish; beta_V = u); the order of ctl_output */
   {
-    const annsym_real *e2 = x + 6, *a = x + 181, *gw = p->gamma_w;
-    annsym_real *acc = x + 301, *wW = x + 28, *u = x + 310;
-    annsym_real *d = x + 241;
-    annsym_real sum[9];
+    const annsym_real *e2 = x + 6, *a = x + 121, *gw = p->gamma_w;
+    annsym_real *acc = x + 241, *wW = x + 27, *u = x + 249;
+    annsym_real *d = x + 181;
+    annsym_real sum[8];
     int j;
     for (j = 0; j < ANNSYM_NH; ++j) d[j] = annsym_k_decay(a[j]);
     annsym_k_bias(s->W, e2, gw[0], sum, wW);
     for (j = 1; j <= ANNSYM_NH; ++j) {
       annsym_k_column(sum, a[j - 1], d[j - 1], s->W + ANNSYM_N * j, e2, gw[j], sum, wW + j, u + j - 1);
     }
-    for (k = 0; k < 9; ++k) acc[k] = sum[k];
+    for (k = 0; k < 8; ++k) acc[k] = sum[k];
   }
-  arg[0] = x + 301;
-  arg[1] = x + 6;
-  arg[2] = x + 165;
-  arg[3] = x + 23;
-  arg[4] = p->K2;
-  arg[5] = p->gamma_v;
-  arg[6] = &p->W_m;
-  arg[7] = &p->V_m;
-  arg[8] = &p->delta_M;
-  arg[9] = &p->epsilon;
-  arg[10] = &p->k_u;
-  arg[11] = &p->Ts;
-  res[0] = x + 0;
-  res[1] = x + 14;
-  res[2] = x + 25;
-  res[3] = x + 15;
-  res[4] = x + 16;
-  res[5] = x + 17;
-  res[6] = x + 19;
-  res[7] = x + 20;
-  res[8] = x + 149;
-  res[9] = x + 21;
-  res[10] = x + 22;
-  res[11] = x + 18;
-  res[12] = x + 24;
-  if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
-  for (k = 0; k < ANNSYM_NH; ++k) x[89 + k] = x[310 + k] * x[20];
+  /* Tr(V Gv^-1 V^T) enters ctl_finish only through the branches of the projection of
+   * (27)/(29b): kappa_V = 0 where L_V < V_m, and the scale of the exact projection is 1 where
+   * the expanded trace (which increases with L_V, also as rounded) is <= V_m. With L_V =
+   * an upper bound U of the trace (the bound kept with V) that takes both branches, the
+   * trace itself takes them too, and every output that annsym_step uses is what ctl_finish
+   * gives with the trace: alpha_V = 1, w_V = Ts zbar gamma_v (trace_V and mag_V only get larger, which
+   * keeps the checks below and the next bound valid). Otherwise (and after a change of the
+   * parameters) the trace is computed, a pass over V, and ctl_finish evaluated with it. */
+  tiny_V = annsym_trace_tiny(g[ANNSYM_G_MIN_V]);
+  exact_V = !kept || !(annsym_trace_upper(s->trace_bound_V, tiny_V) < p->V_m);
+  if (!exact_V) {
+    x[22] = annsym_trace_upper(s->trace_bound_V, tiny_V);
+    arg[0] = x + 241;
+    arg[1] = x + 6;
+    arg[2] = x + 105;
+    arg[3] = x + 22;
+    arg[4] = p->K2;
+    arg[5] = p->gamma_v;
+    arg[6] = &p->W_m;
+    arg[7] = &p->V_m;
+    arg[8] = &p->delta_M;
+    arg[9] = &p->epsilon;
+    arg[10] = &p->k_u;
+    arg[11] = &p->Ts;
+    res[0] = x + 0;
+    res[1] = x + 14;
+    res[2] = x + 24;
+    res[3] = x + 15;
+    res[4] = x + 16;
+    res[5] = x + 17;
+    res[6] = x + 19;
+    res[7] = x + 88;
+    res[8] = x + 20;
+    res[9] = x + 21;
+    res[10] = x + 18;
+    res[11] = x + 23;
+    res[12] = x + 104;
+    if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
+    exact_V = !(x[20] <= p->V_m);
+  }
+  if (exact_V) {
+    x[22] = annsym_trace_V(s->V, p->gamma_v);
+    arg[0] = x + 241;
+    arg[1] = x + 6;
+    arg[2] = x + 105;
+    arg[3] = x + 22;
+    arg[4] = p->K2;
+    arg[5] = p->gamma_v;
+    arg[6] = &p->W_m;
+    arg[7] = &p->V_m;
+    arg[8] = &p->delta_M;
+    arg[9] = &p->epsilon;
+    arg[10] = &p->k_u;
+    arg[11] = &p->Ts;
+    res[0] = x + 0;
+    res[1] = x + 14;
+    res[2] = x + 24;
+    res[3] = x + 15;
+    res[4] = x + 16;
+    res[5] = x + 17;
+    res[6] = x + 19;
+    res[7] = x + 88;
+    res[8] = x + 20;
+    res[9] = x + 21;
+    res[10] = x + 18;
+    res[11] = x + 23;
+    res[12] = x + 104;
+    if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
+  }
   /* 4. check before anything is committed: every small result finite (the vectors through
-   *    the norms outer_W, outer_V), and no entry of alpha M - beta w^T can overflow:
-   *    |M_ij| <= sqrt(L g_j) (L the current trace), so |alpha M_ij - beta_i w_j| <=
-   *    |alpha| sqrt(L gmax) + |beta| |w|. */
-  if (!annsym_all_finite(x, 25)) goto numeric;
-  bound_W = ANNSYM_FABS(x[14]) * ANNSYM_SQRT(x[17]) * ANNSYM_SQRT(gmax_W) + x[18];
-  bound_V = ANNSYM_FABS(x[19]) * ANNSYM_SQRT(x[23]) * ANNSYM_SQRT(gmax_V) + x[24];
-  if (!(bound_W <= ANNSYM_REAL_MAX / 4 && bound_V <= ANNSYM_REAL_MAX / 4)) goto numeric;
+   *    the norms outer_W, outer_V of ctl_finish), and no entry of alpha M - beta w^T so
+   *    large that a column sum of squares (the traces of the next step and of
+   *    annsym_check_state) could overflow: |M_ij| <= sqrt(L g_j) (L the current trace or a
+   *    bound of it), so |alpha M_ij - beta_i w_j| <= |alpha| sqrt(L gmax) + |beta_i w_j|, the
+   *    last at most sqrt(gmax) outer_W for W and outer_V for V; with every entry of a
+   *    column at most that bound, its squares sum to at most rows * bound^2. */
+  if (!annsym_all_finite(x, 24)) goto numeric;
+  bound_W = (ANNSYM_FABS(x[14]) * ANNSYM_SQRT(x[17]) + x[18]) * ANNSYM_SQRT(g[ANNSYM_G_MAX_W]);
+  bound_V = ANNSYM_FABS(x[19]) * ANNSYM_SQRT(x[22]) * ANNSYM_SQRT(g[ANNSYM_G_MAX_V]) + x[23];
+  if (!(bound_W * bound_W <= ANNSYM_REAL_MAX / (4 * ANNSYM_N) && bound_V * bound_V <= ANNSYM_REAL_MAX / (4 * ANNSYM_NH))) goto numeric;
   if (!(annsym_trace_safe(x[15], x[16], p->W_m)
-        && annsym_trace_safe(x[21], x[22], p->V_m))) goto numeric;
+        && annsym_trace_safe(x[20], x[21], p->V_m))) goto numeric;
   /* 5. commit: phi_hat, the weights in place, the signals of this sample, new parameters */
   for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
-  if (!kept) annsym_params_keep(p, gmax_W, gmax_V, s->params_ok);
-  annsym_rank_one_W(s->W, x[14], x + 25, x + 28);
-  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[19], x + 89, x + 149, s->colsq_V);
+  if (!kept) annsym_params_keep(p, g, s->params_ok);
+  if (x[14] == 1) {
+    annsym_rank_one_W_unit(s->W, x + 24, x + 27);
+  } else {
+    annsym_rank_one_W(s->W, x[14], x + 24, x + 27);
+  }
+  if (x[19] == 1) {
+    annsym_rank_one_V_unit(s->V, x + 249, x + 88);
+  } else {
+    annsym_rank_one_V(s->V, x[19], x + 249, x + 88);
+  }
+  s->trace_bound_V = annsym_next_trace_bound(x[20], x[21], p->V_m, x[19], tiny_V)
+                     + annsym_expansion_tiny(p->Ts, x[247], x[104], x + 105);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
   for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];
   for (k = 0; k < 3; ++k) s->e2[k] = x[6 + k];
@@ -638,12 +778,10 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
   }
   if (!annsym_within(annsym_weighted_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_STATE_TRACE;
   if (!annsym_within(annsym_weighted_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_STATE_TRACE;
-  {
-    annsym_real sq[ANNSYM_NZ];
-    annsym_colsq(s->V, ANNSYM_NH, ANNSYM_NZ, sq);
-    for (k = 0; k < ANNSYM_NZ; ++k) {
-      if (!(sq[k] == s->colsq_V[k])) return ANNSYM_ERR_STATE; /* the kept sums are V's, bit for bit */
-    }
+  /* the trace bound kept with V holds (for the parameters it was kept with) */
+  if (annsym_params_kept(p, s->params_ok)
+      && !(annsym_trace_V(s->V, p->gamma_v) <= annsym_trace_upper(s->trace_bound_V, annsym_trace_tiny(s->params_ok[106 + ANNSYM_G_MIN_V])))) {
+    return ANNSYM_ERR_STATE;
   }
   return ANNSYM_OK;
 }
@@ -698,7 +836,7 @@ const char *annsym_strerror(int code) {
     case ANNSYM_ERR_V0: return "the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b)";
     case ANNSYM_ERR_INPUT: return "an input is not finite: state unchanged, safe torque returned";
     case ANNSYM_ERR_NUMERIC: return "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned";
-    case ANNSYM_ERR_STATE: return "a state entry is not finite, or the column sums kept with V do not match V";
+    case ANNSYM_ERR_STATE: return "a state entry is not finite, or the trace bound kept with V is below V's trace";
     case ANNSYM_ERR_STATE_PHI: return "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)";
     case ANNSYM_ERR_STATE_TRACE: return "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)";
     default: return "unknown annsym error code";

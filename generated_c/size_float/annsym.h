@@ -60,7 +60,7 @@ typedef float annsym_real;
 #define ANNSYM_SZ_RES 13
 #define ANNSYM_SZ_IW 0
 #define ANNSYM_SZ_W 0
-#define ANNSYM_SZ_SCRATCH 370
+#define ANNSYM_SZ_SCRATCH 309
 
 /** Relative tolerance on the weighted traces in annsym_check_state / annsym_init:
  *  Tr <= bound * (1 + ANNSYM_TRACE_RTOL) counts as within the bound (rounding). */
@@ -83,7 +83,7 @@ enum annsym_error {
   ANNSYM_ERR_V0 = -8, /* the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b) */
   ANNSYM_ERR_INPUT = -9, /* an input is not finite: state unchanged, safe torque returned */
   ANNSYM_ERR_NUMERIC = -10, /* the step would produce a non-finite or overflowing value: state unchanged, safe torque returned */
-  ANNSYM_ERR_STATE = -11, /* a state entry is not finite, or the column sums kept with V do not match V */
+  ANNSYM_ERR_STATE = -11, /* a state entry is not finite, or the trace bound kept with V is below V's trace */
   ANNSYM_ERR_STATE_PHI = -12, /* the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28) */
   ANNSYM_ERR_STATE_TRACE = -13 /* a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29) */
 };
@@ -124,16 +124,17 @@ typedef struct {
 } annsym_params;
 
 /** Controller state: the adaptive state (phi_hat, W, V: updated in place by annsym_step
- *  once a sample has been checked), the column sums of squares of V (computed while V is
- *  updated, so the next sample's trace needs no pass over V), a copy of the parameters the
+ *  once a sample has been checked), an upper bound of V's weighted trace (carried from step
+ *  to step: where it shows the projection of (29b) inactive, no pass over V computes the
+ *  trace), a copy of the parameters the
  *  last committed step checked (unchanged parameters are not checked again), the signals of the last
  *  successful sample, and bookkeeping. Contents are private: use the accessors below. Copyable by value. */
 typedef struct {
   annsym_real phi_hat[4];
   annsym_real W[183];
   annsym_real V[960];
-  annsym_real colsq_V[ANNSYM_NZ]; /* sum_i V_ij^2 per column: Tr(V Gv^-1 V^T) without a pass */
-  annsym_real params_ok[108]; /* the checked parameters of the last committed step, the largest gamma_w, gamma_v */
+  annsym_real trace_bound_V; /* >= the exact Tr(V Gv^-1 V^T) for the kept gamma_v */
+  annsym_real params_ok[110]; /* the checked parameters of the last committed step, the extremes of gamma_w, gamma_v */
   annsym_real tau[3];
   annsym_real e1[3];
   annsym_real e2[3];

@@ -39,7 +39,7 @@ static inline casadi_real annsym_k_decay(casadi_real a) {
   return t1;
 }
 
-/* ctl_bias:(w[3],e2[3],gamma)->(acc_next[9],w_W) SXFunction */
+/* ctl_bias:(w[3],e2[3],gamma)->(acc_next[8],w_W) SXFunction */
 static inline void annsym_k_bias(const casadi_real *w, const casadi_real *e2, casadi_real gamma, casadi_real *acc_next, casadi_real *w_W) {
   const casadi_real t0 = (w[0]*w[0]);
   const casadi_real t1 = (w[1]*w[1]);
@@ -52,7 +52,6 @@ static inline void annsym_k_bias(const casadi_real *w, const casadi_real *e2, ca
   const casadi_real t8 = (t6+t7);
   const casadi_real t9 = (w[2]*e2[2]);
   const casadi_real t10 = (t8+t9);
-  const casadi_real t11 = (gamma*gamma);
   acc_next[0] = w[0];
   acc_next[1] = w[1];
   acc_next[2] = w[2];
@@ -61,11 +60,10 @@ static inline void annsym_k_bias(const casadi_real *w, const casadi_real *e2, ca
   acc_next[5] = 0.0;
   acc_next[6] = 0.0;
   acc_next[7] = gamma;
-  acc_next[8] = t11;
   w_W[0] = gamma;
 }
 
-/* ctl_column:(acc[9],a,decay,w[3],e2[3],gamma)->(acc_next[9],w_W,u) SXFunction */
+/* ctl_column:(acc[8],a,decay,w[3],e2[3],gamma)->(acc_next[8],w_W,u) SXFunction */
 static inline void annsym_k_column(const casadi_real *acc, casadi_real a, casadi_real decay, const casadi_real *w, const casadi_real *e2, casadi_real gamma, casadi_real *acc_next, casadi_real *w_W, casadi_real *u) {
   const casadi_real t0 = (1.0+decay);
   const casadi_real t1 = (w[0]/t0);
@@ -101,8 +99,6 @@ static inline void annsym_k_column(const casadi_real *acc, casadi_real a, casadi
   const casadi_real t31 = (t18*gamma);
   const casadi_real t32 = (t18*t31);
   const casadi_real t33 = (acc[7]+t32);
-  const casadi_real t34 = (t31*t31);
-  const casadi_real t35 = (acc[8]+t34);
   acc_next[0] = t2;
   acc_next[1] = t4;
   acc_next[2] = t6;
@@ -111,7 +107,6 @@ static inline void annsym_k_column(const casadi_real *acc, casadi_real a, casadi
   acc_next[5] = t28;
   acc_next[6] = t30;
   acc_next[7] = t33;
-  acc_next[8] = t35;
   w_W[0] = t31;
   u[0] = t26;
 }

@@ -42,7 +42,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -62,15 +61,6 @@ static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   return x<y ? x : y; /* x is NaN: y, as fmin; y is never NaN in this code */
 }
 
-static casadi_real casadi_fabs(casadi_real x) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>0 ? x : -x;
-#else
-  return fabsf(x);
-#endif
-}
-
 /* Configuration this file was compiled with */
 void annsym_ctl_speed_float_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -84,7 +74,7 @@ static const casadi_int casadi_s0[3] = {3, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {16, 1, 1};
-static const casadi_int casadi_s4[3] = {9, 1, 1};
+static const casadi_int casadi_s4[3] = {8, 1, 1};
 
 /* annsym_ctl_kinematics:(q[3],qd[3],x[3],xd[3],xd_dot[3],xd_ddot[3],phi_hat[4],K1[3],lambda[3],gamma_beta[4],phi_lo[4],phi_hi[4],dls_threshold,dls_damping,Ts)->(e1[3],e2[3],zbar[16],phi_hat_next[4],damped) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -701,11 +691,11 @@ int annsym_ctl_kinematics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
   return 0;
 }
 
-/* annsym_ctl_finish:(acc[9],e2[3],zbar[16],L_V,K2[3],gamma_v[16],W_m,V_m,delta_M,epsilon,k_u,Ts)->(tau[3],alpha_W,beta_W[3],trace_W,mag_W,L_W,alpha_V,k_V,w_V[16],trace_V,mag_V,outer_W,outer_V) */
+/* annsym_ctl_finish:(acc[8],e2[3],zbar[16],L_V,K2[3],gamma_v[16],W_m,V_m,delta_M,epsilon,k_u,Ts)->(tau[3],alpha_W,beta_W[3],trace_W,mag_W,L_W,alpha_V,w_V[16],trace_V,mag_V,outer_W,outer_V,sw_V) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27, a28;
+  casadi_real a24, a25, a26, a27, a28, a29, a30;
   a01=(arg[4][0]*arg[1][0]);
   a00=(arg[0][0]-a01);
   a03=(2.0f*arg[10][0]);
@@ -757,14 +747,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a04*a12);
   a12=(a12*arg[0][7]);
   a11=(a11+a12);
-  a13=(arg[6][0]<a11);
-  a14=casadi_fmax(a11,arg[6][0]);
-  a00=(arg[6][0]/a14);
+  a14=(arg[6][0]<a11);
+  a15=casadi_fmax(a11,arg[6][0]);
+  a00=(arg[6][0]/a15);
   a00=sqrtf(a00);
-  a00=(a13?a00:0);
-  a13=(!a13);
-  a13=(a13?a01:0);
-  a00=(a00+a13);
+  a00=(a14?a00:0);
+  a14=(!a14);
+  a14=(a14?a01:0);
+  a00=(a00+a14);
   a05=(a00*a05);
   res[1][0]=a05;
   a00=(a00*arg[11][0]);
@@ -795,99 +785,110 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a04*arg[0][6]);
   a05=(arg[2][0]*arg[5][0]);
   a00=(arg[2][0]*a05);
-  a14=(arg[2][1]*arg[5][1]);
-  a13=(arg[2][1]*a14);
-  a00=(a00+a13);
-  a15=(arg[2][2]*arg[5][2]);
-  a13=(arg[2][2]*a15);
-  a00=(a00+a13);
-  a16=(arg[2][3]*arg[5][3]);
-  a13=(arg[2][3]*a16);
-  a00=(a00+a13);
-  a17=(arg[2][4]*arg[5][4]);
-  a13=(arg[2][4]*a17);
-  a00=(a00+a13);
-  a18=(arg[2][5]*arg[5][5]);
-  a13=(arg[2][5]*a18);
-  a00=(a00+a13);
-  a19=(arg[2][6]*arg[5][6]);
-  a13=(arg[2][6]*a19);
-  a00=(a00+a13);
-  a20=(arg[2][7]*arg[5][7]);
-  a13=(arg[2][7]*a20);
-  a00=(a00+a13);
-  a21=(arg[2][8]*arg[5][8]);
-  a13=(arg[2][8]*a21);
-  a00=(a00+a13);
-  a22=(arg[2][9]*arg[5][9]);
-  a13=(arg[2][9]*a22);
-  a00=(a00+a13);
-  a23=(arg[2][10]*arg[5][10]);
-  a13=(arg[2][10]*a23);
-  a00=(a00+a13);
-  a24=(arg[2][11]*arg[5][11]);
-  a13=(arg[2][11]*a24);
-  a00=(a00+a13);
-  a25=(arg[2][12]*arg[5][12]);
-  a13=(arg[2][12]*a25);
-  a00=(a00+a13);
-  a26=(arg[2][13]*arg[5][13]);
-  a13=(arg[2][13]*a26);
-  a00=(a00+a13);
-  a27=(arg[2][14]*arg[5][14]);
-  a13=(arg[2][14]*a27);
-  a00=(a00+a13);
-  a28=(arg[2][15]*arg[5][15]);
-  a13=(arg[2][15]*a28);
-  a00=(a00+a13);
+  a15=(arg[2][1]*arg[5][1]);
+  a14=(arg[2][1]*a15);
+  a00=(a00+a14);
+  a16=(arg[2][2]*arg[5][2]);
+  a14=(arg[2][2]*a16);
+  a00=(a00+a14);
+  a17=(arg[2][3]*arg[5][3]);
+  a14=(arg[2][3]*a17);
+  a00=(a00+a14);
+  a18=(arg[2][4]*arg[5][4]);
+  a14=(arg[2][4]*a18);
+  a00=(a00+a14);
+  a19=(arg[2][5]*arg[5][5]);
+  a14=(arg[2][5]*a19);
+  a00=(a00+a14);
+  a20=(arg[2][6]*arg[5][6]);
+  a14=(arg[2][6]*a20);
+  a00=(a00+a14);
+  a21=(arg[2][7]*arg[5][7]);
+  a14=(arg[2][7]*a21);
+  a00=(a00+a14);
+  a22=(arg[2][8]*arg[5][8]);
+  a14=(arg[2][8]*a22);
+  a00=(a00+a14);
+  a23=(arg[2][9]*arg[5][9]);
+  a14=(arg[2][9]*a23);
+  a00=(a00+a14);
+  a24=(arg[2][10]*arg[5][10]);
+  a14=(arg[2][10]*a24);
+  a00=(a00+a14);
+  a25=(arg[2][11]*arg[5][11]);
+  a14=(arg[2][11]*a25);
+  a00=(a00+a14);
+  a26=(arg[2][12]*arg[5][12]);
+  a14=(arg[2][12]*a26);
+  a00=(a00+a14);
+  a27=(arg[2][13]*arg[5][13]);
+  a14=(arg[2][13]*a27);
+  a00=(a00+a14);
+  a28=(arg[2][14]*arg[5][14]);
+  a14=(arg[2][14]*a28);
+  a00=(a00+a14);
+  a29=(arg[2][15]*arg[5][15]);
+  a14=(arg[2][15]*a29);
+  a00=(a00+a14);
   a04=(a04*a00);
   a10=(a10+a04);
-  a00=(arg[7][0]<a10);
-  a13=casadi_fmax(a10,arg[7][0]);
-  a03=(arg[7][0]/a13);
+  a14=(arg[7][0]<a10);
+  a30=casadi_fmax(a10,arg[7][0]);
+  a03=(arg[7][0]/a30);
   a03=sqrtf(a03);
-  a03=(a00?a03:0);
-  a00=(!a00);
-  a00=(a00?a01:0);
-  a03=(a03+a00);
+  a03=(a14?a03:0);
+  a14=(!a14);
+  a14=(a14?a01:0);
+  a03=(a03+a14);
   a12=(a03*a12);
   res[6][0]=a12;
   a03=(a03*arg[11][0]);
-  res[7][0]=a03;
-  res[8][0]=a05;
-  res[8][1]=a14;
-  res[8][2]=a15;
-  res[8][3]=a16;
-  res[8][4]=a17;
-  res[8][5]=a18;
-  res[8][6]=a19;
-  res[8][7]=a20;
-  res[8][8]=a21;
-  res[8][9]=a22;
-  res[8][10]=a23;
-  res[8][11]=a24;
-  res[8][12]=a25;
-  res[8][13]=a26;
-  res[8][14]=a27;
-  res[8][15]=a28;
-  res[9][0]=a10;
+  a05=(a05*a03);
+  res[7][0]=a05;
+  a15=(a15*a03);
+  res[7][1]=a15;
+  a16=(a16*a03);
+  res[7][2]=a16;
+  a17=(a17*a03);
+  res[7][3]=a17;
+  a18=(a18*a03);
+  res[7][4]=a18;
+  a19=(a19*a03);
+  res[7][5]=a19;
+  a20=(a20*a03);
+  res[7][6]=a20;
+  a21=(a21*a03);
+  res[7][7]=a21;
+  a22=(a22*a03);
+  res[7][8]=a22;
+  a23=(a23*a03);
+  res[7][9]=a23;
+  a24=(a24*a03);
+  res[7][10]=a24;
+  a25=(a25*a03);
+  res[7][11]=a25;
+  a26=(a26*a03);
+  res[7][12]=a26;
+  a27=(a27*a03);
+  res[7][13]=a27;
+  a28=(a28*a03);
+  res[7][14]=a28;
+  a29=(a29*a03);
+  res[7][15]=a29;
+  res[8][0]=a10;
   a08=(a08+a04);
-  res[10][0]=a08;
+  res[9][0]=a08;
   a02=casadi_sq(a02);
   a06=casadi_sq(a06);
   a02=(a02+a06);
   a07=casadi_sq(a07);
   a02=(a02+a07);
   a02=sqrtf(a02);
-  a07=sqrtf(arg[0][8]);
-  a02=(a02*a07);
-  res[11][0]=a02;
-  a03=casadi_fabs(a03);
+  a13=sqrtf(arg[0][7]);
+  a02=(a02*a13);
+  res[10][0]=a02;
   a11=sqrtf(arg[0][6]);
-  a03=(a03*a11);
   a05=casadi_sq(a05);
-  a14=casadi_sq(a14);
-  a05=(a05+a14);
   a15=casadi_sq(a15);
   a05=(a05+a15);
   a16=casadi_sq(a16);
@@ -916,9 +917,12 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05+a27);
   a28=casadi_sq(a28);
   a05=(a05+a28);
+  a29=casadi_sq(a29);
+  a05=(a05+a29);
   a05=sqrtf(a05);
-  a03=(a03*a05);
-  res[12][0]=a03;
+  a11=(a11*a05);
+  res[11][0]=a11;
+  res[12][0]=a00;
   return 0;
 }
 
@@ -976,12 +980,12 @@ const char* annsym_ctl_finish_name_out(casadi_int i) {
     case 4: return "mag_W";
     case 5: return "L_W";
     case 6: return "alpha_V";
-    case 7: return "k_V";
-    case 8: return "w_V";
-    case 9: return "trace_V";
-    case 10: return "mag_V";
-    case 11: return "outer_W";
-    case 12: return "outer_V";
+    case 7: return "w_V";
+    case 8: return "trace_V";
+    case 9: return "mag_V";
+    case 10: return "outer_W";
+    case 11: return "outer_V";
+    case 12: return "sw_V";
     default: return 0;
   }
 }
@@ -1013,8 +1017,8 @@ const casadi_int* annsym_ctl_finish_sparsity_out(casadi_int i) {
     case 4: return casadi_s2;
     case 5: return casadi_s2;
     case 6: return casadi_s2;
-    case 7: return casadi_s2;
-    case 8: return casadi_s3;
+    case 7: return casadi_s3;
+    case 8: return casadi_s2;
     case 9: return casadi_s2;
     case 10: return casadi_s2;
     case 11: return casadi_s2;

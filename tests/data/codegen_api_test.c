@@ -433,8 +433,8 @@ static void test_check_state(void) {
   bad.V[17] = (annsym_real)NAN;
   expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_nan");
   memcpy(&bad, &s, sizeof s);
-  bad.colsq_V[3] *= 2;
-  expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_colsq");
+  bad.trace_bound_V = trV / 2;
+  expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_trace_bound");
   memcpy(&bad, &s, sizeof s);
   bad.phi_hat[2] = p.phi_hi[2] + 1;
   expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE_PHI, "check_state_phi");

@@ -184,6 +184,7 @@ def seeds() -> dict[str, bytes]:
         ("K2", v.power(30)),
         ("W_m", v.subnormal()),
         ("gamma_w", v.largest()),
+        ("gamma_v", v.largest()),
         ("dls_damping", v.ZERO),
         ("phi_lo", v.power(1)),
     ):
