@@ -178,15 +178,13 @@ static annsym_real annsym_next_trace_bound(annsym_real trace, annsym_real mag, a
 }
 
 /* What rounding in the subnormal range can take from the expanded trace (each product or
- * square of the sums c, |u|^2 = uu and sum_j z_j w_j = sw, and of their products with Ts,
- * by at most REAL_MIN EPS: a bound of it, generous) and from the entries of M+ below
+ * square of the sums c, |u|^2 = uu and sum_j z_j w_j = sw = sum_j z_j^2 gamma_j, and of
+ * their products with Ts, by at most REAL_MIN EPS, propagated through w_j = z_j gamma_j
+ * with |z_j| <= sqrt(sw / gmin): a bound of it, generous) and from the entries of M+ below
  * REAL_MIN (5 REAL_MIN EPS each, over gamma_j >= REAL_MIN). */
-static annsym_real annsym_expansion_tiny(annsym_real Ts, annsym_real uu, annsym_real sw, const annsym_real *z) {
-  annsym_real z1 = 1;
-  int k;
-  for (k = 0; k < ANNSYM_NZ; ++k) z1 += ANNSYM_FABS(z[k]);
+static annsym_real annsym_expansion_tiny(annsym_real Ts, annsym_real uu, annsym_real sw, annsym_real gmin) {
   return (annsym_real)(8 * (ANNSYM_NH * ANNSYM_NZ + ANNSYM_NH + ANNSYM_NZ)) * (ANNSYM_REAL_MIN * ANNSYM_EPS)
-         * ((1 + Ts) * (1 + Ts)) * (1 + uu) * (1 + sw) * z1;
+         * ((1 + Ts) * (1 + Ts)) * (1 + uu) * (1 + sw) * (1 + ANNSYM_SQRT(sw / gmin));
 }
 
 /* M <- alpha M - beta w^T in place for M = V (column-major): entry (i, j) depends on M_ij
@@ -651,10 +649,15 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_real *d = x + 181;
     annsym_real sum[8];
     int j;
-    for (j = 0; j < ANNSYM_NH; ++j) d[j] = annsym_k_decay(a[j]);
+    /* two neurons per iteration (N_h is even): the sums stay in registers across both */
+    for (j = 0; j < ANNSYM_NH; j += 2) {
+      d[j] = annsym_k_decay(a[j]);
+      d[j + 1] = annsym_k_decay(a[j + 1]);
+    }
     annsym_k_bias(s->W, e2, gw[0], sum, wW);
-    for (j = 1; j <= ANNSYM_NH; ++j) {
+    for (j = 1; j <= ANNSYM_NH; j += 2) {
       annsym_k_column(sum, a[j - 1], d[j - 1], s->W + ANNSYM_N * j, e2, gw[j], sum, wW + j, u + j - 1);
+      annsym_k_column(sum, a[j], d[j], s->W + ANNSYM_N * (j + 1), e2, gw[j + 1], sum, wW + j + 1, u + j);
     }
     for (k = 0; k < 8; ++k) acc[k] = sum[k];
   }
@@ -754,7 +757,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_rank_one_V(s->V, x[19], x + 249, x + 88);
   }
   s->trace_bound_V = annsym_next_trace_bound(x[20], x[21], p->V_m, x[19], tiny_V)
-                     + annsym_expansion_tiny(p->Ts, x[247], x[104], x + 105);
+                     + annsym_expansion_tiny(p->Ts, x[247], x[104], g[ANNSYM_G_MIN_V]);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
   for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];
   for (k = 0; k < 3; ++k) s->e2[k] = x[6 + k];
