@@ -377,23 +377,23 @@ class ControllerBuilder:
     # sigmoid's denominators for each product it appears in.
 
     #: the sums of the pass after y (n entries), in the order of the accumulator vector
-    COLUMN_SUMS = ("L_W", "c_W", "c_V", "uu_V", "sw_W")
+    COLUMN_SUMS = ("c_W", "c_V", "uu_V", "sw_W")
 
     def _column_sums(
         self, acc: Sym, w: Sym, e2: Sym, gamma: Sym, a: Sym | None = None, decay: Sym | None = None
     ) -> tuple[Sym, Sym, Sym]:
         """Column j of Ŵ1 (``w``, n entries) in the pass of the output stage.
 
-        ``acc`` = [y (n), L_W, c_W, c_V, uu_V, sw_W] with, summed over the columns so
-        far: y = Ŵ1 σ̂ (9); L_W = Σ_j ‖Ŵ_j‖²/γ_j = Tr(Ŵ1Γ_w⁻¹Ŵ1ᵀ); c_W = Σ_j s1_j (Ŵ_jᵀe2) =
-        e2ᵀŴ1 s1; c_V = uᵀa and uu_V = ‖u‖² over the neurons with u_j = (Ŵ_jᵀe2) σ′(a_j);
-        sw_W = Σ_j s1_j w_j = Σ_j w_j²/γ_j for w_j = s1_j γ_j. ``a`` is the
-        neuron's pre-activation and ``decay`` = e^(−a); None for the bias column (σ̂_0 = s1_0 = 1,
+        ``acc`` = [y (n), c_W, c_V, uu_V, sw_W] with, summed over the columns so far:
+        y = Ŵ1 σ̂ (9); c_W = Σ_j s1_j (Ŵ_jᵀe2) = e2ᵀŴ1 s1; c_V = uᵀa and uu_V = ‖u‖² over
+        the neurons with u_j = (Ŵ_jᵀe2) σ′(a_j); sw_W = Σ_j s1_j w_j = Σ_j w_j²/γ_j for
+        w_j = s1_j γ_j. ``a`` is the neuron's pre-activation and ``decay`` = e^(−a); None for
+        the bias column (σ̂_0 = s1_0 = 1,
         no neuron). Returns the new acc, w_j and u_j (None for the bias column).
         """
         n = self.sizes["n"]
         y = acc[:n]
-        L, cW, cV, uu, sw = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
+        cW, cV, uu, sw = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
         v = ca.mtimes(w.T, e2)
         if a is None:
             s1, u, y = 1, None, y + w
@@ -403,7 +403,7 @@ class ControllerBuilder:
             y = y + w * sig
             cV, uu = cV + u * a, uu + u * u
         wj = s1 * gamma
-        acc = ca.vertcat(y, L + ca.sum1(w * w) / gamma, cW + s1 * v, cV, uu, sw + s1 * wj)
+        acc = ca.vertcat(y, cW + s1 * v, cV, uu, sw + s1 * wj)
         return acc, wj, u
 
     @cached_property
@@ -432,41 +432,42 @@ class ControllerBuilder:
 
     @cached_property
     def stage_finish(self) -> ca.Function:
-        """``ctl_finish(acc, e2, zbar, L_V, K2, gamma_v, W_m, V_m, delta_M, epsilon, k_u, Ts)
-        -> tau, alpha_W, beta_W, trace_W, mag_W, L_W, alpha_V, w_V, trace_V, mag_V, outer_W,
-        outer_V, sw_V`` — τ (18) and the rank-one coefficients of (26)–(27)
+        """``ctl_finish(acc, e2, zbar, L_W, L_V, K2, gamma_v, W_m, V_m, delta_M, epsilon, k_u,
+        Ts) -> tau, alpha_W, beta_W, trace_W, mag_W, alpha_V, w_V, trace_V, mag_V, outer_W,
+        outer_V, uu_W, sw_V`` — τ (18) and the rank-one coefficients of (26)–(27)
         (:meth:`rank_one_coefficients`, :meth:`update_coefficients`) from the sums of the pass
         (``acc``, see :meth:`_column_sums`); β_V = u. For the check before a commit:
         ``outer_W`` = ‖β_W‖ (Σ_j w_j²/γ_j)^½, so that |β_W,i w_j| ≤ √γ_max outer_W, and
-        ``outer_V`` = ‖u‖‖w_V‖ ≥ |u_i w_V,j|; ``sw_V`` = Σ_j Z̄_j² γ_v,j (for the trace bound of
-        the generated C). Always SX.
+        ``outer_V`` = ‖u‖‖w_V‖ ≥ |u_i w_V,j|; ``uu_W`` = ‖e2‖² and ``sw_V`` = Σ_j Z̄_j² γ_v,j
+        (for the trace bounds of the generated C). Always SX.
         """
         sz, S = self.sizes, ca.SX.sym
         n = sz["n"]
         acc, e2, zbar = S("acc", n + len(self.COLUMN_SUMS)), S("e2", n), S("zbar", sz["N_z"])
-        L_V, Ts = S("L_V"), S("Ts")
+        L_W, L_V, Ts = S("L_W"), S("L_V"), S("Ts")
         par = {p.name: S(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in self._FINISH_PARAMS}
-        L_W, c_W, c_V, uu_V, sw_W = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
+        c_W, c_V, uu_V, sw_W = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
         tau, _ = self.torque(acc[:n], e2, par)
         cW = self.rank_one_coefficients(L_W, c_W, ca.dot(e2, e2), sw_W, par["W_m"], Ts)
         w_V = zbar * par["gamma_v"]
         cV = self.rank_one_coefficients(L_V, c_V, uu_V, ca.dot(zbar, w_V), par["V_m"], Ts)
         beta_W, w_V = e2 * cW["k"], w_V * cV["k"]
         outs = {"tau": tau, "alpha_W": cW["alpha"], "beta_W": beta_W, "trace_W": cW["trace"], "mag_W": cW["mag"]}
-        outs |= {"L_W": L_W, "alpha_V": cV["alpha"], "w_V": w_V, "trace_V": cV["trace"], "mag_V": cV["mag"]}
+        outs |= {"alpha_V": cV["alpha"], "w_V": w_V, "trace_V": cV["trace"], "mag_V": cV["mag"]}
         outs |= {"outer_W": ca.norm_2(beta_W) * ca.sqrt(sw_W), "outer_V": ca.sqrt(uu_V) * ca.norm_2(w_V)}
-        outs["sw_V"] = ca.dot(zbar, zbar * par["gamma_v"])
-        ins = {"acc": acc, "e2": e2, "zbar": zbar, "L_V": L_V} | par | {"Ts": Ts}
+        outs |= {"uu_W": ca.dot(e2, e2), "sw_V": ca.dot(zbar, zbar * par["gamma_v"])}
+        ins = {"acc": acc, "e2": e2, "zbar": zbar, "L_W": L_W, "L_V": L_V} | par | {"Ts": Ts}
         return self._stage("ctl_finish", ins, outs, True)
 
     def _stage_output(self) -> ca.Function:
-        """``ctl_output(e2, zbar, a, L_V, W, K2, gamma_w, gamma_v, W_m, V_m, delta_M, epsilon,
-        k_u, Ts) -> tau, alpha_W, beta_W, w_W, trace_W, mag_W, L_W, alpha_V, beta_V, w_V,
+        """``ctl_output(e2, zbar, a, L_W, L_V, W, K2, gamma_w, gamma_v, W_m, V_m, delta_M,
+        epsilon, k_u, Ts) -> tau, alpha_W, beta_W, w_W, trace_W, mag_W, alpha_V, beta_V, w_V,
         trace_V, mag_V`` (18)–(27), see :meth:`update_coefficients`: ctl_bias, ctl_decay and
         ctl_column for each neuron in order, ctl_finish (unrolled for SX, ``mapaccum`` for MX)."""
         sz, S = self.sizes, self.sym
         N_h = sz["N_h"]
-        e2, zbar, a, L_V = S.sym("e2", sz["n"]), S.sym("zbar", sz["N_z"]), S.sym("a", N_h), S.sym("L_V")
+        e2, zbar, a = S.sym("e2", sz["n"]), S.sym("zbar", sz["N_z"]), S.sym("a", N_h)
+        L_W, L_V = S.sym("L_W"), S.sym("L_V")
         W, Ts = S.sym("W", sz["n"], N_h + 1), S.sym("Ts")
         names = ("K2", "gamma_w", *self._FINISH_PARAMS[1:])
         par = {p.name: S.sym(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in names}
@@ -484,23 +485,24 @@ class ControllerBuilder:
             accs, ws, us = k["ctl_column"].mapaccum(N_h)(acc, a.T, decay, W[:, 1:], ca.repmat(e2, 1, N_h), gw[1:].T)
             acc, w_W, u = accs[:, -1], ca.vertcat(w0, ws.T), us.T
         fin = self.stage_finish
-        args = {"acc": acc, "e2": e2, "zbar": zbar, "L_V": L_V, "Ts": Ts} | par
+        args = {"acc": acc, "e2": e2, "zbar": zbar, "L_W": L_W, "L_V": L_V, "Ts": Ts} | par
         f = fin.call({name: args[name] for name in fin.name_in()})
         outs = {"tau": f["tau"], "alpha_W": f["alpha_W"], "beta_W": f["beta_W"], "w_W": w_W}
-        outs |= {key: f[key] for key in ("trace_W", "mag_W", "L_W", "alpha_V")}
+        outs |= {key: f[key] for key in ("trace_W", "mag_W", "alpha_V")}
         outs |= {"beta_V": u, "w_V": f["w_V"], "trace_V": f["trace_V"], "mag_V": f["mag_V"]}
-        ins = {"e2": e2, "zbar": zbar, "a": a, "L_V": L_V, "W": W} | par | {"Ts": Ts}
+        ins = {"e2": e2, "zbar": zbar, "a": a, "L_W": L_W, "L_V": L_V, "W": W} | par | {"Ts": Ts}
         return self._stage("ctl_output", ins, outs)
 
     @cached_property
     def stages(self) -> dict[str, ca.Function]:
         """The stage Functions of :attr:`controller_step`, by name, in calling order:
-        ``ctl_kinematics``, ``ctl_hidden``, ``ctl_trace_V``, ``ctl_output``,
+        ``ctl_kinematics``, ``ctl_hidden``, ``ctl_trace_W``, ``ctl_trace_V``, ``ctl_output``,
         ``ctl_update_W``, ``ctl_update_V`` (SX for "speed", column loops for "size")."""
         sz = self.sizes
         return {
             "ctl_kinematics": self.stage_kinematics,
             "ctl_hidden": self._stage_hidden(),
+            "ctl_trace_W": self._stage_trace("ctl_trace_W", sz["n"], sz["N_h"] + 1),
             "ctl_trace_V": self._stage_trace("ctl_trace_V", sz["N_h"], sz["N_z"]),
             "ctl_output": self._stage_output(),
             "ctl_update_W": self._stage_rank_one("ctl_update_W", sz["n"], sz["N_h"] + 1),
@@ -543,9 +545,9 @@ class ControllerBuilder:
         ins["Ts"] = ca.MX.sym("Ts")
         kin = st["ctl_kinematics"].call({k: ins[k] for k in st["ctl_kinematics"].name_in()})
         a = st["ctl_hidden"](ins["V"], kin["zbar"])
-        L_V = st["ctl_trace_V"](ins["V"], ins["gamma_v"])
+        L_W, L_V = st["ctl_trace_W"](ins["W"], ins["gamma_w"]), st["ctl_trace_V"](ins["V"], ins["gamma_v"])
         out_f = st["ctl_output"]
-        args = {"e1": kin["e1"], "e2": kin["e2"], "zbar": kin["zbar"], "a": a, "L_V": L_V} | ins
+        args = {"e1": kin["e1"], "e2": kin["e2"], "zbar": kin["zbar"], "a": a, "L_W": L_W, "L_V": L_V} | ins
         out = out_f.call({k: args[k] for k in out_f.name_in()})
         W_next = st["ctl_update_W"](ins["W"], out["alpha_W"], out["beta_W"], out["w_W"])
         V_next = st["ctl_update_V"](ins["V"], out["alpha_V"], out["beta_V"], out["w_V"])

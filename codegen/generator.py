@@ -35,6 +35,7 @@ import numpy as np
 
 import annsym
 from annsym.closed_loop import log_columns
+from annsym.controller import ControllerBuilder
 from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, SAMPLE_PERIOD, STATE_PORTS, Port
 from annsym.params import ControllerParams
 from annsym.registry import VARIANTS, registry
@@ -294,7 +295,7 @@ CHECKED = (
     "outer_V",
 )
 #: the unchecked vectors of the scratch array, after CHECKED
-UNCHECKED = ("beta_W", "w_W", "w_V", "sw_V", "zbar", "a", "decay", "acc", "u")
+UNCHECKED = ("beta_W", "w_W", "w_V", "uu_W", "sw_V", "zbar", "a", "decay", "acc", "u")
 
 
 #: stage port -> the name annsym_step knows it by (generic stages name their ports M, gamma, L)
@@ -312,7 +313,7 @@ def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, A
     sz = base["sizes"]
     # filled by annsym_step's own loops: a = V zbar, L_V, the pass over W (acc, w_W, u = beta_V)
     kernels = reg.kernels
-    sizes |= {"a": sz["N_h"], "L_V": 1, "u": sz["N_h"], "w_W": sz["N_h"] + 1, "decay": sz["N_h"]}
+    sizes |= {"a": sz["N_h"], "L_W": 1, "L_V": 1, "u": sz["N_h"], "w_W": sz["N_h"] + 1, "decay": sz["N_h"]}
     sizes["acc"] = int(kernels["ctl_column"].numel_in(0))
     order = [*CHECKED, *UNCHECKED]
     if set(order) != set(sizes):
@@ -380,7 +381,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
     work = plan["work"]
     adaptive = sum(p["numel"] for p in base["ports"]["state"])
     checked = sum(p["numel"] for p in base["ports"]["params"]) + 1
-    cache = 1 + checked + 4  # trace_bound_V, params_ok
+    cache = 2 + checked + 4  # trace_bound_W, trace_bound_V, params_ok
     counts = {"adaptive": adaptive, "buffer": sum(o["numel"] for o in outputs), "cache": cache}
     r = REAL_SIZE[precision]
     stack = {
@@ -404,6 +405,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
         "dls_min": DLS_MIN[precision],
         "memory": _sizeof_state(counts, precision),
         "params_checked": checked,
+        "acc_index": {name: base["sizes"]["n"] + k for k, name in enumerate(ControllerBuilder.COLUMN_SUMS)},
         "stack": stack,
         "params_bytes": _sizeof_params(base, precision),
         "files": list(BUILD_FILES),

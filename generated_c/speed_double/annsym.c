@@ -109,82 +109,62 @@ static int annsym_positive1(annsym_real x) {
   return (x > 0) & (x <= ANNSYM_REAL_MAX);
 }
 
-/* Tr(M G^-1 M^T) = sum_j (sum_i M_ij^2) / g_j for an rows x cols column-major M. */
-static annsym_real annsym_weighted_trace(const annsym_real *M, int rows, int cols, const annsym_real *g) {
-  annsym_real tr = 0;
+/* Tr(M G^-1 M^T) for an rows x cols column-major M in the order of ctl_trace_W and
+ * ctl_trace_V: the squares summed down each column (kernel ctl_sumsq_entry), weighted and
+ * summed over the columns (kernel ctl_trace_entry). */
+static annsym_real annsym_trace(const annsym_real *M, int rows, int cols, const annsym_real *gamma) {
+  annsym_real L = 0;
   int i, j;
   for (j = 0; j < cols; ++j) {
-    annsym_real col = 0;
-    for (i = 0; i < rows; ++i) col += M[i + j * rows] * M[i + j * rows];
-    tr += col * (1 / g[j]);
+    const annsym_real *m = M + rows * j;
+    annsym_real c = 0;
+    for (i = 0; i < rows; ++i) c = annsym_k_sumsq(c, m[i]);
+    L = annsym_k_trace(L, c, gamma[j]);
   }
-  return tr;
+  return L;
 }
 
 static int annsym_within(annsym_real trace, annsym_real bound) {
   return trace <= bound * (1 + ANNSYM_TRACE_RTOL);
 }
 
-/* sq[j] = sum_i M_ij^2 (rows x cols, column-major), in the order of Tr(M G^-1 M^T). */
-static void annsym_colsq(const annsym_real *M, int rows, int cols, annsym_real *sq) {
-  int i, j;
-  for (j = 0; j < cols; ++j) {
-    const annsym_real *m = M + rows * j;
-    annsym_real c = 0;
-    for (i = 0; i + 3 < rows; i += 4, m += 4) {
-      c = annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(annsym_k_sumsq(c, m[0]), m[1]), m[2]), m[3]);
-    }
-    for (; i < rows; ++i, ++m) c = annsym_k_sumsq(c, m[0]);
-    sq[j] = c;
-  }
+/* The trace bounds kept with W and V (annsym_state.trace_bound_W, _V) are at least the exact
+ * traces. A trace computed in floating point (annsym_trace: rows + cols + 1 rounded
+ * operations on non-negative terms in any chain) exceeds the exact one by at most
+ * (rows + cols + 1) eps relative (twice that here), plus what rounding in the subnormal range
+ * adds: each of the rows x cols squares by at most REAL_MIN EPS, divided by gamma_j >= gmin.
+ * So annsym_trace(M) <= annsym_trace_upper(bound), and the exact trace is at most
+ * annsym_trace_upper(annsym_trace(M)). */
+static annsym_real annsym_trace_slack(int rows, int cols) {
+  return (annsym_real)(2 * (rows + cols + 4)) * ANNSYM_EPS;
+}
+static annsym_real annsym_trace_tiny(annsym_real gmin, int rows, int cols) {
+  return (annsym_real)(2 * (rows * cols + cols + 4)) * ANNSYM_EPS * (ANNSYM_REAL_MIN / gmin + ANNSYM_REAL_MIN);
+}
+static annsym_real annsym_trace_upper(annsym_real bound, annsym_real gmin, int rows, int cols) {
+  return bound * (1 + annsym_trace_slack(rows, cols)) + annsym_trace_tiny(gmin, rows, cols);
 }
 
-/* Tr(V Gv^-1 V^T) in the order of ctl_trace_V: the column sums of squares down each
- * column, then weighted and summed over the columns (kernel ctl_trace_entry). */
-static annsym_real annsym_trace_V(const annsym_real *V, const annsym_real *gamma_v) {
-  annsym_real sq[ANNSYM_NZ], L = 0;
-  int j;
-  annsym_colsq(V, ANNSYM_NH, ANNSYM_NZ, sq);
-  for (j = 0; j < ANNSYM_NZ; ++j) L = annsym_k_trace(L, sq[j], gamma_v[j]);
-  return L;
-}
-
-/* The trace bound kept with V (annsym_state.trace_bound_V) is at least the exact trace of
- * V. The trace computed in floating point (annsym_trace_V: N_h + N_z + 1 rounded operations
- * on non-negative terms in any chain) exceeds the exact one by at most (N_h + N_z + 1) eps
- * relative, plus what rounding in the subnormal range adds: each of the N_h N_z squares by
- * at most REAL_MIN EPS, divided by gamma_j >= gmin (annsym_trace_tiny). So
- * annsym_trace_V(V) <= annsym_trace_upper(bound, tiny), and the exact trace is at most
- * annsym_trace_upper(annsym_trace_V(V), tiny). */
-#define ANNSYM_TRACE_SLACK ((annsym_real)(2 * (ANNSYM_NH + ANNSYM_NZ + 4)) * ANNSYM_EPS)
-static annsym_real annsym_trace_tiny(annsym_real gmin) {
-  return (annsym_real)(2 * (ANNSYM_NH * ANNSYM_NZ + ANNSYM_NZ + 4)) * ANNSYM_EPS * (ANNSYM_REAL_MIN / gmin + ANNSYM_REAL_MIN);
-}
-static annsym_real annsym_trace_upper(annsym_real bound, annsym_real tiny) {
-  return bound * (1 + ANNSYM_TRACE_SLACK) + tiny;
-}
-
-/* A bound of the exact trace of the committed M+ = s (alpha M - Ts u w^T) from the expanded
- * trace and mag of ctl_finish, computed with an L at least the exact trace of M or with the
- * trace of M in floating point (whose exact value is at most annsym_trace_upper of it, and
- * alpha^2 L <= mag): each computed entry is within 3 eps (|s alpha m| + |s Ts u_i w_j|) of
- * the exact one, so the exact trace of the computed M+ is within 12 eps s^2 mag of the exact
- * expansion, which the computed one (a few roundings of terms bounded by mag, the cross term
- * by Cauchy-Schwarz) is within 10 eps s^2 mag of; 32 eps for both, 8 eps for the rounding of
- * s^2 and of this bound; alpha_s = s alpha. The subnormal range adds annsym_expansion_tiny. */
-static annsym_real annsym_next_trace_bound(annsym_real trace, annsym_real mag, annsym_real bound, annsym_real alpha_s, annsym_real tiny) {
+/* A bound of the exact trace of the committed M+ = s (alpha M - Ts u w^T), w = s_vec o gamma,
+ * from the expanded trace and mag of ctl_finish computed with an L at least the exact trace
+ * of M, or with the trace of M in floating point (whose exact value is at most
+ * annsym_trace_upper of it; alpha^2 L <= mag): each computed entry is within
+ * 3 eps (|s alpha m| + |s Ts u_i w_j|) of the exact one, so the exact trace of the computed
+ * M+ is within 12 eps s^2 mag of the exact expansion, which the computed one (a few
+ * roundings of terms bounded by mag, the cross term by Cauchy-Schwarz) is within 10 eps s^2
+ * mag of: 32 eps for both, 8 eps for the rounding of s^2 and of this bound; alpha_s = s alpha.
+ * Rounding in the subnormal range can take from the expansion (each product or square of
+ * the sums c, uu = |u|^2 and sw = sum_j s_j w_j = sum_j s_j^2 gamma_j, and of their products
+ * with Ts, by at most REAL_MIN EPS, propagated through w_j with |s_j| <= sqrt(sw / gmin)) and
+ * from the entries of M+ below REAL_MIN (5 REAL_MIN EPS each, over gamma_j >= REAL_MIN): the
+ * last term, a generous bound of both. */
+static annsym_real annsym_next_trace_bound(annsym_real trace, annsym_real mag, annsym_real bound, annsym_real alpha_s,
+                                           annsym_real gmin, int rows, int cols, annsym_real Ts, annsym_real uu, annsym_real sw) {
   const annsym_real s2 = trace > bound ? bound / trace : 1;
-  return s2 * (trace + (ANNSYM_TRACE_SLACK + 32 * ANNSYM_EPS) * mag) * (1 + 8 * ANNSYM_EPS) + alpha_s * alpha_s * tiny;
-}
-
-/* What rounding in the subnormal range can take from the expanded trace (each product or
- * square of the sums c, |u|^2 = uu and sum_j z_j w_j = sw = sum_j z_j^2 gamma_j, and of
- * their products with Ts, by at most REAL_MIN EPS, propagated through w_j = z_j gamma_j
- * with |z_j| <= sqrt(sw / gmin): a bound of it, generous) and from the entries of M+ below
- * REAL_MIN (5 REAL_MIN EPS each, over gamma_j >= REAL_MIN). */
-static annsym_real annsym_expansion_tiny(annsym_real Ts, annsym_real uu, annsym_real sw, annsym_real gmin) {
-  return (annsym_real)(8 * (ANNSYM_NH * ANNSYM_NZ + ANNSYM_NH + ANNSYM_NZ)) * (ANNSYM_REAL_MIN * ANNSYM_EPS)
-         * ((1 + Ts) * (1 + Ts)) * (1 + uu) * (1 + sw) * (1 + ANNSYM_SQRT(sw / gmin));
+  return s2 * (trace + (annsym_trace_slack(rows, cols) + 32 * ANNSYM_EPS) * mag) * (1 + 8 * ANNSYM_EPS)
+         + alpha_s * alpha_s * annsym_trace_tiny(gmin, rows, cols)
+         + (annsym_real)(8 * (rows * cols + rows + cols)) * (ANNSYM_REAL_MIN * ANNSYM_EPS) * ((1 + Ts) * (1 + Ts)) * (1 + uu)
+               * (1 + sw) * (1 + ANNSYM_SQRT(sw / gmin));
 }
 
 /* M <- alpha M - beta w^T in place for M = V (column-major): entry (i, j) depends on M_ij
@@ -309,6 +289,7 @@ static int annsym_trace_safe(annsym_real trace, annsym_real mag, annsym_real bou
 /* The rules of annsym_check_params; g = the largest and smallest entries of gamma_w, then
  * of gamma_v (ANNSYM_G_*: for the overflow bound and the trace bound of annsym_step). */
 #define ANNSYM_G_MAX_W 0
+#define ANNSYM_G_MIN_W 1
 #define ANNSYM_G_MAX_V 2
 #define ANNSYM_G_MIN_V 3
 static int annsym_params_code(const annsym_params *p, annsym_real g[4]) {
@@ -421,11 +402,11 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   }
   if (p->W0 != NULL) {
     if (!annsym_all_finite(p->W0, 183)) return ANNSYM_ERR_W0;
-    if (!annsym_within(annsym_weighted_trace(p->W0, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_W0;
+    if (!annsym_within(annsym_trace(p->W0, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_W0;
   }
   if (p->V0 != NULL) {
     if (!annsym_all_finite(p->V0, 960)) return ANNSYM_ERR_V0;
-    if (!annsym_within(annsym_weighted_trace(p->V0, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_V0;
+    if (!annsym_within(annsym_trace(p->V0, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_V0;
   }
   for (k = 0; k < 3; ++k) s->tau[k] = 0;
   for (k = 0; k < 4; ++k) s->phi_hat[k] = 0;
@@ -441,7 +422,8 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   if (p->V0 != NULL) {
     for (k = 0; k < 960; ++k) s->V[k] = p->V0[k];
   }
-  s->trace_bound_V = annsym_trace_upper(annsym_trace_V(s->V, p->gamma_v), annsym_trace_tiny(g[ANNSYM_G_MIN_V]));
+  s->trace_bound_W = annsym_trace_upper(annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
+  s->trace_bound_V = annsym_trace_upper(annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
   annsym_params_keep(p, g, s->params_ok);
   s->magic = ANNSYM_MAGIC;
   return ANNSYM_OK;
@@ -494,8 +476,8 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   const annsym_real *arg[ANNSYM_SZ_ARG];
   annsym_real *res[ANNSYM_SZ_RES];
   annsym_real x[ANNSYM_SZ_SCRATCH]; /* stage outputs, see the offsets below */
-  annsym_real g[4], bound_W, bound_V, tiny_V;
-  int rc, k, kept, exact_V;
+  annsym_real g[4], bound_W, bound_V;
+  int rc, k, kept, exact_W, exact_V;
   if (tau == NULL) return ANNSYM_ERR_NULL;
   if (s == NULL || p == NULL || in == NULL) {
     annsym_safe_torque(p, in, tau);
@@ -520,7 +502,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_INPUT;
   }
-  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, outer_W @18, alpha_V @19, trace_V @20, mag_V @21, L_V @22, outer_V @23, beta_W @24, w_W @27, w_V @88, sw_V @104, zbar @105, a @121, decay @181, acc @241, u @249 */
+  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, outer_W @18, alpha_V @19, trace_V @20, mag_V @21, L_V @22, outer_V @23, beta_W @24, w_W @27, w_V @88, uu_W @104, sw_V @105, zbar @106, a @122, decay @182, acc @242, u @249 */
   /* 1. e1 (13), qd_d (15) with the singularity policy, e2, zbar, phi_hat_next (25) */
   arg[0] = in->q;
   arg[1] = in->qd;
@@ -539,7 +521,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   arg[14] = &p->Ts;
   res[0] = x + 3;
   res[1] = x + 6;
-  res[2] = x + 105;
+  res[2] = x + 106;
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, NULL, 0) != 0) goto numeric;
@@ -547,8 +529,8 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
    *    a_i sums over j in order, the four rows are contiguous in V's columns); the order of
    *    ctl_hidden */
   {
-    const annsym_real *z = x + 105;
-    annsym_real *a = x + 121;
+    const annsym_real *z = x + 106;
+    annsym_real *a = x + 122;
     const annsym_real z0 = z[0];
     const annsym_real z1 = z[1];
     const annsym_real z2 = z[2];
@@ -644,10 +626,10 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
    *    then tau (18) and the rank-one coefficients of the sampled (26)-(27) with projection
    *    (ctl_finish; beta_V = u); the order of ctl_output */
   {
-    const annsym_real *e2 = x + 6, *a = x + 121, *gw = p->gamma_w;
-    annsym_real *acc = x + 241, *wW = x + 27, *u = x + 249;
-    annsym_real *d = x + 181;
-    annsym_real sum[8];
+    const annsym_real *e2 = x + 6, *a = x + 122, *gw = p->gamma_w;
+    annsym_real *acc = x + 242, *wW = x + 27, *u = x + 249;
+    annsym_real *d = x + 182;
+    annsym_real sum[7];
     int j;
     /* two neurons per iteration (N_h is even): the sums stay in registers across both */
     for (j = 0; j < ANNSYM_NH; j += 2) {
@@ -659,75 +641,86 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
       annsym_k_column(sum, a[j - 1], d[j - 1], s->W + ANNSYM_N * j, e2, gw[j], sum, wW + j, u + j - 1);
       annsym_k_column(sum, a[j], d[j], s->W + ANNSYM_N * (j + 1), e2, gw[j + 1], sum, wW + j + 1, u + j);
     }
-    for (k = 0; k < 8; ++k) acc[k] = sum[k];
+    for (k = 0; k < 7; ++k) acc[k] = sum[k];
   }
-  /* Tr(V Gv^-1 V^T) enters ctl_finish only through the branches of the projection of
-   * (27)/(29b): kappa_V = 0 where L_V < V_m, and the scale of the exact projection is 1 where
-   * the expanded trace (which increases with L_V, also as rounded) is <= V_m. With L_V =
-   * an upper bound U of the trace (the bound kept with V) that takes both branches, the
-   * trace itself takes them too, and every output that annsym_step uses is what ctl_finish
-   * gives with the trace: alpha_V = 1, w_V = Ts zbar gamma_v (trace_V and mag_V only get larger, which
-   * keeps the checks below and the next bound valid). Otherwise (and after a change of the
-   * parameters) the trace is computed, a pass over V, and ctl_finish evaluated with it. */
-  tiny_V = annsym_trace_tiny(g[ANNSYM_G_MIN_V]);
-  exact_V = !kept || !(annsym_trace_upper(s->trace_bound_V, tiny_V) < p->V_m);
-  if (!exact_V) {
-    x[22] = annsym_trace_upper(s->trace_bound_V, tiny_V);
-    arg[0] = x + 241;
+  /* The traces L_W = Tr(W Gw^-1 W^T), L_V = Tr(V Gv^-1 V^T) enter ctl_finish only through
+   * the branches of the projection of (26)/(27), (29): kappa = 0 where L < bound, and the
+   * scale of the exact projection is 1 where the expanded trace (which increases with L, also
+   * as rounded) is <= bound. With L = an upper bound of the trace (annsym_trace_upper of the
+   * bound kept with the matrix) that takes both branches, the trace itself takes them too,
+   * and every output that annsym_step uses is what ctl_finish gives with the trace: alpha = 1
+   * and the unscaled beta_W, w_V (trace and mag only get larger, which keeps the checks below
+   * and the next bound valid). Otherwise (and after a change of the parameters) the trace is
+   * computed, a pass over the matrix, and ctl_finish evaluated with it. */
+  exact_W = !kept || !(annsym_trace_upper(s->trace_bound_W, g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1) < p->W_m);
+  exact_V = !kept || !(annsym_trace_upper(s->trace_bound_V, g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ) < p->V_m);
+  x[17] = exact_W ? annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w)
+                    : annsym_trace_upper(s->trace_bound_W, g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
+  x[22] = exact_V ? annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v)
+                    : annsym_trace_upper(s->trace_bound_V, g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
+  arg[0] = x + 242;
+  arg[1] = x + 6;
+  arg[2] = x + 106;
+  arg[3] = x + 17;
+  arg[4] = x + 22;
+  arg[5] = p->K2;
+  arg[6] = p->gamma_v;
+  arg[7] = &p->W_m;
+  arg[8] = &p->V_m;
+  arg[9] = &p->delta_M;
+  arg[10] = &p->epsilon;
+  arg[11] = &p->k_u;
+  arg[12] = &p->Ts;
+  res[0] = x + 0;
+  res[1] = x + 14;
+  res[2] = x + 24;
+  res[3] = x + 15;
+  res[4] = x + 16;
+  res[5] = x + 19;
+  res[6] = x + 88;
+  res[7] = x + 20;
+  res[8] = x + 21;
+  res[9] = x + 18;
+  res[10] = x + 23;
+  res[11] = x + 104;
+  res[12] = x + 105;
+  if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
+  rc = 0;
+  if (!exact_W && !(x[15] <= p->W_m)) {
+    x[17] = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
+    rc = 1;
+  }
+  if (!exact_V && !(x[20] <= p->V_m)) {
+    x[22] = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+    rc = 1;
+  }
+  if (rc) {
+    arg[0] = x + 242;
     arg[1] = x + 6;
-    arg[2] = x + 105;
-    arg[3] = x + 22;
-    arg[4] = p->K2;
-    arg[5] = p->gamma_v;
-    arg[6] = &p->W_m;
-    arg[7] = &p->V_m;
-    arg[8] = &p->delta_M;
-    arg[9] = &p->epsilon;
-    arg[10] = &p->k_u;
-    arg[11] = &p->Ts;
+    arg[2] = x + 106;
+    arg[3] = x + 17;
+    arg[4] = x + 22;
+    arg[5] = p->K2;
+    arg[6] = p->gamma_v;
+    arg[7] = &p->W_m;
+    arg[8] = &p->V_m;
+    arg[9] = &p->delta_M;
+    arg[10] = &p->epsilon;
+    arg[11] = &p->k_u;
+    arg[12] = &p->Ts;
     res[0] = x + 0;
     res[1] = x + 14;
     res[2] = x + 24;
     res[3] = x + 15;
     res[4] = x + 16;
-    res[5] = x + 17;
-    res[6] = x + 19;
-    res[7] = x + 88;
-    res[8] = x + 20;
-    res[9] = x + 21;
-    res[10] = x + 18;
-    res[11] = x + 23;
-    res[12] = x + 104;
-    if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
-    exact_V = !(x[20] <= p->V_m);
-  }
-  if (exact_V) {
-    x[22] = annsym_trace_V(s->V, p->gamma_v);
-    arg[0] = x + 241;
-    arg[1] = x + 6;
-    arg[2] = x + 105;
-    arg[3] = x + 22;
-    arg[4] = p->K2;
-    arg[5] = p->gamma_v;
-    arg[6] = &p->W_m;
-    arg[7] = &p->V_m;
-    arg[8] = &p->delta_M;
-    arg[9] = &p->epsilon;
-    arg[10] = &p->k_u;
-    arg[11] = &p->Ts;
-    res[0] = x + 0;
-    res[1] = x + 14;
-    res[2] = x + 24;
-    res[3] = x + 15;
-    res[4] = x + 16;
-    res[5] = x + 17;
-    res[6] = x + 19;
-    res[7] = x + 88;
-    res[8] = x + 20;
-    res[9] = x + 21;
-    res[10] = x + 18;
-    res[11] = x + 23;
-    res[12] = x + 104;
+    res[5] = x + 19;
+    res[6] = x + 88;
+    res[7] = x + 20;
+    res[8] = x + 21;
+    res[9] = x + 18;
+    res[10] = x + 23;
+    res[11] = x + 104;
+    res[12] = x + 105;
     if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
   }
   /* 4. check before anything is committed: every small result finite (the vectors through
@@ -756,8 +749,10 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   } else {
     annsym_rank_one_V(s->V, x[19], x + 249, x + 88);
   }
-  s->trace_bound_V = annsym_next_trace_bound(x[20], x[21], p->V_m, x[19], tiny_V)
-                     + annsym_expansion_tiny(p->Ts, x[247], x[104], g[ANNSYM_G_MIN_V]);
+  s->trace_bound_W = annsym_next_trace_bound(x[15], x[16], p->W_m, x[14], g[ANNSYM_G_MIN_W],
+                                             ANNSYM_N, ANNSYM_NH + 1, p->Ts, x[104], x[248]);
+  s->trace_bound_V = annsym_next_trace_bound(x[20], x[21], p->V_m, x[19], g[ANNSYM_G_MIN_V],
+                                             ANNSYM_NH, ANNSYM_NZ, p->Ts, x[247], x[105]);
   for (k = 0; k < 3; ++k) s->tau[k] = x[0 + k];
   for (k = 0; k < 3; ++k) s->e1[k] = x[3 + k];
   for (k = 0; k < 3; ++k) s->e2[k] = x[6 + k];
@@ -770,6 +765,7 @@ numeric:
 }
 
 int annsym_check_state(const annsym_state *s, const annsym_params *p) {
+  annsym_real trace_W, trace_V;
   int k;
   if (s == NULL || p == NULL) return ANNSYM_ERR_NULL;
   if (!annsym_ready(s)) return ANNSYM_ERR_UNINIT;
@@ -779,12 +775,14 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
   for (k = 0; k < ANNSYM_P; ++k) {
     if (!(p->phi_lo[k] <= s->phi_hat[k] && s->phi_hat[k] <= p->phi_hi[k])) return ANNSYM_ERR_STATE_PHI;
   }
-  if (!annsym_within(annsym_weighted_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_STATE_TRACE;
-  if (!annsym_within(annsym_weighted_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_STATE_TRACE;
-  /* the trace bound kept with V holds (for the parameters it was kept with) */
-  if (annsym_params_kept(p, s->params_ok)
-      && !(annsym_trace_V(s->V, p->gamma_v) <= annsym_trace_upper(s->trace_bound_V, annsym_trace_tiny(s->params_ok[106 + ANNSYM_G_MIN_V])))) {
-    return ANNSYM_ERR_STATE;
+  trace_W = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
+  trace_V = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+  if (!annsym_within(trace_W, p->W_m) || !annsym_within(trace_V, p->V_m)) return ANNSYM_ERR_STATE_TRACE;
+  /* the trace bounds kept with W and V hold (for the parameters they were kept with) */
+  if (annsym_params_kept(p, s->params_ok)) {
+    const annsym_real *g = s->params_ok + 106;
+    if (!(trace_W <= annsym_trace_upper(s->trace_bound_W, g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1))) return ANNSYM_ERR_STATE;
+    if (!(trace_V <= annsym_trace_upper(s->trace_bound_V, g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ))) return ANNSYM_ERR_STATE;
   }
   return ANNSYM_OK;
 }
@@ -792,8 +790,8 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
 int annsym_traces(const annsym_state *s, const annsym_params *p, annsym_real *trace_W, annsym_real *trace_V) {
   if (s == NULL || p == NULL || trace_W == NULL || trace_V == NULL) return ANNSYM_ERR_NULL;
   if (!annsym_ready(s)) return ANNSYM_ERR_UNINIT;
-  *trace_W = annsym_weighted_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
-  *trace_V = annsym_weighted_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+  *trace_W = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
+  *trace_V = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
   return ANNSYM_OK;
 }
 

@@ -39,31 +39,24 @@ static inline casadi_real annsym_k_decay(casadi_real a) {
   return t1;
 }
 
-/* ctl_bias:(w[3],e2[3],gamma)->(acc_next[8],w_W) SXFunction */
+/* ctl_bias:(w[3],e2[3],gamma)->(acc_next[7],w_W) SXFunction */
 static inline void annsym_k_bias(const casadi_real *w, const casadi_real *e2, casadi_real gamma, casadi_real *acc_next, casadi_real *w_W) {
-  const casadi_real t0 = (w[0]*w[0]);
-  const casadi_real t1 = (w[1]*w[1]);
+  const casadi_real t0 = (w[0]*e2[0]);
+  const casadi_real t1 = (w[1]*e2[1]);
   const casadi_real t2 = (t0+t1);
-  const casadi_real t3 = (w[2]*w[2]);
+  const casadi_real t3 = (w[2]*e2[2]);
   const casadi_real t4 = (t2+t3);
-  const casadi_real t5 = (t4/gamma);
-  const casadi_real t6 = (w[0]*e2[0]);
-  const casadi_real t7 = (w[1]*e2[1]);
-  const casadi_real t8 = (t6+t7);
-  const casadi_real t9 = (w[2]*e2[2]);
-  const casadi_real t10 = (t8+t9);
   acc_next[0] = w[0];
   acc_next[1] = w[1];
   acc_next[2] = w[2];
-  acc_next[3] = t5;
-  acc_next[4] = t10;
+  acc_next[3] = t4;
+  acc_next[4] = 0.0f;
   acc_next[5] = 0.0f;
-  acc_next[6] = 0.0f;
-  acc_next[7] = gamma;
+  acc_next[6] = gamma;
   w_W[0] = gamma;
 }
 
-/* ctl_column:(acc[8],a,decay,w[3],e2[3],gamma)->(acc_next[8],w_W,u) SXFunction */
+/* ctl_column:(acc[7],a,decay,w[3],e2[3],gamma)->(acc_next[7],w_W,u) SXFunction */
 static inline void annsym_k_column(const casadi_real *acc, casadi_real a, casadi_real decay, const casadi_real *w, const casadi_real *e2, casadi_real gamma, casadi_real *acc_next, casadi_real *w_W, casadi_real *u) {
   const casadi_real t0 = (1.0f+decay);
   const casadi_real t1 = (w[0]/t0);
@@ -72,43 +65,35 @@ static inline void annsym_k_column(const casadi_real *acc, casadi_real a, casadi
   const casadi_real t4 = (acc[1]+t3);
   const casadi_real t5 = (w[2]/t0);
   const casadi_real t6 = (acc[2]+t5);
-  const casadi_real t7 = (w[0]*w[0]);
-  const casadi_real t8 = (w[1]*w[1]);
-  const casadi_real t9 = (t7+t8);
-  const casadi_real t10 = (w[2]*w[2]);
-  const casadi_real t11 = (t9+t10);
-  const casadi_real t12 = (t11/gamma);
-  const casadi_real t13 = (acc[3]+t12);
-  const casadi_real t14 = (1.0f/t0);
-  const casadi_real t15 = (1.0f-t14);
-  const casadi_real t16 = (t15/t0);
-  const casadi_real t17 = (t16*a);
-  const casadi_real t18 = (t14-t17);
-  const casadi_real t19 = (w[0]*e2[0]);
-  const casadi_real t20 = (w[1]*e2[1]);
-  const casadi_real t21 = (t19+t20);
-  const casadi_real t22 = (w[2]*e2[2]);
-  const casadi_real t23 = (t21+t22);
-  const casadi_real t24 = (t18*t23);
-  const casadi_real t25 = (acc[4]+t24);
-  const casadi_real t26 = (t23*t16);
-  const casadi_real t27 = (t26*a);
-  const casadi_real t28 = (acc[5]+t27);
-  const casadi_real t29 = (t26*t26);
-  const casadi_real t30 = (acc[6]+t29);
-  const casadi_real t31 = (t18*gamma);
-  const casadi_real t32 = (t18*t31);
-  const casadi_real t33 = (acc[7]+t32);
+  const casadi_real t7 = (1.0f/t0);
+  const casadi_real t8 = (1.0f-t7);
+  const casadi_real t9 = (t8/t0);
+  const casadi_real t10 = (t9*a);
+  const casadi_real t11 = (t7-t10);
+  const casadi_real t12 = (w[0]*e2[0]);
+  const casadi_real t13 = (w[1]*e2[1]);
+  const casadi_real t14 = (t12+t13);
+  const casadi_real t15 = (w[2]*e2[2]);
+  const casadi_real t16 = (t14+t15);
+  const casadi_real t17 = (t11*t16);
+  const casadi_real t18 = (acc[3]+t17);
+  const casadi_real t19 = (t16*t9);
+  const casadi_real t20 = (t19*a);
+  const casadi_real t21 = (acc[4]+t20);
+  const casadi_real t22 = (t19*t19);
+  const casadi_real t23 = (acc[5]+t22);
+  const casadi_real t24 = (t11*gamma);
+  const casadi_real t25 = (t11*t24);
+  const casadi_real t26 = (acc[6]+t25);
   acc_next[0] = t2;
   acc_next[1] = t4;
   acc_next[2] = t6;
-  acc_next[3] = t13;
-  acc_next[4] = t25;
-  acc_next[5] = t28;
-  acc_next[6] = t30;
-  acc_next[7] = t33;
-  w_W[0] = t31;
-  u[0] = t26;
+  acc_next[3] = t18;
+  acc_next[4] = t21;
+  acc_next[5] = t23;
+  acc_next[6] = t26;
+  w_W[0] = t24;
+  u[0] = t19;
 }
 
 #endif /* ANNSYM_KERNELS_H */

@@ -434,7 +434,10 @@ static void test_check_state(void) {
   expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_nan");
   memcpy(&bad, &s, sizeof s);
   bad.trace_bound_V = trV / 2;
-  expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_trace_bound");
+  expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_trace_bound_V");
+  memcpy(&bad, &s, sizeof s);
+  bad.trace_bound_W = trW / 2;
+  expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE, "check_state_trace_bound_W");
   memcpy(&bad, &s, sizeof s);
   bad.phi_hat[2] = p.phi_hi[2] + 1;
   expect(annsym_check_state(&bad, &p), ANNSYM_ERR_STATE_PHI, "check_state_phi");
