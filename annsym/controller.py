@@ -164,8 +164,24 @@ class ControllerBuilder:
 
     @staticmethod
     def weighted_trace(M: Sym, gamma_diag: Sym) -> Sym:
-        """Tr(M Γ⁻¹ Mᵀ) for Γ = diag(gamma_diag): Σ_j (Σ_i M_ij²) / γ_j."""
-        return ca.mtimes(ca.sum1(M * M), 1 / gamma_diag)
+        """Tr(M Γ⁻¹ Mᵀ) for Γ = diag(gamma_diag): Σ_j (Σ_i M_ij²) / γ_j, with the column
+        sums of squares of :meth:`column_sumsq`."""
+        return ca.mtimes(ControllerBuilder.column_sumsq(M), 1 / gamma_diag)
+
+    #: interleaved partial sums of :meth:`column_sumsq`
+    SUMSQ_LANES = 4
+
+    @staticmethod
+    def column_sumsq(M: Sym) -> Sym:
+        """Σ_i M_ij² for each column j (a row vector), summed in SUMSQ_LANES = 4 interleaved
+        partial sums L_k over the rows i ≡ k (mod 4), each in order of i, combined as
+        (L_0 + L_1) + (L_2 + L_3) (lanes without rows omitted; for up to 3 rows this is the
+        sum in order). The order is a choice: the generated C computes it with the rows of
+        a column in SIMD lanes."""
+        sq = M * M
+        lanes = [ca.sum1(sq[k :: ControllerBuilder.SUMSQ_LANES, :]) for k in range(min(4, M.shape[0]))]
+        pairs = [lanes[k] + lanes[k + 1] if k + 1 < len(lanes) else lanes[k] for k in range(0, len(lanes), 2)]
+        return pairs[0] + pairs[1] if len(pairs) > 1 else pairs[0]
 
     @staticmethod
     def _projection_rate(trace: Sym, bound: Sym, c: Sym) -> Sym:
@@ -354,7 +370,7 @@ class ControllerBuilder:
             M, g = ca.SX.sym("M", rows, cols), ca.SX.sym("gamma", cols)
             return self._stage(name, {"M": M, "gamma": g}, {"L": self.weighted_trace(M, g)})
         col, gj, acc = ca.SX.sym("col", rows), ca.SX.sym("gamma_j"), ca.SX.sym("acc")
-        step = ca.Function(f"{name}_col", [acc, col, gj], [acc + ca.sumsqr(col) / gj])
+        step = ca.Function(f"{name}_col", [acc, col, gj], [acc + self.column_sumsq(col) / gj])
         M, g = ca.MX.sym("M", rows, cols), ca.MX.sym("gamma", cols)
         L = step.mapaccum(cols)(0, M, g.T)[-1]
         return self._stage(name, {"M": M, "gamma": g}, {"L": L})

@@ -8,6 +8,9 @@ For each build (default: speed_double, speed_float, size_double, size_float of
 - ``insn_per_step``: instructions per step counted by ``valgrind --tool=callgrind``, the
   difference of two runs of different length divided by the difference of steps (so
   start-up cancels; deterministic for a given compiler and libm);
+- ``insn_per_step_projecting``: the same with bounds W_m, V_m so small
+  (:data:`PROJECTING_BOUNDS`) that the projection of (29) acts on the steps counted: each
+  computes both weighted traces and updates the weights with α ≠ 1 — the most a step costs;
 - ``text_bytes``: code size of the controller objects (``size``: text);
 - ``stack_bytes``: the largest stack frame among the controller's functions
   (``-fstack-usage``), ``state_bytes``: ``sizeof(annsym_state)``.
@@ -42,12 +45,15 @@ COLUMNS: dict[str, str] = {
     "precision": "precision",
     "ns_per_step": "ns/step (median)",
     "insn_per_step": "insn/step (callgrind)",
+    "insn_per_step_projecting": "insn/step projecting",
     "text_bytes": "text [B]",
     "stack_bytes": "max frame [B]",
     "state_bytes": "state [B]",
 }
 HOST_TARGET = "host x86-64 gcc -O2"
 BENCH_FLAGS = (*STRICT_FLAGS, "-O2")
+#: W_m, V_m of the projecting count: the traces reach them within the first recorded samples
+PROJECTING_BOUNDS = (1e-2, 1e-3)
 #: targets of the issue, double precision, speed build (reported, not enforced)
 TARGET_INSN_PER_STEP = 15000
 TARGET_NS_PER_STEP = 2000
@@ -111,10 +117,13 @@ def time_per_step(exe: Path, steps: int, runs: int) -> tuple[float, list[float]]
     return statistics.median(values), values
 
 
-def _callgrind_total(exe: Path, steps: int) -> int:
+def _callgrind_total(exe: Path, steps: int, extra: Sequence[str] = ()) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         proc = subprocess.run(
-            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out", str(exe), "count", str(steps)],
+            [
+                *("valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out"),
+                *(str(exe), "count", str(steps), *extra),
+            ],
             capture_output=True,
             text=True,
             check=True,
@@ -125,9 +134,9 @@ def _callgrind_total(exe: Path, steps: int) -> int:
     return int(match.group(1).replace(",", ""))
 
 
-def instructions_per_step(exe: Path, short: int = 200, long: int = RECORD_COUNT) -> float:
-    """(Ir(long) − Ir(short)) / (long − short) from callgrind."""
-    return (_callgrind_total(exe, long) - _callgrind_total(exe, short)) / (long - short)
+def instructions_per_step(exe: Path, short: int = 200, long: int = RECORD_COUNT, extra: Sequence[str] = ()) -> float:
+    """(Ir(long) − Ir(short)) / (long − short) from callgrind (``extra``: W_m V_m)."""
+    return (_callgrind_total(exe, long, extra) - _callgrind_total(exe, short, extra)) / (long - short)
 
 
 def text_bytes(objects: Sequence[Path]) -> int:
@@ -162,12 +171,15 @@ def host_rows(
                 "precision": info[build]["precision"],
                 "ns_per_step": round(median, 1),
                 "insn_per_step": None,
+                "insn_per_step_projecting": None,
                 "text_bytes": text_bytes(objs),
                 "stack_bytes": max_frame(sus),
                 "state_bytes": info[build]["memory"]["state"],
             }
             if callgrind and shutil.which("valgrind"):
                 row["insn_per_step"] = round(instructions_per_step(exe))
+                bounds = [repr(b) for b in PROJECTING_BOUNDS]
+                row["insn_per_step_projecting"] = round(instructions_per_step(exe, extra=bounds))
             rows.append(row)
     return rows
 

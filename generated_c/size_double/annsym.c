@@ -109,17 +109,46 @@ static int annsym_positive1(annsym_real x) {
   return (x > 0) & (x <= ANNSYM_REAL_MAX);
 }
 
-/* Tr(M G^-1 M^T) for an rows x cols column-major M in the order of ctl_trace_W and
- * ctl_trace_V: the squares summed down each column (kernel ctl_sumsq_entry), weighted and
- * summed over the columns (kernel ctl_trace_entry). */
-static annsym_real annsym_trace(const annsym_real *M, int rows, int cols, const annsym_real *gamma) {
+/* Tr(M G^-1 M^T) for the column-major M = W (annsym_trace_W) or V (annsym_trace_V) in the
+ * order of ctl_trace_W and ctl_trace_V (controller.column_sumsq): the squares of a column
+ * summed in four interleaved lanes (rows i = k mod 4, kernel ctl_sumsq_entry), combined as
+ * (l0 + l1) + (l2 + l3), weighted and summed over the columns (kernel ctl_trace_entry). A
+ * lane without rows adds 0, which changes nothing (the squares are >= +0). */
+static annsym_real annsym_trace_W(const annsym_real *M, const annsym_real *gamma) {
   annsym_real L = 0;
   int i, j;
-  for (j = 0; j < cols; ++j) {
-    const annsym_real *m = M + rows * j;
-    annsym_real c = 0;
-    for (i = 0; i < rows; ++i) c = annsym_k_sumsq(c, m[i]);
-    L = annsym_k_trace(L, c, gamma[j]);
+  for (j = 0; j < ANNSYM_NH + 1; ++j) {
+    const annsym_real *m = M + ANNSYM_N * j;
+    annsym_real l0 = 0, l1 = 0, l2 = 0, l3 = 0;
+    for (i = 0; i + 4 <= ANNSYM_N; i += 4) {
+      l0 = annsym_k_sumsq(l0, m[i]);
+      l1 = annsym_k_sumsq(l1, m[i + 1]);
+      l2 = annsym_k_sumsq(l2, m[i + 2]);
+      l3 = annsym_k_sumsq(l3, m[i + 3]);
+    }
+    if (i < ANNSYM_N) l0 = annsym_k_sumsq(l0, m[i]);
+    if (i + 1 < ANNSYM_N) l1 = annsym_k_sumsq(l1, m[i + 1]);
+    if (i + 2 < ANNSYM_N) l2 = annsym_k_sumsq(l2, m[i + 2]);
+    L = annsym_k_trace(L, (l0 + l1) + (l2 + l3), gamma[j]);
+  }
+  return L;
+}
+static annsym_real annsym_trace_V(const annsym_real *M, const annsym_real *gamma) {
+  annsym_real L = 0;
+  int i, j;
+  for (j = 0; j < ANNSYM_NZ; ++j) {
+    const annsym_real *m = M + ANNSYM_NH * j;
+    annsym_real l0 = 0, l1 = 0, l2 = 0, l3 = 0;
+    for (i = 0; i + 4 <= ANNSYM_NH; i += 4) {
+      l0 = annsym_k_sumsq(l0, m[i]);
+      l1 = annsym_k_sumsq(l1, m[i + 1]);
+      l2 = annsym_k_sumsq(l2, m[i + 2]);
+      l3 = annsym_k_sumsq(l3, m[i + 3]);
+    }
+    if (i < ANNSYM_NH) l0 = annsym_k_sumsq(l0, m[i]);
+    if (i + 1 < ANNSYM_NH) l1 = annsym_k_sumsq(l1, m[i + 1]);
+    if (i + 2 < ANNSYM_NH) l2 = annsym_k_sumsq(l2, m[i + 2]);
+    L = annsym_k_trace(L, (l0 + l1) + (l2 + l3), gamma[j]);
   }
   return L;
 }
@@ -129,12 +158,12 @@ static int annsym_within(annsym_real trace, annsym_real bound) {
 }
 
 /* The trace bounds kept with W and V (annsym_state.trace_bound_W, _V) are at least the exact
- * traces. A trace computed in floating point (annsym_trace: rows + cols + 1 rounded
+ * traces. A trace computed in floating point (annsym_trace_W, _V: rows + cols + 1 rounded
  * operations on non-negative terms in any chain) exceeds the exact one by at most
  * (rows + cols + 1) eps relative (twice that here), plus what rounding in the subnormal range
  * adds: each of the rows x cols squares by at most REAL_MIN EPS, divided by gamma_j >= gmin.
- * So annsym_trace(M) <= annsym_trace_upper(bound), and the exact trace is at most
- * annsym_trace_upper(annsym_trace(M)). */
+ * So annsym_trace_W(W) <= annsym_trace_upper(bound), and the exact trace is at most
+ * annsym_trace_upper(annsym_trace_W(W)) (the same for V). */
 static annsym_real annsym_trace_slack(int rows, int cols) {
   return (annsym_real)(2 * (rows + cols + 4)) * ANNSYM_EPS;
 }
@@ -167,109 +196,14 @@ static annsym_real annsym_next_trace_bound(annsym_real trace, annsym_real mag, a
                * (1 + sw) * (1 + ANNSYM_SQRT(sw / gmin));
 }
 
-/* M <- alpha M - beta w^T in place for M = V (column-major): entry (i, j) depends on M_ij
- * alone, so each is overwritten once, by the kernel of controller.rank_one; down each
- * column, eight rows at a time (contiguous: the compiler pairs them in SIMD lanes). The
- * _unit copy is the same with alpha = 1, where alpha * m = m exactly (no multiplication):
- * alpha differs from 1 only while the projection of (26)/(27) acts. */
-static void annsym_rank_one_V(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
-                                const annsym_real *restrict w) {
+/* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on M_ij
+ * alone, so each is overwritten once, by the kernel of controller.rank_one. */
+static void annsym_rank_one(annsym_real *restrict M, int rows, int cols, annsym_real alpha, const annsym_real *restrict beta,
+                            const annsym_real *restrict w) {
   int i, j;
-  for (j = 0; j < ANNSYM_NZ; ++j) {
-    annsym_real *restrict m = M + ANNSYM_NH * j;
-    const annsym_real wj = w[j];
-    for (i = 0; i + 8 <= ANNSYM_NH; i += 8) {
-      m[i + 0] = annsym_k_update(m[i + 0], alpha, beta[i + 0], wj);
-      m[i + 1] = annsym_k_update(m[i + 1], alpha, beta[i + 1], wj);
-      m[i + 2] = annsym_k_update(m[i + 2], alpha, beta[i + 2], wj);
-      m[i + 3] = annsym_k_update(m[i + 3], alpha, beta[i + 3], wj);
-      m[i + 4] = annsym_k_update(m[i + 4], alpha, beta[i + 4], wj);
-      m[i + 5] = annsym_k_update(m[i + 5], alpha, beta[i + 5], wj);
-      m[i + 6] = annsym_k_update(m[i + 6], alpha, beta[i + 6], wj);
-      m[i + 7] = annsym_k_update(m[i + 7], alpha, beta[i + 7], wj);
-    }
-    for (; i < ANNSYM_NH; i += 4) {
-      m[i + 0] = annsym_k_update(m[i + 0], alpha, beta[i + 0], wj);
-      m[i + 1] = annsym_k_update(m[i + 1], alpha, beta[i + 1], wj);
-      m[i + 2] = annsym_k_update(m[i + 2], alpha, beta[i + 2], wj);
-      m[i + 3] = annsym_k_update(m[i + 3], alpha, beta[i + 3], wj);
-    }
-  }
-}
-
-/* The same for W, whose 3 rows are written out, two columns at a time. */
-static void annsym_rank_one_W(annsym_real *restrict M, annsym_real alpha, const annsym_real *restrict beta,
-                                const annsym_real *restrict w) {
-  int j;
-  const annsym_real b0 = beta[0];
-  const annsym_real b1 = beta[1];
-  const annsym_real b2 = beta[2];
-  for (j = 0; j + 2 <= ANNSYM_NH + 1; j += 2) {
-    annsym_real *restrict col = M + ANNSYM_N * j;
-    const annsym_real w0 = w[j], w1 = w[j + 1];
-    col[0] = annsym_k_update(col[0], alpha, b0, w0);
-    col[1] = annsym_k_update(col[1], alpha, b1, w0);
-    col[2] = annsym_k_update(col[2], alpha, b2, w0);
-    col[3] = annsym_k_update(col[3], alpha, b0, w1);
-    col[4] = annsym_k_update(col[4], alpha, b1, w1);
-    col[5] = annsym_k_update(col[5], alpha, b2, w1);
-  }
-  for (; j < ANNSYM_NH + 1; ++j) {
-    annsym_real *restrict col = M + ANNSYM_N * j;
-    const annsym_real wj = w[j];
-    col[0] = annsym_k_update(col[0], alpha, b0, wj);
-    col[1] = annsym_k_update(col[1], alpha, b1, wj);
-    col[2] = annsym_k_update(col[2], alpha, b2, wj);
-  }
-}
-static void annsym_rank_one_V_unit(annsym_real *restrict M, const annsym_real *restrict beta,
-                                const annsym_real *restrict w) {
-  int i, j;
-  for (j = 0; j < ANNSYM_NZ; ++j) {
-    annsym_real *restrict m = M + ANNSYM_NH * j;
-    const annsym_real wj = w[j];
-    for (i = 0; i + 8 <= ANNSYM_NH; i += 8) {
-      m[i + 0] = annsym_k_update(m[i + 0], 1, beta[i + 0], wj);
-      m[i + 1] = annsym_k_update(m[i + 1], 1, beta[i + 1], wj);
-      m[i + 2] = annsym_k_update(m[i + 2], 1, beta[i + 2], wj);
-      m[i + 3] = annsym_k_update(m[i + 3], 1, beta[i + 3], wj);
-      m[i + 4] = annsym_k_update(m[i + 4], 1, beta[i + 4], wj);
-      m[i + 5] = annsym_k_update(m[i + 5], 1, beta[i + 5], wj);
-      m[i + 6] = annsym_k_update(m[i + 6], 1, beta[i + 6], wj);
-      m[i + 7] = annsym_k_update(m[i + 7], 1, beta[i + 7], wj);
-    }
-    for (; i < ANNSYM_NH; i += 4) {
-      m[i + 0] = annsym_k_update(m[i + 0], 1, beta[i + 0], wj);
-      m[i + 1] = annsym_k_update(m[i + 1], 1, beta[i + 1], wj);
-      m[i + 2] = annsym_k_update(m[i + 2], 1, beta[i + 2], wj);
-      m[i + 3] = annsym_k_update(m[i + 3], 1, beta[i + 3], wj);
-    }
-  }
-}
-
-/* The same for W, whose 3 rows are written out, two columns at a time. */
-static void annsym_rank_one_W_unit(annsym_real *restrict M, const annsym_real *restrict beta,
-                                const annsym_real *restrict w) {
-  int j;
-  const annsym_real b0 = beta[0];
-  const annsym_real b1 = beta[1];
-  const annsym_real b2 = beta[2];
-  for (j = 0; j + 2 <= ANNSYM_NH + 1; j += 2) {
-    annsym_real *restrict col = M + ANNSYM_N * j;
-    const annsym_real w0 = w[j], w1 = w[j + 1];
-    col[0] = annsym_k_update(col[0], 1, b0, w0);
-    col[1] = annsym_k_update(col[1], 1, b1, w0);
-    col[2] = annsym_k_update(col[2], 1, b2, w0);
-    col[3] = annsym_k_update(col[3], 1, b0, w1);
-    col[4] = annsym_k_update(col[4], 1, b1, w1);
-    col[5] = annsym_k_update(col[5], 1, b2, w1);
-  }
-  for (; j < ANNSYM_NH + 1; ++j) {
-    annsym_real *restrict col = M + ANNSYM_N * j;
-    const annsym_real wj = w[j];
-    col[0] = annsym_k_update(col[0], 1, b0, wj);
-    col[1] = annsym_k_update(col[1], 1, b1, wj);
-    col[2] = annsym_k_update(col[2], 1, b2, wj);
+  for (j = 0; j < cols; ++j) {
+    annsym_real *restrict m = M + rows * j;
+    for (i = 0; i < rows; ++i) m[i] = annsym_k_update(m[i], alpha, beta[i], w[j]);
   }
 }
 typedef char annsym_check_rows[(ANNSYM_NH % 4 == 0) ? 1 : -1];
@@ -402,11 +336,11 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   }
   if (p->W0 != NULL) {
     if (!annsym_all_finite(p->W0, 183)) return ANNSYM_ERR_W0;
-    if (!annsym_within(annsym_trace(p->W0, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_W0;
+    if (!annsym_within(annsym_trace_W(p->W0, p->gamma_w), p->W_m)) return ANNSYM_ERR_W0;
   }
   if (p->V0 != NULL) {
     if (!annsym_all_finite(p->V0, 960)) return ANNSYM_ERR_V0;
-    if (!annsym_within(annsym_trace(p->V0, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_V0;
+    if (!annsym_within(annsym_trace_V(p->V0, p->gamma_v), p->V_m)) return ANNSYM_ERR_V0;
   }
   for (k = 0; k < 3; ++k) s->tau[k] = 0;
   for (k = 0; k < 4; ++k) s->phi_hat[k] = 0;
@@ -422,8 +356,8 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   if (p->V0 != NULL) {
     for (k = 0; k < 960; ++k) s->V[k] = p->V0[k];
   }
-  s->trace_bound_W = annsym_trace_upper(annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
-  s->trace_bound_V = annsym_trace_upper(annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
+  s->trace_bound_W = annsym_trace_upper(annsym_trace_W(s->W, p->gamma_w), g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
+  s->trace_bound_V = annsym_trace_upper(annsym_trace_V(s->V, p->gamma_v), g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
   annsym_params_keep(p, g, s->params_ok);
   s->magic = ANNSYM_MAGIC;
   return ANNSYM_OK;
@@ -525,96 +459,21 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, NULL, 0) != 0) goto numeric;
-  /* 2. a = V zbar (four rows at a time, zbar in registers, reading V where it lives: each
-   *    a_i sums over j in order, the four rows are contiguous in V's columns); the order of
-   *    ctl_hidden */
+  /* 2. a = V zbar (four rows at a time, reading V where it lives: each a_i sums over j in
+   *    order, the four rows are contiguous in V's columns); the order of ctl_hidden */
   {
     const annsym_real *z = x + 106;
     annsym_real *a = x + 122;
-    const annsym_real z0 = z[0];
-    const annsym_real z1 = z[1];
-    const annsym_real z2 = z[2];
-    const annsym_real z3 = z[3];
-    const annsym_real z4 = z[4];
-    const annsym_real z5 = z[5];
-    const annsym_real z6 = z[6];
-    const annsym_real z7 = z[7];
-    const annsym_real z8 = z[8];
-    const annsym_real z9 = z[9];
-    const annsym_real z10 = z[10];
-    const annsym_real z11 = z[11];
-    const annsym_real z12 = z[12];
-    const annsym_real z13 = z[13];
-    const annsym_real z14 = z[14];
-    const annsym_real z15 = z[15];
-    int i;
+    int i, j;
     for (i = 0; i < ANNSYM_NH; i += 4) {
       const annsym_real *v = s->V + i;
       annsym_real acc0 = 0, acc1 = 0, acc2 = 0, acc3 = 0;
-      acc0 = annsym_k_hidden(acc0, v[0], z0);
-      acc1 = annsym_k_hidden(acc1, v[1], z0);
-      acc2 = annsym_k_hidden(acc2, v[2], z0);
-      acc3 = annsym_k_hidden(acc3, v[3], z0);
-      acc0 = annsym_k_hidden(acc0, v[60], z1);
-      acc1 = annsym_k_hidden(acc1, v[61], z1);
-      acc2 = annsym_k_hidden(acc2, v[62], z1);
-      acc3 = annsym_k_hidden(acc3, v[63], z1);
-      acc0 = annsym_k_hidden(acc0, v[120], z2);
-      acc1 = annsym_k_hidden(acc1, v[121], z2);
-      acc2 = annsym_k_hidden(acc2, v[122], z2);
-      acc3 = annsym_k_hidden(acc3, v[123], z2);
-      acc0 = annsym_k_hidden(acc0, v[180], z3);
-      acc1 = annsym_k_hidden(acc1, v[181], z3);
-      acc2 = annsym_k_hidden(acc2, v[182], z3);
-      acc3 = annsym_k_hidden(acc3, v[183], z3);
-      acc0 = annsym_k_hidden(acc0, v[240], z4);
-      acc1 = annsym_k_hidden(acc1, v[241], z4);
-      acc2 = annsym_k_hidden(acc2, v[242], z4);
-      acc3 = annsym_k_hidden(acc3, v[243], z4);
-      acc0 = annsym_k_hidden(acc0, v[300], z5);
-      acc1 = annsym_k_hidden(acc1, v[301], z5);
-      acc2 = annsym_k_hidden(acc2, v[302], z5);
-      acc3 = annsym_k_hidden(acc3, v[303], z5);
-      acc0 = annsym_k_hidden(acc0, v[360], z6);
-      acc1 = annsym_k_hidden(acc1, v[361], z6);
-      acc2 = annsym_k_hidden(acc2, v[362], z6);
-      acc3 = annsym_k_hidden(acc3, v[363], z6);
-      acc0 = annsym_k_hidden(acc0, v[420], z7);
-      acc1 = annsym_k_hidden(acc1, v[421], z7);
-      acc2 = annsym_k_hidden(acc2, v[422], z7);
-      acc3 = annsym_k_hidden(acc3, v[423], z7);
-      acc0 = annsym_k_hidden(acc0, v[480], z8);
-      acc1 = annsym_k_hidden(acc1, v[481], z8);
-      acc2 = annsym_k_hidden(acc2, v[482], z8);
-      acc3 = annsym_k_hidden(acc3, v[483], z8);
-      acc0 = annsym_k_hidden(acc0, v[540], z9);
-      acc1 = annsym_k_hidden(acc1, v[541], z9);
-      acc2 = annsym_k_hidden(acc2, v[542], z9);
-      acc3 = annsym_k_hidden(acc3, v[543], z9);
-      acc0 = annsym_k_hidden(acc0, v[600], z10);
-      acc1 = annsym_k_hidden(acc1, v[601], z10);
-      acc2 = annsym_k_hidden(acc2, v[602], z10);
-      acc3 = annsym_k_hidden(acc3, v[603], z10);
-      acc0 = annsym_k_hidden(acc0, v[660], z11);
-      acc1 = annsym_k_hidden(acc1, v[661], z11);
-      acc2 = annsym_k_hidden(acc2, v[662], z11);
-      acc3 = annsym_k_hidden(acc3, v[663], z11);
-      acc0 = annsym_k_hidden(acc0, v[720], z12);
-      acc1 = annsym_k_hidden(acc1, v[721], z12);
-      acc2 = annsym_k_hidden(acc2, v[722], z12);
-      acc3 = annsym_k_hidden(acc3, v[723], z12);
-      acc0 = annsym_k_hidden(acc0, v[780], z13);
-      acc1 = annsym_k_hidden(acc1, v[781], z13);
-      acc2 = annsym_k_hidden(acc2, v[782], z13);
-      acc3 = annsym_k_hidden(acc3, v[783], z13);
-      acc0 = annsym_k_hidden(acc0, v[840], z14);
-      acc1 = annsym_k_hidden(acc1, v[841], z14);
-      acc2 = annsym_k_hidden(acc2, v[842], z14);
-      acc3 = annsym_k_hidden(acc3, v[843], z14);
-      acc0 = annsym_k_hidden(acc0, v[900], z15);
-      acc1 = annsym_k_hidden(acc1, v[901], z15);
-      acc2 = annsym_k_hidden(acc2, v[902], z15);
-      acc3 = annsym_k_hidden(acc3, v[903], z15);
+      for (j = 0; j < ANNSYM_NZ; ++j, v += ANNSYM_NH) {
+        acc0 = annsym_k_hidden(acc0, v[0], z[j]);
+        acc1 = annsym_k_hidden(acc1, v[1], z[j]);
+        acc2 = annsym_k_hidden(acc2, v[2], z[j]);
+        acc3 = annsym_k_hidden(acc3, v[3], z[j]);
+      }
       a[i] = acc0;
       a[i + 1] = acc1;
       a[i + 2] = acc2;
@@ -631,15 +490,10 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_real *d = x + 182;
     annsym_real sum[7];
     int j;
-    /* two neurons per iteration (N_h is even): the sums stay in registers across both */
-    for (j = 0; j < ANNSYM_NH; j += 2) {
-      d[j] = annsym_k_decay(a[j]);
-      d[j + 1] = annsym_k_decay(a[j + 1]);
-    }
+    for (j = 0; j < ANNSYM_NH; ++j) d[j] = annsym_k_decay(a[j]);
     annsym_k_bias(s->W, e2, gw[0], sum, wW);
-    for (j = 1; j <= ANNSYM_NH; j += 2) {
+    for (j = 1; j <= ANNSYM_NH; ++j) {
       annsym_k_column(sum, a[j - 1], d[j - 1], s->W + ANNSYM_N * j, e2, gw[j], sum, wW + j, u + j - 1);
-      annsym_k_column(sum, a[j], d[j], s->W + ANNSYM_N * (j + 1), e2, gw[j + 1], sum, wW + j + 1, u + j);
     }
     for (k = 0; k < 7; ++k) acc[k] = sum[k];
   }
@@ -654,9 +508,9 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
    * computed, a pass over the matrix, and ctl_finish evaluated with it. */
   exact_W = !kept || !(annsym_trace_upper(s->trace_bound_W, g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1) < p->W_m);
   exact_V = !kept || !(annsym_trace_upper(s->trace_bound_V, g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ) < p->V_m);
-  x[17] = exact_W ? annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w)
+  x[17] = exact_W ? annsym_trace_W(s->W, p->gamma_w)
                     : annsym_trace_upper(s->trace_bound_W, g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
-  x[22] = exact_V ? annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v)
+  x[22] = exact_V ? annsym_trace_V(s->V, p->gamma_v)
                     : annsym_trace_upper(s->trace_bound_V, g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
   arg[0] = x + 242;
   arg[1] = x + 6;
@@ -687,11 +541,11 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
   rc = 0;
   if (!exact_W && !(x[15] <= p->W_m)) {
-    x[17] = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
+    x[17] = annsym_trace_W(s->W, p->gamma_w);
     rc = 1;
   }
   if (!exact_V && !(x[20] <= p->V_m)) {
-    x[22] = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+    x[22] = annsym_trace_V(s->V, p->gamma_v);
     rc = 1;
   }
   if (rc) {
@@ -739,16 +593,8 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   /* 5. commit: phi_hat, the weights in place, the signals of this sample, new parameters */
   for (k = 0; k < ANNSYM_P; ++k) s->phi_hat[k] = x[10 + k];
   if (!kept) annsym_params_keep(p, g, s->params_ok);
-  if (x[14] == 1) {
-    annsym_rank_one_W_unit(s->W, x + 24, x + 27);
-  } else {
-    annsym_rank_one_W(s->W, x[14], x + 24, x + 27);
-  }
-  if (x[19] == 1) {
-    annsym_rank_one_V_unit(s->V, x + 249, x + 88);
-  } else {
-    annsym_rank_one_V(s->V, x[19], x + 249, x + 88);
-  }
+  annsym_rank_one(s->W, ANNSYM_N, ANNSYM_NH + 1, x[14], x + 24, x + 27);
+  annsym_rank_one(s->V, ANNSYM_NH, ANNSYM_NZ, x[19], x + 249, x + 88);
   s->trace_bound_W = annsym_next_trace_bound(x[15], x[16], p->W_m, x[14], g[ANNSYM_G_MIN_W],
                                              ANNSYM_N, ANNSYM_NH + 1, p->Ts, x[104], x[248]);
   s->trace_bound_V = annsym_next_trace_bound(x[20], x[21], p->V_m, x[19], g[ANNSYM_G_MIN_V],
@@ -775,8 +621,8 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
   for (k = 0; k < ANNSYM_P; ++k) {
     if (!(p->phi_lo[k] <= s->phi_hat[k] && s->phi_hat[k] <= p->phi_hi[k])) return ANNSYM_ERR_STATE_PHI;
   }
-  trace_W = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
-  trace_V = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+  trace_W = annsym_trace_W(s->W, p->gamma_w);
+  trace_V = annsym_trace_V(s->V, p->gamma_v);
   if (!annsym_within(trace_W, p->W_m) || !annsym_within(trace_V, p->V_m)) return ANNSYM_ERR_STATE_TRACE;
   /* the trace bounds kept with W and V hold (for the parameters they were kept with) */
   if (annsym_params_kept(p, s->params_ok)) {
@@ -790,8 +636,8 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
 int annsym_traces(const annsym_state *s, const annsym_params *p, annsym_real *trace_W, annsym_real *trace_V) {
   if (s == NULL || p == NULL || trace_W == NULL || trace_V == NULL) return ANNSYM_ERR_NULL;
   if (!annsym_ready(s)) return ANNSYM_ERR_UNINIT;
-  *trace_W = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
-  *trace_V = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+  *trace_W = annsym_trace_W(s->W, p->gamma_w);
+  *trace_V = annsym_trace_V(s->V, p->gamma_v);
   return ANNSYM_OK;
 }
 

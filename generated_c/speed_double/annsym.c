@@ -109,17 +109,46 @@ static int annsym_positive1(annsym_real x) {
   return (x > 0) & (x <= ANNSYM_REAL_MAX);
 }
 
-/* Tr(M G^-1 M^T) for an rows x cols column-major M in the order of ctl_trace_W and
- * ctl_trace_V: the squares summed down each column (kernel ctl_sumsq_entry), weighted and
- * summed over the columns (kernel ctl_trace_entry). */
-static annsym_real annsym_trace(const annsym_real *M, int rows, int cols, const annsym_real *gamma) {
+/* Tr(M G^-1 M^T) for the column-major M = W (annsym_trace_W) or V (annsym_trace_V) in the
+ * order of ctl_trace_W and ctl_trace_V (controller.column_sumsq): the squares of a column
+ * summed in four interleaved lanes (rows i = k mod 4, kernel ctl_sumsq_entry), combined as
+ * (l0 + l1) + (l2 + l3), weighted and summed over the columns (kernel ctl_trace_entry). A
+ * lane without rows adds 0, which changes nothing (the squares are >= +0). */
+static annsym_real annsym_trace_W(const annsym_real *M, const annsym_real *gamma) {
   annsym_real L = 0;
   int i, j;
-  for (j = 0; j < cols; ++j) {
-    const annsym_real *m = M + rows * j;
-    annsym_real c = 0;
-    for (i = 0; i < rows; ++i) c = annsym_k_sumsq(c, m[i]);
-    L = annsym_k_trace(L, c, gamma[j]);
+  for (j = 0; j < ANNSYM_NH + 1; ++j) {
+    const annsym_real *m = M + ANNSYM_N * j;
+    annsym_real l0 = 0, l1 = 0, l2 = 0, l3 = 0;
+    for (i = 0; i + 4 <= ANNSYM_N; i += 4) {
+      l0 = annsym_k_sumsq(l0, m[i]);
+      l1 = annsym_k_sumsq(l1, m[i + 1]);
+      l2 = annsym_k_sumsq(l2, m[i + 2]);
+      l3 = annsym_k_sumsq(l3, m[i + 3]);
+    }
+    if (i < ANNSYM_N) l0 = annsym_k_sumsq(l0, m[i]);
+    if (i + 1 < ANNSYM_N) l1 = annsym_k_sumsq(l1, m[i + 1]);
+    if (i + 2 < ANNSYM_N) l2 = annsym_k_sumsq(l2, m[i + 2]);
+    L = annsym_k_trace(L, (l0 + l1) + (l2 + l3), gamma[j]);
+  }
+  return L;
+}
+static annsym_real annsym_trace_V(const annsym_real *M, const annsym_real *gamma) {
+  annsym_real L = 0;
+  int i, j;
+  for (j = 0; j < ANNSYM_NZ; ++j) {
+    const annsym_real *m = M + ANNSYM_NH * j;
+    annsym_real l0 = 0, l1 = 0, l2 = 0, l3 = 0;
+    for (i = 0; i + 4 <= ANNSYM_NH; i += 4) {
+      l0 = annsym_k_sumsq(l0, m[i]);
+      l1 = annsym_k_sumsq(l1, m[i + 1]);
+      l2 = annsym_k_sumsq(l2, m[i + 2]);
+      l3 = annsym_k_sumsq(l3, m[i + 3]);
+    }
+    if (i < ANNSYM_NH) l0 = annsym_k_sumsq(l0, m[i]);
+    if (i + 1 < ANNSYM_NH) l1 = annsym_k_sumsq(l1, m[i + 1]);
+    if (i + 2 < ANNSYM_NH) l2 = annsym_k_sumsq(l2, m[i + 2]);
+    L = annsym_k_trace(L, (l0 + l1) + (l2 + l3), gamma[j]);
   }
   return L;
 }
@@ -129,12 +158,12 @@ static int annsym_within(annsym_real trace, annsym_real bound) {
 }
 
 /* The trace bounds kept with W and V (annsym_state.trace_bound_W, _V) are at least the exact
- * traces. A trace computed in floating point (annsym_trace: rows + cols + 1 rounded
+ * traces. A trace computed in floating point (annsym_trace_W, _V: rows + cols + 1 rounded
  * operations on non-negative terms in any chain) exceeds the exact one by at most
  * (rows + cols + 1) eps relative (twice that here), plus what rounding in the subnormal range
  * adds: each of the rows x cols squares by at most REAL_MIN EPS, divided by gamma_j >= gmin.
- * So annsym_trace(M) <= annsym_trace_upper(bound), and the exact trace is at most
- * annsym_trace_upper(annsym_trace(M)). */
+ * So annsym_trace_W(W) <= annsym_trace_upper(bound), and the exact trace is at most
+ * annsym_trace_upper(annsym_trace_W(W)) (the same for V). */
 static annsym_real annsym_trace_slack(int rows, int cols) {
   return (annsym_real)(2 * (rows + cols + 4)) * ANNSYM_EPS;
 }
@@ -402,11 +431,11 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   }
   if (p->W0 != NULL) {
     if (!annsym_all_finite(p->W0, 183)) return ANNSYM_ERR_W0;
-    if (!annsym_within(annsym_trace(p->W0, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), p->W_m)) return ANNSYM_ERR_W0;
+    if (!annsym_within(annsym_trace_W(p->W0, p->gamma_w), p->W_m)) return ANNSYM_ERR_W0;
   }
   if (p->V0 != NULL) {
     if (!annsym_all_finite(p->V0, 960)) return ANNSYM_ERR_V0;
-    if (!annsym_within(annsym_trace(p->V0, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), p->V_m)) return ANNSYM_ERR_V0;
+    if (!annsym_within(annsym_trace_V(p->V0, p->gamma_v), p->V_m)) return ANNSYM_ERR_V0;
   }
   for (k = 0; k < 3; ++k) s->tau[k] = 0;
   for (k = 0; k < 4; ++k) s->phi_hat[k] = 0;
@@ -422,8 +451,8 @@ int annsym_init(annsym_state *s, const annsym_params *p) {
   if (p->V0 != NULL) {
     for (k = 0; k < 960; ++k) s->V[k] = p->V0[k];
   }
-  s->trace_bound_W = annsym_trace_upper(annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w), g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
-  s->trace_bound_V = annsym_trace_upper(annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v), g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
+  s->trace_bound_W = annsym_trace_upper(annsym_trace_W(s->W, p->gamma_w), g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
+  s->trace_bound_V = annsym_trace_upper(annsym_trace_V(s->V, p->gamma_v), g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
   annsym_params_keep(p, g, s->params_ok);
   s->magic = ANNSYM_MAGIC;
   return ANNSYM_OK;
@@ -525,12 +554,12 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   res[3] = x + 10;
   res[4] = x + 9;
   if (annsym_ctl_kinematics(arg, res, NULL, NULL, 0) != 0) goto numeric;
-  /* 2. a = V zbar (four rows at a time, zbar in registers, reading V where it lives: each
-   *    a_i sums over j in order, the four rows are contiguous in V's columns); the order of
-   *    ctl_hidden */
+  /* 2. a = V zbar (four rows at a time, reading V where it lives: each a_i sums over j in
+   *    order, the four rows are contiguous in V's columns); the order of ctl_hidden */
   {
     const annsym_real *z = x + 106;
     annsym_real *a = x + 122;
+    /* zbar in registers, the columns written out */
     const annsym_real z0 = z[0];
     const annsym_real z1 = z[1];
     const annsym_real z2 = z[2];
@@ -654,9 +683,9 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
    * computed, a pass over the matrix, and ctl_finish evaluated with it. */
   exact_W = !kept || !(annsym_trace_upper(s->trace_bound_W, g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1) < p->W_m);
   exact_V = !kept || !(annsym_trace_upper(s->trace_bound_V, g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ) < p->V_m);
-  x[17] = exact_W ? annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w)
+  x[17] = exact_W ? annsym_trace_W(s->W, p->gamma_w)
                     : annsym_trace_upper(s->trace_bound_W, g[ANNSYM_G_MIN_W], ANNSYM_N, ANNSYM_NH + 1);
-  x[22] = exact_V ? annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v)
+  x[22] = exact_V ? annsym_trace_V(s->V, p->gamma_v)
                     : annsym_trace_upper(s->trace_bound_V, g[ANNSYM_G_MIN_V], ANNSYM_NH, ANNSYM_NZ);
   arg[0] = x + 242;
   arg[1] = x + 6;
@@ -687,11 +716,11 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
   if (annsym_ctl_finish(arg, res, NULL, NULL, 0) != 0) goto numeric;
   rc = 0;
   if (!exact_W && !(x[15] <= p->W_m)) {
-    x[17] = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
+    x[17] = annsym_trace_W(s->W, p->gamma_w);
     rc = 1;
   }
   if (!exact_V && !(x[20] <= p->V_m)) {
-    x[22] = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+    x[22] = annsym_trace_V(s->V, p->gamma_v);
     rc = 1;
   }
   if (rc) {
@@ -775,8 +804,8 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
   for (k = 0; k < ANNSYM_P; ++k) {
     if (!(p->phi_lo[k] <= s->phi_hat[k] && s->phi_hat[k] <= p->phi_hi[k])) return ANNSYM_ERR_STATE_PHI;
   }
-  trace_W = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
-  trace_V = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+  trace_W = annsym_trace_W(s->W, p->gamma_w);
+  trace_V = annsym_trace_V(s->V, p->gamma_v);
   if (!annsym_within(trace_W, p->W_m) || !annsym_within(trace_V, p->V_m)) return ANNSYM_ERR_STATE_TRACE;
   /* the trace bounds kept with W and V hold (for the parameters they were kept with) */
   if (annsym_params_kept(p, s->params_ok)) {
@@ -790,8 +819,8 @@ int annsym_check_state(const annsym_state *s, const annsym_params *p) {
 int annsym_traces(const annsym_state *s, const annsym_params *p, annsym_real *trace_W, annsym_real *trace_V) {
   if (s == NULL || p == NULL || trace_W == NULL || trace_V == NULL) return ANNSYM_ERR_NULL;
   if (!annsym_ready(s)) return ANNSYM_ERR_UNINIT;
-  *trace_W = annsym_trace(s->W, ANNSYM_N, ANNSYM_NH + 1, p->gamma_w);
-  *trace_V = annsym_trace(s->V, ANNSYM_NH, ANNSYM_NZ, p->gamma_v);
+  *trace_W = annsym_trace_W(s->W, p->gamma_w);
+  *trace_V = annsym_trace_V(s->V, p->gamma_v);
   return ANNSYM_OK;
 }
 
