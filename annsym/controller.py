@@ -536,8 +536,8 @@ class ControllerBuilder:
           :meth:`rank_one` with m = M_ij, β = β_i, w = w_j (in place: M_ij only);
         - ``ctl_hidden_entry(acc, v, z) -> acc``: acc + V̂_ij z̄_j, the terms of a = V̂1 Z̄1
           (summed over j = 0 … N_z − 1 from acc = 0);
-        - ``ctl_sumsq_entry(acc, m) -> acc``: acc + M_ij², the column sums Σ_i M_ij² of
-          :meth:`weighted_trace` (over i from acc = 0);
+        - ``ctl_sumsq_entry(acc, m) -> acc``: acc + M_ij², the lanes of the column sums
+          of squares of :meth:`column_sumsq` (over i ≡ k mod 4 from acc = 0);
         - ``ctl_trace_entry(acc, colsq, gamma) -> acc``: acc + colsq_j · (1/γ_j), its
           weighting (over j from acc = 0).
         """

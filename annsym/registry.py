@@ -5,18 +5,20 @@ name, grouped:
 
 - ``controller`` — the sampled step ``controller_step`` (SPEC §7) that the simulation
   evaluates;
-- ``stages`` — the stage Functions of that same step that the generated ``annsym_step``
-  calls (:attr:`annsym.controller.ControllerBuilder.stages`): kinematics and output, as
-  unrolled SX for "speed" and the output stage as MX with loops for "size";
-- ``kernels`` — the scalar kernels of the loops over the entries of V̂1 and Ŵ1 that
-  ``annsym_step`` runs for the remaining stages (a = V̂1 Z̄1, Tr(V̂1 Γ⁻¹ V̂1ᵀ), the rank-one
-  updates in place), :attr:`~annsym.controller.ControllerBuilder.entry_kernels`;
+- ``stages`` — the stage Functions the generated ``annsym_step`` calls as CasADi C
+  (``ctl_kinematics`` and ``ctl_finish`` of :class:`annsym.controller.ControllerBuilder`,
+  SX for both variants);
+- ``kernels`` — the kernels of the loops ``annsym_step`` runs for the rest of the step
+  (a = V̂1 Z̄1, the pass over Ŵ1's columns, the weighted traces, the rank-one updates in
+  place): :attr:`~annsym.controller.ControllerBuilder.entry_kernels` and
+  :attr:`~annsym.controller.ControllerBuilder.column_kernels`;
 - ``plant`` — host-side testing only: ``plant_step`` (RK4 of eq. 4) and ``disturbance``;
 - ``model`` — the symbolic robot and controller pieces, exported for checking.
 
-``variant`` "speed" builds scalar SX graphs (unrolled C); "size" builds the controller as a
-matrix MX graph whose network products are ``mtimes`` (C with loops). Both come from the
-same code in :mod:`annsym.controller`.
+``variant`` "speed" builds ``controller_step`` from scalar SX stages, "size" from matrix MX
+stages (``mapaccum`` and ``map`` over columns); both come from the same code in
+:mod:`annsym.controller` and export the same stages and kernels (the generated C differs in
+how its loops are written: unrolled and blocked for "speed", compact for "size").
 """
 
 from __future__ import annotations
@@ -33,10 +35,10 @@ from annsym.trajectory import paper_disturbance, straight_line
 
 VARIANTS = ("speed", "size")
 
-#: per variant, the stages exported as CasADi C; the passes over V̂1 and Ŵ1 (a = V̂1 Z̄1,
-#: Tr(V̂1Γ⁻¹V̂1ᵀ), the rank-one updates) are loops of the entry kernels in C for both: their
-#: unrolled SX reloads every operand (a store may alias any input), a loop keeps Z̄1 and
-#: the coefficients in registers.
+#: per variant, the stages exported as CasADi C; the passes over V̂1 and Ŵ1 (a = V̂1 Z̄1, the
+#: pass over Ŵ1's columns, the traces, the rank-one updates) are loops of the kernels in C
+#: for both: their unrolled SX reloads every operand (a store may alias any input), a loop
+#: keeps Z̄1, the sums and the coefficients in registers.
 EXPORTED_STAGES: dict[str, tuple[str, ...]] = {
     "speed": ("ctl_kinematics", "ctl_finish"),
     "size": ("ctl_kinematics", "ctl_finish"),

@@ -7,7 +7,7 @@ Public API (used by ``annsym generate``, the tests and the embedded tooling):
   implementation: ``annsym_step`` calls the stages of ``controller_step`` in order, with
   pointers into the caller's memory, and updates the weights in place),
   ``annsym_controller_casadi.{c,h}`` (CasADi's C of the registry's stages),
-  ``annsym_kernels.h`` (the scalar kernels of the loops over the weights) and
+  ``annsym_kernels.h`` (the kernels of the loops over the weights) and
   ``manifest.json``. Returns the build's manifest dict.
 - :func:`generate_tree` ``(out_dir, builds) -> dict`` — the whole tree: one directory per
   build (named ``<variant>_<precision>``), ``host/`` (plant, model Functions and the
@@ -125,7 +125,7 @@ ERRORS: tuple[tuple[str, int, str], ...] = (
         -10,
         "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned",
     ),
-    ("ANNSYM_ERR_STATE", -11, "a state entry is not finite, or the trace bound kept with V is below V's trace"),
+    ("ANNSYM_ERR_STATE", -11, "a state entry is not finite, or a trace bound kept with W or V is below its trace"),
     ("ANNSYM_ERR_STATE_PHI", -12, "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)"),
     ("ANNSYM_ERR_STATE_TRACE", -13, "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)"),
 )
@@ -136,7 +136,7 @@ LOG_SCALARS = ("e1_norm", "e2_norm", "W_norm", "V_norm", "trace_W", "trace_V")
 
 #: per variant: rewrite CasADi's unrolled stages for direct input/output access
 #: (codegen.direct_io; annsym_step always passes every argument, outputs never overlap
-#: inputs). MX bodies (the size variant's output stage) are left as CasADi writes them.
+#: inputs).
 DIRECT_IO = {"speed": True, "size": True}
 
 #: the paper's scenario run by the example (SPEC §2–3, §6)
@@ -397,7 +397,7 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
         "real": casadi_export.REAL_TYPES[precision],
         "casadi_options": casadi_export.options(precision, f"annsym_ctl_{name}"),
         "direct_io": DIRECT_IO[variant],
-        "graph": "SX (scalar, unrolled)" if variant == "speed" else "MX (matrix, loops)",
+        "graph": "SX stages; loops unrolled and blocked" if variant == "speed" else "SX stages; compact loops",
         "stages": plan,
         "outputs": outputs,
         "work": work,

@@ -683,7 +683,7 @@ const char *annsym_strerror(int code) {
     case ANNSYM_ERR_V0: return "the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b)";
     case ANNSYM_ERR_INPUT: return "an input is not finite: state unchanged, safe torque returned";
     case ANNSYM_ERR_NUMERIC: return "the step would produce a non-finite or overflowing value: state unchanged, safe torque returned";
-    case ANNSYM_ERR_STATE: return "a state entry is not finite, or the trace bound kept with V is below V's trace";
+    case ANNSYM_ERR_STATE: return "a state entry is not finite, or a trace bound kept with W or V is below its trace";
     case ANNSYM_ERR_STATE_PHI: return "the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28)";
     case ANNSYM_ERR_STATE_TRACE: return "a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29)";
     default: return "unknown annsym error code";

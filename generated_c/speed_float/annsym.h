@@ -3,7 +3,7 @@
 
 /*
  * annsym — adaptive neural-network task-space controller, sampled form (SPEC §7).
- * Build "speed_float": SX (scalar, unrolled) graph of controller_step, annsym_real = float.
+ * Build "speed_float": SX stages; loops unrolled and blocked graph of controller_step, annsym_real = float.
  *
  * Call sequence (caller owns all memory; no malloc, no I/O, no global mutable state):
  *   annsym_params p;  annsym_state s;  annsym_input in;  annsym_real tau[ANNSYM_N];
@@ -83,7 +83,7 @@ enum annsym_error {
   ANNSYM_ERR_V0 = -8, /* the initial weights V0 are not finite or Tr(V0 Gv^-1 V0^T) > V_m (eq. 29b) */
   ANNSYM_ERR_INPUT = -9, /* an input is not finite: state unchanged, safe torque returned */
   ANNSYM_ERR_NUMERIC = -10, /* the step would produce a non-finite or overflowing value: state unchanged, safe torque returned */
-  ANNSYM_ERR_STATE = -11, /* a state entry is not finite, or the trace bound kept with V is below V's trace */
+  ANNSYM_ERR_STATE = -11, /* a state entry is not finite, or a trace bound kept with W or V is below its trace */
   ANNSYM_ERR_STATE_PHI = -12, /* the estimate phi_hat is outside [phi_lo, phi_hi] (eq. 28) */
   ANNSYM_ERR_STATE_TRACE = -13 /* a weighted trace exceeds its bound W_m or V_m beyond ANNSYM_TRACE_RTOL (eq. 29) */
 };

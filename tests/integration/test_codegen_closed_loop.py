@@ -69,6 +69,27 @@ def test_c_double_equals_python_sampled(workdir, variant):
 
 
 @pytest.mark.needs_tool("gcc")
+@pytest.mark.parametrize("variant", ["speed", "size"])
+def test_c_double_equals_python_with_projection(workdir, variant):
+    """Bounds W_m, V_m so small that the projection of (29) acts from the first samples on:
+    the C step then computes the traces itself instead of taking them from the bounds it
+    carries (annsym_state.trace_bound_W, _V), and updates with α ≠ 1. τ, e1, e2 and both
+    traces equal the Python closed loop ≤ CODEGEN_CLOSED_LOOP_REL, and the traces sit on
+    their bounds."""
+    params = ControllerParams(W_m=1e-2, V_m=1e-3)
+    cols, c_rows = run_closed_loop_c(SHORT, RATE, "double", workdir, LOG_PERIOD, params, variant=variant)
+    py_rows = python_rows(SHORT, params)
+    for prefix in ("tau", "e1", "e2"):
+        idx = _columns(cols, prefix)
+        scale = np.max(np.abs(py_rows[:, idx]), axis=0)
+        assert np.all(np.max(np.abs(c_rows[:, idx] - py_rows[:, idx]), axis=0) <= CODEGEN_CLOSED_LOOP_REL * scale)
+    for name, bound in (("trace_W", params.W_m), ("trace_V", params.V_m)):
+        k = cols.index(name)
+        np.testing.assert_allclose(c_rows[:, k], py_rows[:, k], rtol=CODEGEN_CLOSED_LOOP_REL, atol=0)
+        assert np.all(c_rows[:, k] <= bound * (1 + 1e-12)) and c_rows[-1, k] > 0.999 * bound
+
+
+@pytest.mark.needs_tool("gcc")
 def test_float_tracks_double_over_paper_scenario(workdir):
     """The single-precision controller tracks the double one over the full 10 s scenario:
     e1 within CODEGEN_FLOAT_E1_ABS [m] at every log time (the plant is double in both)."""
