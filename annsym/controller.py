@@ -396,14 +396,14 @@ class ControllerBuilder:
     COLUMN_SUMS = ("c_W", "c_V", "uu_V", "sw_W")
 
     def _column_sums(
-        self, acc: Sym, w: Sym, e2: Sym, gamma: Sym, a: Sym | None = None, decay: Sym | None = None
+        self, acc: Sym, w: Sym, e2: Sym, gamma: Sym, a: Sym | None = None, sig: Sym | None = None
     ) -> tuple[Sym, Sym, Sym]:
         """Column j of Ŵ1 (``w``, n entries) in the pass of the output stage.
 
         ``acc`` = [y (n), c_W, c_V, uu_V, sw_W] with, summed over the columns so far:
         y = Ŵ1 σ̂ (9); c_W = Σ_j s1_j (Ŵ_jᵀe2) = e2ᵀŴ1 s1; c_V = uᵀa and uu_V = ‖u‖² over
         the neurons with u_j = (Ŵ_jᵀe2) σ′(a_j); sw_W = Σ_j s1_j w_j = Σ_j w_j²/γ_j for
-        w_j = s1_j γ_j. ``a`` is the neuron's pre-activation and ``decay`` = e^(−a); None for
+        w_j = s1_j γ_j. ``a`` is the neuron's pre-activation and ``sig`` = σ(a); None for
         the bias column (σ̂_0 = s1_0 = 1,
         no neuron). Returns the new acc, w_j and u_j (None for the bias column).
         """
@@ -414,7 +414,7 @@ class ControllerBuilder:
         if a is None:
             s1, u, y = 1, None, y + w
         else:
-            sig, dsig, s1 = network.neuron(a, decay)
+            sig, dsig, s1 = network.neuron(a, sig)
             u = v * dsig
             y = y + w * sig
             cV, uu = cV + u * a, uu + u * u
@@ -426,20 +426,21 @@ class ControllerBuilder:
     def column_kernels(self) -> dict[str, ca.Function]:
         """The kernels of the pass over Ŵ1's columns (SX, small vectors):
 
-        - ``ctl_decay(a) -> decay``: e^(−a) of one neuron, for all neurons before the pass
-          (a library call inside the pass would make the compiler save and restore the sums
-          around it: every floating-point register is caller-saved on x86-64);
+        - ``ctl_sigmoid(a) -> sigma``: σ(a) (7) of one neuron, for all neurons before the
+          pass (a library call inside the pass would make the compiler save and restore the
+          sums around it: every floating-point register is caller-saved on x86-64; and as an
+          input of the pass, σ multiplies Ŵ1's columns instead of dividing them);
         - ``ctl_bias(w, e2, gamma) -> acc_next, w_W``: column 0 from acc = 0;
-        - ``ctl_column(acc, a, decay, w, e2, gamma) -> acc_next, w_W, u``: one neuron's column.
+        - ``ctl_column(acc, a, sigma, w, e2, gamma) -> acc_next, w_W, u``: one neuron's column.
         """
         n, S = self.sizes["n"], ca.SX.sym
         nacc = n + len(self.COLUMN_SUMS)
-        w, e2, g, a, d, acc = S("w", n), S("e2", n), S("gamma"), S("a"), S("decay"), S("acc", nacc)
+        w, e2, g, a, sig, acc = S("w", n), S("e2", n), S("gamma"), S("a"), S("sigma"), S("acc", nacc)
         acc0, w0, _ = self._column_sums(ca.SX.zeros(nacc), w, e2, g)
-        acc1, w1, u = self._column_sums(acc, w, e2, g, a, d)
-        ins = {"acc": acc, "a": a, "decay": d, "w": w, "e2": e2, "gamma": g}
+        acc1, w1, u = self._column_sums(acc, w, e2, g, a, sig)
+        ins = {"acc": acc, "a": a, "sigma": sig, "w": w, "e2": e2, "gamma": g}
         return {
-            "ctl_decay": self._stage("ctl_decay", {"a": a}, {"decay": ca.exp(-a)}),
+            "ctl_sigmoid": self._stage("ctl_sigmoid", {"a": a}, {"sigma": network.sigmoid(a)}),
             "ctl_bias": self._stage("ctl_bias", {"w": w, "e2": e2, "gamma": g}, {"acc_next": acc0, "w_W": w0}),
             "ctl_column": self._stage("ctl_column", ins, {"acc_next": acc1, "w_W": w1, "u": u}),
         }
@@ -478,28 +479,23 @@ class ControllerBuilder:
     def _stage_output(self) -> ca.Function:
         """``ctl_output(e2, zbar, a, L_W, L_V, W, K2, gamma_w, gamma_v, W_m, V_m, delta_M,
         epsilon, k_u, Ts) -> tau, alpha_W, beta_W, w_W, trace_W, mag_W, alpha_V, beta_V, w_V,
-        trace_V, mag_V`` (18)–(27), see :meth:`update_coefficients`: ctl_bias, ctl_decay and
-        ctl_column for each neuron in order, ctl_finish (unrolled for SX, ``mapaccum`` for MX)."""
-        sz, S = self.sizes, self.sym
+        trace_V, mag_V`` (18)–(27), see :meth:`update_coefficients`: ctl_bias, then ctl_sigmoid
+        and ctl_column for each neuron in order (``map`` and ``mapaccum``), then ctl_finish. An
+        MX Function of calls for both variants: inlined into one SX graph, CasADi would fold
+        operations across the kernels (w·(1/x) into w/x) and no longer compute what the
+        kernels in the generated C compute."""
+        sz = self.sizes
         N_h = sz["N_h"]
-        e2, zbar, a = S.sym("e2", sz["n"]), S.sym("zbar", sz["N_z"]), S.sym("a", N_h)
-        L_W, L_V = S.sym("L_W"), S.sym("L_V")
-        W, Ts = S.sym("W", sz["n"], N_h + 1), S.sym("Ts")
+        e2, zbar, a = ca.MX.sym("e2", sz["n"]), ca.MX.sym("zbar", sz["N_z"]), ca.MX.sym("a", N_h)
+        L_W, L_V = ca.MX.sym("L_W"), ca.MX.sym("L_V")
+        W, Ts = ca.MX.sym("W", sz["n"], N_h + 1), ca.MX.sym("Ts")
         names = ("K2", "gamma_w", *self._FINISH_PARAMS[1:])
-        par = {p.name: S.sym(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in names}
+        par = {p.name: ca.MX.sym(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in names}
         k, gw = self.column_kernels, par["gamma_w"]
         acc, w0 = k["ctl_bias"](W[:, 0], e2, gw[0])
-        if S is ca.SX:
-            ws, us = [w0], []
-            for j in range(1, N_h + 1):
-                acc, wj, uj = k["ctl_column"](acc, a[j - 1], k["ctl_decay"](a[j - 1]), W[:, j], e2, gw[j])
-                ws.append(wj)
-                us.append(uj)
-            w_W, u = ca.vertcat(*ws), ca.vertcat(*us)
-        else:
-            decay = k["ctl_decay"].map(N_h)(a.T)
-            accs, ws, us = k["ctl_column"].mapaccum(N_h)(acc, a.T, decay, W[:, 1:], ca.repmat(e2, 1, N_h), gw[1:].T)
-            acc, w_W, u = accs[:, -1], ca.vertcat(w0, ws.T), us.T
+        sig = k["ctl_sigmoid"].map(N_h)(a.T)
+        accs, ws, us = k["ctl_column"].mapaccum(N_h)(acc, a.T, sig, W[:, 1:], ca.repmat(e2, 1, N_h), gw[1:].T)
+        acc, w_W, u = accs[:, -1], ca.vertcat(w0, ws.T), us.T
         fin = self.stage_finish
         args = {"acc": acc, "e2": e2, "zbar": zbar, "L_W": L_W, "L_V": L_V, "Ts": Ts} | par
         f = fin.call({name: args[name] for name in fin.name_in()})

@@ -38,12 +38,12 @@ def evaluate(W: Sym, V: Sym, zbar: Sym) -> NetworkEval:
     return from_preactivation(W, ca.mtimes(V, zbar))
 
 
-def neuron(a: Sym, decay: Sym | None = None) -> tuple[Sym, Sym, Sym]:
+def neuron(a: Sym, sig: Sym | None = None) -> tuple[Sym, Sym, Sym]:
     """σ(a), σ′(a) = σ(1 − σ) and σ − σ′ a for pre-activations a (elementwise; SPEC §4.6).
 
-    ``decay`` = e^(−a) when computed elsewhere (σ = 1 / (1 + decay), the same operations).
+    ``sig`` = σ(a) when computed elsewhere.
     """
-    sig = sigmoid(a) if decay is None else 1 / (1 + decay)
+    sig = sigmoid(a) if sig is None else sig
     dsig = sig * (1 - sig)
     return sig, dsig, sig - dsig * a
 

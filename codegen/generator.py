@@ -64,7 +64,7 @@ KERNEL_NAMES = {
     "ctl_hidden_entry": "annsym_k_hidden",
     "ctl_sumsq_entry": "annsym_k_sumsq",
     "ctl_trace_entry": "annsym_k_trace",
-    "ctl_decay": "annsym_k_decay",
+    "ctl_sigmoid": "annsym_k_sigmoid",
     "ctl_bias": "annsym_k_bias",
     "ctl_column": "annsym_k_column",
 }
@@ -295,7 +295,7 @@ CHECKED = (
     "outer_V",
 )
 #: the unchecked vectors of the scratch array, after CHECKED
-UNCHECKED = ("beta_W", "w_W", "w_V", "uu_W", "sw_V", "zbar", "a", "decay", "acc", "u")
+UNCHECKED = ("beta_W", "w_W", "w_V", "uu_W", "sw_V", "zbar", "a", "sigma", "acc", "u")
 
 
 #: stage port -> the name annsym_step knows it by (generic stages name their ports M, gamma, L)
@@ -313,7 +313,7 @@ def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, A
     sz = base["sizes"]
     # filled by annsym_step's own loops: a = V zbar, L_V, the pass over W (acc, w_W, u = beta_V)
     kernels = reg.kernels
-    sizes |= {"a": sz["N_h"], "L_W": 1, "L_V": 1, "u": sz["N_h"], "w_W": sz["N_h"] + 1, "decay": sz["N_h"]}
+    sizes |= {"a": sz["N_h"], "L_W": 1, "L_V": 1, "u": sz["N_h"], "w_W": sz["N_h"] + 1, "sigma": sz["N_h"]}
     sizes["acc"] = int(kernels["ctl_column"].numel_in(0))
     order = [*CHECKED, *UNCHECKED]
     if set(order) != set(sizes):

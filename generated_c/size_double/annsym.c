@@ -161,14 +161,16 @@ static int annsym_within(annsym_real trace, annsym_real bound) {
  * traces. A trace computed in floating point (annsym_trace_W, _V: rows + cols + 1 rounded
  * operations on non-negative terms in any chain) exceeds the exact one by at most
  * (rows + cols + 1) eps relative (twice that here), plus what rounding in the subnormal range
- * adds: each of the rows x cols squares by at most REAL_MIN EPS, divided by gamma_j >= gmin.
+ * adds: each of the rows x cols squares by at most REAL_MIN EPS, divided by gamma_j >= gmin
+ * (bounded here with REAL_MIN instead of REAL_MIN EPS, so that no term is itself subnormal:
+ * arithmetic on subnormal numbers takes a hundred cycles or more on common FPUs).
  * So annsym_trace_W(W) <= annsym_trace_upper(bound), and the exact trace is at most
  * annsym_trace_upper(annsym_trace_W(W)) (the same for V). */
 static annsym_real annsym_trace_slack(int rows, int cols) {
   return (annsym_real)(2 * (rows + cols + 4)) * ANNSYM_EPS;
 }
 static annsym_real annsym_trace_tiny(annsym_real gmin, int rows, int cols) {
-  return (annsym_real)(2 * (rows * cols + cols + 4)) * ANNSYM_EPS * (ANNSYM_REAL_MIN / gmin + ANNSYM_REAL_MIN);
+  return ANNSYM_REAL_MIN * ((annsym_real)(2 * (rows * cols + cols + 4)) * (1 + 1 / gmin));
 }
 static annsym_real annsym_trace_upper(annsym_real bound, annsym_real gmin, int rows, int cols) {
   return bound * (1 + annsym_trace_slack(rows, cols)) + annsym_trace_tiny(gmin, rows, cols);
@@ -186,14 +188,14 @@ static annsym_real annsym_trace_upper(annsym_real bound, annsym_real gmin, int r
  * the sums c, uu = |u|^2 and sw = sum_j s_j w_j = sum_j s_j^2 gamma_j, and of their products
  * with Ts, by at most REAL_MIN EPS, propagated through w_j with |s_j| <= sqrt(sw / gmin)) and
  * from the entries of M+ below REAL_MIN (5 REAL_MIN EPS each, over gamma_j >= REAL_MIN): the
- * last term, a generous bound of both. */
+ * last term, a generous bound of both (with REAL_MIN for REAL_MIN EPS, see annsym_trace_tiny). */
 static annsym_real annsym_next_trace_bound(annsym_real trace, annsym_real mag, annsym_real bound, annsym_real alpha_s,
                                            annsym_real gmin, int rows, int cols, annsym_real Ts, annsym_real uu, annsym_real sw) {
   const annsym_real s2 = trace > bound ? bound / trace : 1;
   return s2 * (trace + (annsym_trace_slack(rows, cols) + 32 * ANNSYM_EPS) * mag) * (1 + 8 * ANNSYM_EPS)
          + alpha_s * alpha_s * annsym_trace_tiny(gmin, rows, cols)
-         + (annsym_real)(8 * (rows * cols + rows + cols)) * (ANNSYM_REAL_MIN * ANNSYM_EPS) * ((1 + Ts) * (1 + Ts)) * (1 + uu)
-               * (1 + sw) * (1 + ANNSYM_SQRT(sw / gmin));
+         + ANNSYM_REAL_MIN * ((annsym_real)(8 * (rows * cols + rows + cols)) * ((1 + Ts) * (1 + Ts)) * (1 + uu) * (1 + sw)
+                              * (1 + ANNSYM_SQRT(sw / gmin)));
 }
 
 /* M <- alpha M - beta w^T in place (rows x cols, column-major): entry (i, j) depends on M_ij
@@ -436,7 +438,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_safe_torque(p, in, tau);
     return ANNSYM_ERR_INPUT;
   }
-  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, outer_W @18, alpha_V @19, trace_V @20, mag_V @21, L_V @22, outer_V @23, beta_W @24, w_W @27, w_V @88, uu_W @104, sw_V @105, zbar @106, a @122, decay @182, acc @242, u @249 */
+  /* scratch x: tau @0, e1 @3, e2 @6, damped @9, phi_hat_next @10, alpha_W @14, trace_W @15, mag_W @16, L_W @17, outer_W @18, alpha_V @19, trace_V @20, mag_V @21, L_V @22, outer_V @23, beta_W @24, w_W @27, w_V @88, uu_W @104, sw_V @105, zbar @106, a @122, sigma @182, acc @242, u @249 */
   /* 1. e1 (13), qd_d (15) with the singularity policy, e2, zbar, phi_hat_next (25) */
   arg[0] = in->q;
   arg[1] = in->qd;
@@ -490,7 +492,7 @@ int annsym_step(annsym_state *s, const annsym_params *p, const annsym_input *in,
     annsym_real *d = x + 182;
     annsym_real sum[7];
     int j;
-    for (j = 0; j < ANNSYM_NH; ++j) d[j] = annsym_k_decay(a[j]);
+    for (j = 0; j < ANNSYM_NH; ++j) d[j] = annsym_k_sigmoid(a[j]);
     annsym_k_bias(s->W, e2, gw[0], sum, wW);
     for (j = 1; j <= ANNSYM_NH; ++j) {
       annsym_k_column(sum, a[j - 1], d[j - 1], s->W + ANNSYM_N * j, e2, gw[j], sum, wW + j, u + j - 1);

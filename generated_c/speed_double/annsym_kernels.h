@@ -32,11 +32,13 @@ static inline casadi_real annsym_k_trace(casadi_real acc, casadi_real colsq, cas
   return t1;
 }
 
-/* ctl_decay:(a)->(decay) SXFunction */
-static inline casadi_real annsym_k_decay(casadi_real a) {
+/* ctl_sigmoid:(a)->(sigma) SXFunction */
+static inline casadi_real annsym_k_sigmoid(casadi_real a) {
   const casadi_real t0 = (-a);
   const casadi_real t1 = exp(t0);
-  return t1;
+  const casadi_real t2 = (1.0+t1);
+  const casadi_real t3 = (1./t2);
+  return t3;
 }
 
 /* ctl_bias:(w[3],e2[3],gamma)->(acc_next[7],w_W) SXFunction */
@@ -56,44 +58,42 @@ static inline void annsym_k_bias(const casadi_real *w, const casadi_real *e2, ca
   w_W[0] = gamma;
 }
 
-/* ctl_column:(acc[7],a,decay,w[3],e2[3],gamma)->(acc_next[7],w_W,u) SXFunction */
-static inline void annsym_k_column(const casadi_real *acc, casadi_real a, casadi_real decay, const casadi_real *w, const casadi_real *e2, casadi_real gamma, casadi_real *acc_next, casadi_real *w_W, casadi_real *u) {
-  const casadi_real t0 = (1.0+decay);
-  const casadi_real t1 = (w[0]/t0);
-  const casadi_real t2 = (acc[0]+t1);
-  const casadi_real t3 = (w[1]/t0);
-  const casadi_real t4 = (acc[1]+t3);
-  const casadi_real t5 = (w[2]/t0);
-  const casadi_real t6 = (acc[2]+t5);
-  const casadi_real t7 = (1./t0);
-  const casadi_real t8 = (1.0-t7);
-  const casadi_real t9 = (t8/t0);
-  const casadi_real t10 = (t9*a);
-  const casadi_real t11 = (t7-t10);
-  const casadi_real t12 = (w[0]*e2[0]);
-  const casadi_real t13 = (w[1]*e2[1]);
+/* ctl_column:(acc[7],a,sigma,w[3],e2[3],gamma)->(acc_next[7],w_W,u) SXFunction */
+static inline void annsym_k_column(const casadi_real *acc, casadi_real a, casadi_real sigma, const casadi_real *w, const casadi_real *e2, casadi_real gamma, casadi_real *acc_next, casadi_real *w_W, casadi_real *u) {
+  const casadi_real t0 = (w[0]*sigma);
+  const casadi_real t1 = (acc[0]+t0);
+  const casadi_real t2 = (w[1]*sigma);
+  const casadi_real t3 = (acc[1]+t2);
+  const casadi_real t4 = (w[2]*sigma);
+  const casadi_real t5 = (acc[2]+t4);
+  const casadi_real t6 = (1.0-sigma);
+  const casadi_real t7 = (sigma*t6);
+  const casadi_real t8 = (t7*a);
+  const casadi_real t9 = (sigma-t8);
+  const casadi_real t10 = (w[0]*e2[0]);
+  const casadi_real t11 = (w[1]*e2[1]);
+  const casadi_real t12 = (t10+t11);
+  const casadi_real t13 = (w[2]*e2[2]);
   const casadi_real t14 = (t12+t13);
-  const casadi_real t15 = (w[2]*e2[2]);
-  const casadi_real t16 = (t14+t15);
-  const casadi_real t17 = (t11*t16);
-  const casadi_real t18 = (acc[3]+t17);
-  const casadi_real t19 = (t16*t9);
-  const casadi_real t20 = (t19*a);
-  const casadi_real t21 = (acc[4]+t20);
-  const casadi_real t22 = (t19*t19);
-  const casadi_real t23 = (acc[5]+t22);
-  const casadi_real t24 = (t11*gamma);
-  const casadi_real t25 = (t11*t24);
-  const casadi_real t26 = (acc[6]+t25);
-  acc_next[0] = t2;
-  acc_next[1] = t4;
-  acc_next[2] = t6;
-  acc_next[3] = t18;
-  acc_next[4] = t21;
-  acc_next[5] = t23;
-  acc_next[6] = t26;
-  w_W[0] = t24;
-  u[0] = t19;
+  const casadi_real t15 = (t9*t14);
+  const casadi_real t16 = (acc[3]+t15);
+  const casadi_real t17 = (t14*t7);
+  const casadi_real t18 = (t17*a);
+  const casadi_real t19 = (acc[4]+t18);
+  const casadi_real t20 = (t17*t17);
+  const casadi_real t21 = (acc[5]+t20);
+  const casadi_real t22 = (t9*gamma);
+  const casadi_real t23 = (t9*t22);
+  const casadi_real t24 = (acc[6]+t23);
+  acc_next[0] = t1;
+  acc_next[1] = t3;
+  acc_next[2] = t5;
+  acc_next[3] = t16;
+  acc_next[4] = t19;
+  acc_next[5] = t21;
+  acc_next[6] = t24;
+  w_W[0] = t22;
+  u[0] = t17;
 }
 
 #endif /* ANNSYM_KERNELS_H */
