@@ -7,11 +7,11 @@ Targets:
   FPU (``-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16``), newlib;
 - ``host``: the host's ``gcc`` (``$CC`` overrides it).
 
-Optimisation follows the target and the variant: on the host ``-O2`` for "speed" (unrolled SX
-code), ``-Os`` for "size" (MX code with loops); on the Cortex-M4 ``-Os`` for both, which for
-the unrolled code is also the faster level there (``python -m codegen.bench_embedded``:
-19,678 guest instructions per step against 22,634 at -O2 and 22,268 at -O3, and 3.3 KB less
-flash than -O2). Both build with ``-std=c99``, which in GCC also means
+Optimisation follows the target and the variant: on the host ``-O2`` for "speed" (loops
+written out and blocked), ``-Os`` for "size" (compact loops); on the Cortex-M4 ``-Os`` for
+both, which for the speed variant is also the faster level there (``python -m
+codegen.bench_embedded``: 17,194 guest instructions per step against 17,552 at -O2, and
+1.7 KB less flash). Both build with ``-std=c99``, which in GCC also means
 ``-ffp-contract=off``: no fused multiply-adds, so the Cortex-M4 and the host round every
 float operation identically and their closed loops can be compared (see ``codegen.qemu``).
 ``-fno-math-errno`` lets ``sqrtf`` compile to the FPU's ``vsqrt.f32`` (errno is never read).
