@@ -8,6 +8,9 @@ on QEMU (``-icount shift=0``, see :mod:`codegen.qemu`) and returns one dict per 
   ``sizeof(annsym_params)`` + the deepest stack below ``annsym_step`` (work arrays included);
 - ``m4_insn_per_step``: mean guest instructions per ``annsym_step`` over the run, from
   SysTick calibrated against a loop of known length (min and max alongside);
+- ``m4_insn_per_step_projecting``: the same with the bounds of the host's projecting count
+  (:data:`codegen.bench.PROJECTING_BOUNDS`: the traces are on them from the 6th (W) and 21st
+  (V) sample on, so nearly every step of the run computes both traces, mostly with α ≠ 1);
 - ``m4_max_rate_hz``: the highest control rate a 168 MHz Cortex-M4F could sustain with the
   step using 50 % of the CPU, assuming 1 instruction per cycle (an estimate: divisions,
   square roots and loads take longer, a dual-issue core does not exist here).
@@ -19,6 +22,7 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from annsym.params import ControllerParams
 from codegen.qemu import closed_loop_args, firmware, run_firmware, step_cost
 
 #: The reference microcontroller of the rate column.
@@ -39,6 +43,7 @@ COLUMNS: dict[str, str] = {
     "flash_bytes": "flash [B]",
     "ram_bytes": "RAM [B]",
     "m4_insn_per_step": "M4 insn/step",
+    "m4_insn_per_step_projecting": "M4 insn/step projecting",
     "m4_max_rate_hz": "max rate @168MHz/50% [Hz]",
 }
 
@@ -58,7 +63,13 @@ def embedded_rows(
         for variant in variants:
             fw = firmware(base / variant, variant, precision)
             args = closed_loop_args(duration, rate, log_period=duration)
-            cost = step_cost(fw.program, run_firmware(fw.program, args, 4 if precision == "float" else 8))
+            real_bytes = 4 if precision == "float" else 8
+            cost = step_cost(fw.program, run_firmware(fw.program, args, real_bytes))
+            from codegen.bench import PROJECTING_BOUNDS
+
+            small = ControllerParams(W_m=PROJECTING_BOUNDS[0], V_m=PROJECTING_BOUNDS[1])
+            projecting = run_firmware(fw.program, args.with_params(small, base / variant, real_bytes), real_bytes)
+            cost_projecting = step_cost(fw.program, projecting)
             rows.append(
                 {
                     "target": "cortex-m4",
@@ -68,6 +79,7 @@ def embedded_rows(
                     "ram_bytes": fw.size["ram_bytes"],
                     "ram": dict(fw.size["ram"]),
                     "m4_insn_per_step": round(cost.mean),
+                    "m4_insn_per_step_projecting": round(cost_projecting.mean),
                     "m4_insn_per_step_min": round(cost.min),
                     "m4_insn_per_step_max": round(cost.max),
                     "m4_steps_timed": cost.steps,

@@ -84,3 +84,17 @@ def test_divergence_names_time_and_signal_and_keeps_rows(tmp_path, capsys):
     _, rows = read_csv(tmp_path / "o" / "trajectory.csv")
     assert 0 < len(rows) < 2001 and np.all(np.isfinite(rows))
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["diverged"].startswith("simulation diverged")
+
+
+@pytest.mark.needs_tool("valgrind")
+def test_bench_prints_the_table(tmp_path, capsys):
+    """``annsym bench`` (host only, one build, short runs) prints its table and writes the rows:
+    a time and an instruction count per step, and a step on which the projection of (29)
+    acts (both traces computed, α ≠ 1) costs more than one of the paper's scenario."""
+    out = tmp_path / "bench.json"
+    argv = ["bench", "--builds", "speed_double", "--steps", "2000", "--runs", "1", "--no-m4", "--json", str(out)]
+    assert main(argv) == 0
+    assert "insn/step projecting" in capsys.readouterr().out
+    (row,) = json.loads(out.read_text())
+    assert row["variant"] == "speed" and row["precision"] == "double" and row["ns_per_step"] > 0
+    assert 0 < row["insn_per_step"] < row["insn_per_step_projecting"]
