@@ -333,11 +333,12 @@ class ControllerBuilder:
     #
     # As one expression graph the step keeps every entry of V̂1 (960) and Ŵ1 (183) alive from
     # the forward pass to the update: a 10 KB stack frame on a Cortex-M4 and most of its
-    # instructions spent on loads, stores and address arithmetic. The staged form calls five
-    # small Functions that each stream over what they need, reading V̂1 from the caller's
-    # memory where it is used: kinematics (e1, e2, Z̄1, φ̂⁺) → hidden (a = V̂1 Z̄1) and trace
-    # (Tr V̂1Γ⁻¹V̂1ᵀ) → output (τ and the update coefficients) → two rank-one updates.
-    # "speed" builds the stages as SX (unrolled); "size" as loops over matrix columns.
+    # instructions spent on loads, stores and address arithmetic. The staged form calls small
+    # Functions that each stream over what they need, reading the weights from the caller's
+    # memory where they are used: kinematics (e1, e2, Z̄1, φ̂⁺) → hidden (a = V̂1 Z̄1) and the
+    # two traces → output (a pass over Ŵ1's columns, then τ and the update coefficients) →
+    # two rank-one updates. "speed" builds the matrix stages as SX (unrolled); "size" as
+    # loops over matrix columns; the generated C runs the same kernels either way.
 
     def _stage(self, name: str, ins: dict[str, Sym], outs: dict[str, Sym], cse: bool = False) -> ca.Function:
         opts = {"cse": True} if cse else {}
