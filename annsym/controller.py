@@ -388,10 +388,10 @@ class ControllerBuilder:
         return self._stage(name, {"M": M, "alpha": a, "beta": b, "w": w}, {"M_next": mapped(M, a, b, w.T)})
 
     # The output stage is one pass over the columns of Ŵ1 (ctl_bias for the bias column, then
-    # ctl_column per hidden neuron) that accumulates the network output and every sum the
-    # update needs, followed by ctl_finish on those sums: in C a loop of two small kernels
-    # that keeps the sums in registers, instead of an unrolled graph that reloads Ŵ1 and the
-    # sigmoid's denominators for each product it appears in.
+    # ctl_column per hidden neuron, σ from ctl_sigmoid) that accumulates the network output
+    # and every sum the update needs, followed by ctl_finish on those sums: in C a loop of
+    # small kernels that keeps the sums in registers, instead of an unrolled graph that
+    # reloads Ŵ1 and the sigmoid's denominators for each product it appears in.
 
     #: the sums of the pass after y (n entries), in the order of the accumulator vector
     COLUMN_SUMS = ("c_W", "c_V", "uu_V", "sw_W")
@@ -405,8 +405,8 @@ class ControllerBuilder:
         y = Ŵ1 σ̂ (9); c_W = Σ_j s1_j (Ŵ_jᵀe2) = e2ᵀŴ1 s1; c_V = uᵀa and uu_V = ‖u‖² over
         the neurons with u_j = (Ŵ_jᵀe2) σ′(a_j); sw_W = Σ_j s1_j w_j = Σ_j w_j²/γ_j for
         w_j = s1_j γ_j. ``a`` is the neuron's pre-activation and ``sig`` = σ(a); None for
-        the bias column (σ̂_0 = s1_0 = 1,
-        no neuron). Returns the new acc, w_j and u_j (None for the bias column).
+        the bias column (σ̂_0 = s1_0 = 1, no neuron). Returns the new acc, w_j and u_j (None
+        for the bias column).
         """
         n = self.sizes["n"]
         y = acc[:n]
