@@ -298,18 +298,15 @@ CHECKED = (
 UNCHECKED = ("beta_W", "w_W", "w_V", "uu_W", "sw_V", "zbar", "a", "sigma", "acc", "u")
 
 
-#: stage port -> the name annsym_step knows it by (generic stages name their ports M, gamma, L)
-STAGE_ALIASES: dict[str, dict[str, str]] = {"ctl_trace_V": {"M": "V", "gamma": "gamma_v", "L": "L_V"}}
-
 
 def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, Any]:
     """The calls of annsym_step: per exported stage its C name, the C expression of every
     input and the scratch slot of every output; the scratch array layout; work sizes."""
     reg = registry(variant, base["sizes"]["N_h"])
     sizes = {}
-    for name, f in reg.stages.items():
+    for f in reg.stages.values():
         for k in range(f.n_out()):
-            sizes[STAGE_ALIASES.get(name, {}).get(f.name_out(k), f.name_out(k))] = int(f.numel_out(k))
+            sizes[f.name_out(k)] = int(f.numel_out(k))
     sz = base["sizes"]
     # filled by annsym_step's own loops: a = V zbar, L_V, the pass over W (acc, w_W, u = beta_V)
     kernels = reg.kernels
@@ -325,17 +322,16 @@ def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, A
     src = _sources(base)
     calls = []
     for name, f in reg.stages.items():
-        alias = STAGE_ALIASES.get(name, {})
         args = []
         for k in range(f.n_in()):
-            arg = alias.get(f.name_in(k), f.name_in(k))
+            arg = f.name_in(k)
             if arg in slots:
                 args.append(f"x + {slots[arg]['offset']}")
             elif arg in src:
                 args.append(src[arg])
             else:
                 raise GenerationError(f"{name}: input {arg} has no source in annsym_step")
-        res = [f"x + {slots[alias.get(f.name_out(k), f.name_out(k))]['offset']}" for k in range(f.n_out())]
+        res = [f"x + {slots[f.name_out(k)]['offset']}" for k in range(f.n_out())]
         calls.append(
             {
                 "name": name,

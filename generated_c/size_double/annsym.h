@@ -3,7 +3,7 @@
 
 /*
  * annsym — adaptive neural-network task-space controller, sampled form (SPEC §7).
- * Build "size_double": SX stages; compact loops graph of controller_step, annsym_real = double.
+ * Build "size_double" of controller_step: SX stages; compact loops; annsym_real = double.
  *
  * Call sequence (caller owns all memory; no malloc, no I/O, no global mutable state):
  *   annsym_params p;  annsym_state s;  annsym_input in;  annsym_real tau[ANNSYM_N];

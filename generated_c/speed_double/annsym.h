@@ -3,7 +3,7 @@
 
 /*
  * annsym — adaptive neural-network task-space controller, sampled form (SPEC §7).
- * Build "speed_double": SX stages; loops unrolled and blocked graph of controller_step, annsym_real = double.
+ * Build "speed_double" of controller_step: SX stages; loops unrolled and blocked; annsym_real = double.
  *
  * Call sequence (caller owns all memory; no malloc, no I/O, no global mutable state):
  *   annsym_params p;  annsym_state s;  annsym_input in;  annsym_real tau[ANNSYM_N];
