@@ -28,6 +28,82 @@ class UserError(Exception):
     """An error caused by the user's input; printed as one line without a traceback."""
 
 
+def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -> None:
+    """The options that choose a :class:`annsym.scenario.Scenario`, shared by every command:
+    the robot (``--robot``, ``--tip``, ``--base``, ``--uncertain``), ``--n-hidden`` and, with
+    ``params``, the controller parameters (``--config``, ``--init``, ``--seed``)."""
+    g = p.add_argument_group("scenario")
+    g.add_argument(
+        "--robot",
+        default="puma560",
+        metavar="NAME|FILE",
+        help="built-in robot (puma560, planar2), a robot data file (.toml) or a URDF (default: puma560)",
+    )
+    g.add_argument(
+        "--tip", default=None, metavar="LINK", help="URDF: the tip link (needed when the tree has several leaves)"
+    )
+    g.add_argument("--base", default=None, metavar="LINK", help="URDF: the base link (default: the root)")
+    g.add_argument(
+        "--uncertain",
+        default="auto",
+        metavar="NAMES",
+        help="URDF: comma-separated uncertain translation components, e.g. elbow.origin.z "
+        "(default auto: every non-zero one on the chain)",
+    )
+    g.add_argument("--n-hidden", type=int, default=None, metavar="N", help="hidden neurons N_h (default: 60)")
+    if params:
+        g.add_argument(
+            "--config",
+            default=None,
+            metavar="FILE.toml",
+            help="controller parameters (paper key names) overriding the defaults",
+        )
+        g.add_argument(
+            "--init", choices=("zero", "random"), default=None, help="initial weights: zero (paper) or random V1(0)"
+        )
+        g.add_argument("--seed", type=int, default=None, help="seed of --init random (default 0)")
+
+
+def scenario_from_args(args: argparse.Namespace, **fields: object) -> object:
+    """The :class:`annsym.scenario.Scenario` the options of :func:`add_scenario_arguments`
+    describe, with ``fields`` (Scenario fields) on top; bad input raises :class:`UserError`."""
+    from annsym.params import ControllerParams, ParameterError
+
+    try:
+        from annsym.robots import load_robot
+    except ImportError:  # until the URDF loader lands: the built-in robots only
+        from annsym.robot import Planar2Link, Puma560
+
+        def load_robot(name: str, **_: object) -> object:
+            builtins = {"puma560": Puma560, "planar2": Planar2Link}
+            if name not in builtins:
+                raise UserError(f"--robot: {name!r} is not one of {sorted(builtins)}") from None
+            return builtins[name]()
+
+    from annsym.scenario import Scenario, ScenarioError
+
+    uncertain = args.uncertain
+    if uncertain not in ("auto", "none"):
+        uncertain = [u.strip() for u in uncertain.split(",") if u.strip()]
+    try:
+        robot = load_robot(args.robot, tip=args.tip, base=args.base, uncertain=uncertain)
+        desc = robot.description
+        config = getattr(args, "config", None)
+        base = ControllerParams.for_robot(desc)
+        params = ControllerParams.from_toml(config, base) if config else base
+        changes: dict[str, object] = {}
+        if args.n_hidden is not None:
+            changes["N_h"] = args.n_hidden
+        for key in ("init", "seed"):
+            if getattr(args, key, None) is not None:
+                changes[key] = getattr(args, key)
+        if changes:
+            params = params.with_values(**changes)
+        return Scenario(robot=desc, params=params, **fields)
+    except (ParameterError, ScenarioError) as exc:
+        raise UserError(str(exc)) from exc
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
     parser = argparse.ArgumentParser(prog="annsym", description=__doc__.splitlines()[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")

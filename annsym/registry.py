@@ -1,7 +1,8 @@
 """The one list of exported Functions: codegen, the simulation and the tests read it here.
 
-``registry(variant)`` returns, for the PUMA 560 with N_h hidden neurons, every Function by
-name, grouped:
+``registry(scenario, variant)`` returns, for the scenario's robot, N_h, trajectory and
+disturbance (:class:`annsym.scenario.Scenario`; default the paper's), every Function by name,
+grouped:
 
 - ``controller`` — the sampled step ``controller_step`` (SPEC §7) that the simulation
   evaluates;
@@ -13,6 +14,7 @@ name, grouped:
   place): :attr:`~annsym.controller.ControllerBuilder.entry_kernels` and
   :attr:`~annsym.controller.ControllerBuilder.column_kernels`;
 - ``plant`` — host-side testing only: ``plant_step`` (RK4 of eq. 4) and ``disturbance``;
+- ``reference`` — the scenario's desired trajectory ``trajectory(t) -> xd, xd_dot, xd_ddot``;
 - ``model`` — the symbolic robot and controller pieces, exported for checking.
 
 ``variant`` "speed" builds ``controller_step`` from scalar SX stages, "size" from matrix MX
@@ -30,8 +32,9 @@ import casadi as ca
 
 from annsym.closed_loop import ClosedLoop, Timing
 from annsym.controller import ControllerBuilder
-from annsym.robot import Puma560, RobotModel
-from annsym.trajectory import paper_disturbance, straight_line
+from annsym.robot import RobotModel
+from annsym.scenario import Scenario
+from annsym.trajectory import disturbance_function
 
 VARIANTS = ("speed", "size")
 
@@ -53,6 +56,7 @@ class Registry:
     stages: dict[str, ca.Function]
     kernels: dict[str, ca.Function]
     plant: dict[str, ca.Function]
+    reference: dict[str, ca.Function]
     model: dict[str, ca.Function]
     sizes: dict[str, int]
     robot: RobotModel
@@ -61,22 +65,34 @@ class Registry:
         return self.controller | self.plant | self.model
 
 
-@cache
-def registry(variant: str = "speed", n_hidden: int = 60) -> Registry:
-    """The registry for ``variant`` ("speed" or "size") and ``n_hidden`` neurons."""
+def registry(scenario: Scenario | None = None, variant: str = "speed") -> Registry:
+    """The registry of ``scenario`` (None: the paper's) for ``variant`` ("speed" or "size").
+
+    Built once per distinct structure (robot, friction, N_h, trajectory, disturbance):
+    the gains and bounds are runtime inputs of every Function."""
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
-    robot = Puma560()
+    scenario = scenario if scenario is not None else Scenario()
+    return _registry(scenario.model, scenario.n_hidden, scenario.trajectory, scenario.disturbance_scale, variant)
+
+
+@cache
+def _registry(
+    robot: RobotModel, n_hidden: int, trajectory: object, disturbance_scale: tuple | None, variant: str
+) -> Registry:
     sym = ca.SX if variant == "speed" else ca.MX
     builder = ControllerBuilder(robot, n_hidden, sym=sym)
     scalar = builder if variant == "speed" else ControllerBuilder(robot, n_hidden)
-    loop = ClosedLoop(robot, scalar, straight_line(), paper_disturbance(), Timing("sampled", 1e-3))
+    disturbance = disturbance_function(robot.n, disturbance_scale)
+    reference = trajectory.function()  # type: ignore[attr-defined]
+    loop = ClosedLoop(robot, scalar, reference, disturbance, Timing("sampled", 1e-3))
     stages = builder.stages | {"ctl_finish": builder.stage_finish}
     return Registry(
         controller={"controller_step": builder.controller_step},
         stages={name: stages[name] for name in EXPORTED_STAGES[variant]},
         kernels=builder.entry_kernels | builder.column_kernels,
-        plant={"plant_step": loop.plant_step, "disturbance": paper_disturbance()},
+        plant={"plant_step": loop.plant_step, "disturbance": disturbance},
+        reference={"trajectory": reference},
         model={
             "fk": robot.fk,
             "jacobian": robot.jacobian,

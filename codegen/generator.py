@@ -37,9 +37,8 @@ import annsym
 from annsym.closed_loop import log_columns
 from annsym.controller import ControllerBuilder
 from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, SAMPLE_PERIOD, STATE_PORTS, Port
-from annsym.params import ControllerParams
 from annsym.registry import VARIANTS, registry
-from annsym.trajectory import straight_line
+from annsym.scenario import Scenario
 from codegen import casadi_export
 from codegen.float32 import float_literal
 
@@ -245,8 +244,8 @@ def _sizeof_state(counts: dict[str, int], precision: str) -> dict[str, int]:
     }
 
 
-def _controller_export(variant: str, precision: str, n_hidden: int, banner: str) -> tuple[str, str]:
-    reg = registry(variant, n_hidden)
+def _controller_export(scenario: Scenario, variant: str, precision: str, banner: str) -> tuple[str, str]:
+    reg = registry(scenario, variant)
     return casadi_export.export(
         {name: f for name, f in reg.stages.items()},
         "annsym_controller_casadi",
@@ -257,8 +256,8 @@ def _controller_export(variant: str, precision: str, n_hidden: int, banner: str)
     )
 
 
-def _kernels_export(variant: str, precision: str, n_hidden: int, banner: str) -> str:
-    reg = registry(variant, n_hidden)
+def _kernels_export(scenario: Scenario, variant: str, precision: str, banner: str) -> str:
+    reg = registry(scenario, variant)
     if set(reg.kernels) != set(KERNEL_NAMES):
         raise GenerationError(f"registry kernels {sorted(reg.kernels)} are not {sorted(KERNEL_NAMES)}")
     kernels = {KERNEL_NAMES[name]: f for name, f in reg.kernels.items()}
@@ -298,11 +297,10 @@ CHECKED = (
 UNCHECKED = ("beta_W", "w_W", "w_V", "uu_W", "sw_V", "zbar", "a", "sigma", "acc", "u")
 
 
-
-def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, Any]:
+def _stage_plan(scenario: Scenario, variant: str, base: dict[str, Any], texts_h: str) -> dict[str, Any]:
     """The calls of annsym_step: per exported stage its C name, the C expression of every
     input and the scratch slot of every output; the scratch array layout; work sizes."""
-    reg = registry(variant, base["sizes"]["N_h"])
+    reg = registry(scenario, variant)
     sizes = {}
     for f in reg.stages.values():
         for k in range(f.n_out()):
@@ -351,13 +349,15 @@ def _stage_plan(variant: str, base: dict[str, Any], texts_h: str) -> dict[str, A
     }
 
 
-def _build_context(variant: str, precision: str, base: dict[str, Any], texts: dict[str, str]) -> dict[str, Any]:
+def _build_context(
+    scenario: Scenario, variant: str, precision: str, base: dict[str, Any], texts: dict[str, str]
+) -> dict[str, Any]:
     """The dict of one build; its CasADi texts are put into ``texts`` (relative path -> text)."""
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
-    reg = registry(variant, base["sizes"]["N_h"])
+    reg = registry(scenario, variant)
     step = reg.controller["controller_step"]
     _check_layout(step)
     outputs = []
@@ -369,11 +369,11 @@ def _build_context(variant: str, precision: str, base: dict[str, Any], texts: di
         raise GenerationError(f"controller_step state outputs {state_fields} out of the layout's order")
     name = f"{variant}_{precision}"
     banner = _banner("c", base["command"])
-    c_text, h_text = _controller_export(variant, precision, base["sizes"]["N_h"], banner)
+    c_text, h_text = _controller_export(scenario, variant, precision, banner)
     texts[f"{name}/annsym_controller_casadi.c"] = c_text
     texts[f"{name}/annsym_controller_casadi.h"] = h_text
-    texts[f"{name}/annsym_kernels.h"] = _kernels_export(variant, precision, base["sizes"]["N_h"], banner)
-    plan = _stage_plan(variant, base, h_text)
+    texts[f"{name}/annsym_kernels.h"] = _kernels_export(scenario, variant, precision, banner)
+    plan = _stage_plan(scenario, variant, base, h_text)
     work = plan["work"]
     adaptive = sum(p["numel"] for p in base["ports"]["state"])
     checked = sum(p["numel"] for p in base["ports"]["params"]) + 1
@@ -422,15 +422,18 @@ def context(
     command: str = COMMAND,
     texts: dict[str, str] | None = None,
     host: bool = True,
+    scenario: Scenario | None = None,
 ) -> dict[str, Any]:
-    """The one plain dict of the generation (JSON-serialisable; keys sorted on output).
+    """The one plain dict of the generation of ``scenario`` (None: the paper's; JSON-serialisable,
+    keys sorted on output).
 
     The CasADi C texts it is derived from (work sizes are read from them) are put into
     ``texts`` (relative path -> text) when given; ``host``: include the host harness.
     """
     texts = {} if texts is None else texts
-    params = ControllerParams()
-    reg = registry("speed", params.N_h)
+    scenario = scenario if scenario is not None else Scenario()
+    params = scenario.params
+    reg = registry(scenario, "speed")
     desc = reg.robot.description
     sizes = dict(reg.sizes)
     vec = params.runtime_vectors(desc)
@@ -463,17 +466,22 @@ def context(
             "init": params.init,
         },
         "errors": [{"name": n, "value": v, "message": msg} for n, v, msg in ERRORS],
-        "scenario": dict(SCENARIO),
+        "scenario": dict(SCENARIO)
+        | {
+            "q0": list(scenario.q0),
+            "disturbance_gain": scenario.disturbance_gain,
+            "description": scenario.description,
+        },
         "log": _log_layout(sizes["n"], sizes["m"], sizes["p"]),
         "log_columns": log_columns(sizes["n"], sizes["m"], sizes["p"]),
     }
-    base["builds"] = [_build_context(v, p, base, texts) for v, p in builds]
+    base["builds"] = [_build_context(scenario, v, p, base, texts) for v, p in builds]
     if host:
-        base["host"] = _host_context(reg, _banner("c", command), texts)
+        base["host"] = _host_context(reg, scenario, _banner("c", command), texts)
     return base
 
 
-def _host_context(reg: Any, banner: str, texts: dict[str, str]) -> dict[str, Any]:
+def _host_context(reg: Any, scenario: Scenario, banner: str, texts: dict[str, str]) -> dict[str, Any]:
     plant = _host_functions(reg)
     _check_host(plant)
     model = {k: f for k, f in reg.model.items() if k != "fk"}
@@ -493,7 +501,7 @@ def _host_context(reg: Any, banner: str, texts: dict[str, str]) -> dict[str, Any
         "model_functions": sorted(model),
         "plant_prefix": "annsym_host_plant",
         "model_prefix": "annsym_host_model",
-        "trajectory": "line",
+        "trajectory": scenario.trajectory_name,
         "files": [
             "annsym_plant.h",
             "annsym_plant.c",
@@ -524,8 +532,8 @@ def _check_host(functions: dict[str, ca.Function]) -> None:
 
 def _host_functions(reg: Any) -> dict[str, ca.Function]:
     """What the closed-loop example needs: the registry's plant group, the measurement
-    x = fk(q, φ_J) and the paper's trajectory."""
-    return {**reg.plant, "fk": reg.model["fk"], "trajectory": straight_line()}
+    x = fk(q, φ_J) and the scenario's trajectory."""
+    return {**reg.plant, "fk": reg.model["fk"], **reg.reference}
 
 
 # --- rendering ------------------------------------------------------------------------
@@ -606,7 +614,11 @@ def _write(out_dir: Path, files: dict[str, str], manifest: dict[str, Any]) -> No
 
 
 def generate(
-    out_dir: Path | str, precision: str = "double", variant: str = "speed", command: str | None = None
+    out_dir: Path | str,
+    precision: str = "double",
+    variant: str = "speed",
+    command: str | None = None,
+    scenario: Scenario | None = None,
 ) -> dict[str, Any]:
     """Write one self-contained controller build (C API + CasADi ``controller_step``) into
     ``out_dir``; returns its manifest (also written as ``out_dir/manifest.json``).
@@ -617,7 +629,7 @@ def generate(
     out_dir = Path(out_dir)
     cmd = command or f"{COMMAND} --precision {precision} --variant {variant}"
     texts: dict[str, str] = {}
-    ctx = context([(variant, precision)], cmd, texts, host=False)
+    ctx = context([(variant, precision)], cmd, texts, host=False, scenario=scenario)
     build = ctx["builds"][0]
     files = _build_files(_environment(), ctx, build, texts)
     hashes, total = _hash_files(files)
@@ -628,13 +640,16 @@ def generate(
 
 
 def generate_tree(
-    out_dir: Path | str = DEFAULT_OUT, builds: Iterable[tuple[str, str]] = TREE_BUILDS, command: str = COMMAND
+    out_dir: Path | str = DEFAULT_OUT,
+    builds: Iterable[tuple[str, str]] = TREE_BUILDS,
+    command: str = COMMAND,
+    scenario: Scenario | None = None,
 ) -> dict[str, Any]:
-    """Write the whole tree (every build in ``builds``, ``host/``, build files, README and
-    manifest) into ``out_dir``; returns the manifest dict."""
+    """Write the whole tree of ``scenario`` (None: the paper's; every build in ``builds``,
+    ``host/``, build files, README and manifest) into ``out_dir``; returns the manifest dict."""
     out_dir = Path(out_dir)
     texts: dict[str, str] = {}
-    ctx = context(tuple(builds), command, texts)
+    ctx = context(tuple(builds), command, texts, scenario=scenario)
     env = _environment()
     files: dict[str, str] = {}
     for build in ctx["builds"]:

@@ -1,18 +1,26 @@
 """The generated C closed loop on the host: build the example, run it, read its CSV.
 
-:func:`run_closed_loop_c` is the C backend of ``annsym simulate --backend c``.
+:func:`run_closed_loop_c` is the C backend of ``annsym simulate --backend c``. The paper's
+scenario runs the committed ``generated_c/``; any other scenario a tree generated for it once
+and cached by content hash (:func:`scenario_tree`), and the example binary is cached beside it.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from annsym import closed_loop
 from annsym.params import ControllerParams
-from annsym.registry import registry
+from annsym.scenario import Scenario
+from codegen.cache import cache_dir, source_digest
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
 from codegen.generator import DEFAULT_OUT, generate_tree
 
@@ -26,11 +34,11 @@ class ClosedLoopCError(RuntimeError):
         self.columns, self.rows, self.returncode, self.stderr = columns, rows, returncode, stderr
 
 
-def params_file_text(params: ControllerParams) -> str:
+def params_file_text(params: ControllerParams, scenario: Scenario | None = None) -> str:
     """The ``--params`` file of the example: every runtime parameter, φ̂(0) and, unless
-    zero, the initial weights W0, V0 (column-major), one ``name v1 v2 …`` line each."""
-    reg = registry("speed", params.N_h)
-    desc = reg.robot.description
+    zero, the initial weights W0, V0 (column-major), one ``name v1 v2 …`` line each, for the
+    robot of ``scenario`` (None: the paper's)."""
+    desc = (scenario if scenario is not None else Scenario()).robot
     vec = params.runtime_vectors(desc)
     init = params.initial_state(desc)
     lines = [f"{k} " + " ".join(repr(float(x)) for x in np.ravel(v)) for k, v in vec.items()]
@@ -47,13 +55,28 @@ def plant_substeps(rate: float) -> int:
     return closed_loop.plant_substeps(1.0 / rate)
 
 
-def _tree(workdir: Path, source: Path | None) -> Path:
-    if source is not None:
-        return Path(source)
-    if (DEFAULT_OUT / "manifest.json").is_file():
+def tree_key(scenario: Scenario) -> dict:
+    """What a generated tree depends on: the scenario's structure and q(0) (the runtime
+    parameters and the disturbance gain reach the example on its command line)."""
+    return scenario.structure() | {"q0": list(scenario.q0)}
+
+
+def scenario_tree(scenario: Scenario) -> Path:
+    """The generated tree of ``scenario``: the committed ``generated_c/`` when the scenario
+    has its structure, else a tree generated once into ``$ANNSYM_CACHE/generated/<hash>``
+    (content hash of :func:`tree_key` and the generator's sources)."""
+    if tree_key(scenario) == tree_key(Scenario()) and (DEFAULT_OUT / "manifest.json").is_file():
         return DEFAULT_OUT
-    tree = workdir / "generated_c"
-    generate_tree(tree)
+    blob = json.dumps(tree_key(scenario), sort_keys=True) + source_digest("annsym", "codegen")
+    root = cache_dir("generated", hashlib.sha256(blob.encode()).hexdigest()[:24])
+    tree = root / "generated_c"
+    if not (tree / "manifest.json").is_file():
+        with tempfile.TemporaryDirectory(dir=root) as tmp:
+            partial = Path(tmp) / "generated_c"
+            params = ControllerParams.for_robot(scenario.robot, N_h=scenario.n_hidden)
+            generate_tree(partial, scenario=scenario.with_values(params=params))
+            shutil.rmtree(tree, ignore_errors=True)
+            os.replace(partial, tree)  # atomic: a concurrent run never sees half a tree
     return tree
 
 
@@ -67,21 +90,24 @@ def run_closed_loop_c(
     *,
     variant: str = "speed",
     n_sub: int | None = None,
-    disturbance_gain: float = 1.0,
+    disturbance_gain: float | None = None,
     source: Path | None = None,
+    scenario: Scenario | None = None,
 ) -> tuple[list[str], np.ndarray]:
-    """Run the paper's closed loop (Section 5) with the generated C controller.
+    """Run the closed loop of ``scenario`` (None: the paper's Section 5) with the generated C
+    controller.
 
     ``duration`` [s], ``rate`` [Hz] (Ts = 1/rate), ``precision`` "double" | "float" of the
     controller (the plant is always double), ``workdir``: where the build lives (reused by
     content hash), ``log_period`` [s] (rounded to a whole number of samples, ≥ 1),
-    ``params``: :class:`ControllerParams` (None = defaults; N_h must be the generated one).
-    Keyword-only: ``variant`` "speed" | "size"; ``n_sub`` plant RK4 steps per sample (None
-    = :func:`plant_substeps`, as the Python simulation); ``disturbance_gain`` (1 = τ_ed on);
-    ``source``: a generated tree (None = the committed ``generated_c/``, or a fresh one).
+    ``params``: :class:`ControllerParams` (None = the scenario's; its N_h is the generated
+    one). Keyword-only: ``variant`` "speed" | "size"; ``n_sub`` plant RK4 steps per sample
+    (None = :func:`plant_substeps`, as the Python simulation); ``disturbance_gain`` (None =
+    the scenario's; 1 = τ_ed on); ``source``: a generated tree of the scenario (None =
+    :func:`scenario_tree`).
 
-    Returns (columns, rows): ``annsym.closed_loop.log_columns(3, 3, 4)`` and an array with
-    one row per log time t_k = k·log_period, k = 0 … round(duration/log_period) − 1, values
+    Returns (columns, rows): ``annsym.closed_loop.log_columns(n, m, p)`` and an array with
+    one row per log time t_k = k·log_period, k = 0 … round(duration/log_period), values
     at the start of each interval (τ: the torque applied over that sample). Raises
     :class:`ClosedLoopCError` when the example fails (rows so far attached).
     """
@@ -89,15 +115,20 @@ def run_closed_loop_c(
         raise ValueError(f"precision must be 'double' or 'float', got {precision!r}")
     if not (rate > 0 and np.isfinite(rate)):
         raise ValueError(f"rate must be a finite number > 0 Hz, got {rate}")
-    params = params if params is not None else ControllerParams()
+    scenario = scenario if scenario is not None else Scenario()
+    if params is not None and params != scenario.params:
+        scenario = scenario.with_values(params=params)
+    params = scenario.params
+    gain = scenario.disturbance_gain if disturbance_gain is None else disturbance_gain
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    tree = _tree(workdir, source)
-    exe = build_example(tree, f"{variant}_{precision}", workdir / "c-build", STRICT_FLAGS + OPT_FLAGS)
+    tree = Path(source) if source is not None else scenario_tree(scenario)
+    build_dir = cache_dir("c-build") if source is None else workdir / "c-build"
+    exe = build_example(tree, f"{variant}_{precision}", build_dir, STRICT_FLAGS + OPT_FLAGS)
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))
     params_path = workdir / "params.txt"
-    params_path.write_text(params_file_text(params))
+    params_path.write_text(params_file_text(params, scenario))
     cmd = [
         str(exe),
         "--duration",
@@ -109,7 +140,7 @@ def run_closed_loop_c(
         "--substeps",
         str(n_sub if n_sub is not None else plant_substeps(rate)),
         "--disturbance",
-        repr(float(disturbance_gain)),
+        repr(float(gain)),
         "--params",
         str(params_path),
     ]
@@ -132,4 +163,12 @@ def parse_csv(text: str) -> tuple[list[str], np.ndarray]:
     return columns, np.array(rows, dtype=float).reshape(len(rows), len(columns))
 
 
-__all__ = ["ClosedLoopCError", "params_file_text", "parse_csv", "plant_substeps", "run_closed_loop_c"]
+__all__ = [
+    "ClosedLoopCError",
+    "params_file_text",
+    "parse_csv",
+    "plant_substeps",
+    "run_closed_loop_c",
+    "scenario_tree",
+    "tree_key",
+]

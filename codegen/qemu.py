@@ -30,7 +30,7 @@ import numpy as np
 
 from annsym.closed_loop import log_columns, plant_substeps
 from annsym.params import ControllerParams
-from annsym.robots import PUMA560
+from annsym.scenario import Scenario
 from codegen.embedded.build import BuildResult, build_cached
 from codegen.embedded.plant import params_vector
 from codegen.embedded.toolchain import ToolchainError, disassemble, toolchain
@@ -113,10 +113,12 @@ class ClosedLoopArgs:
         return (self.n_rows - 1) * self.samples_per_log + 1
 
 
-def write_params_file(params: ControllerParams, workdir: Path, real_bytes: int = 4) -> Path:
+def write_params_file(
+    params: ControllerParams, workdir: Path, real_bytes: int = 4, scenario: Scenario | None = None
+) -> Path:
     """The parameter file of ``params`` (raw values in the build's precision, the order of
     :func:`codegen.embedded.plant.params_layout`); checked like the simulation checks them."""
-    values = params_vector(params).astype({4: "<f4", 8: "<f8"}[real_bytes])
+    values = params_vector(params, scenario).astype({4: "<f4", 8: "<f8"}[real_bytes])
     workdir.mkdir(parents=True, exist_ok=True)
     path = workdir / "params.bin"
     path.write_bytes(values.tobytes())
@@ -228,18 +230,28 @@ def _run(cmd: list[str], timeout: float, what: str) -> str:
     return proc.stdout
 
 
-def run_firmware(elf: Path, args: ClosedLoopArgs, real_bytes: int = 4) -> ClosedLoopRun:
-    """Run ``elf`` on QEMU with ``args``; parse its output."""
+def _columns(scenario: Scenario | None) -> list[str]:
+    desc = (scenario if scenario is not None else Scenario()).robot
+    return log_columns(desc.n, desc.m, desc.p)
+
+
+def run_firmware(
+    elf: Path, args: ClosedLoopArgs, real_bytes: int = 4, scenario: Scenario | None = None
+) -> ClosedLoopRun:
+    """Run ``elf`` (built for ``scenario``, None: the paper's) on QEMU with ``args``; parse its
+    output."""
     if shutil.which(QEMU) is None:
         raise ToolchainError(f"{QEMU} not found; install with: apt-get install qemu-system-arm")
-    columns = log_columns(PUMA560.n, PUMA560.m, PUMA560.p)
+    columns = _columns(scenario)
     out = _run(qemu_command(elf, args.argv(real_bytes)), _timeout(args), f"QEMU ({elf.name})")
     return parse_output(out, columns)
 
 
-def run_host_program(program: Path, args: ClosedLoopArgs, real_bytes: int = 4) -> ClosedLoopRun:
+def run_host_program(
+    program: Path, args: ClosedLoopArgs, real_bytes: int = 4, scenario: Scenario | None = None
+) -> ClosedLoopRun:
     """Run the host build of the closed-loop program with ``args``; parse its output."""
-    columns = log_columns(PUMA560.n, PUMA560.m, PUMA560.p)
+    columns = _columns(scenario)
     out = _run([str(program), *args.argv(real_bytes)], _timeout(args), program.name)
     return parse_output(out, columns)
 

@@ -8,7 +8,7 @@ measurements (a shadow whose torque is never applied). Every sample every contro
 state is checked with ``annsym_check_state`` (φ̂ in its box (28), both traces within (29)).
 
 The desired trajectory is the paper's line driven back and forth
-(:func:`annsym.trajectory.back_and_forth_line`), exported by CasADi code generation into
+(:class:`annsym.trajectory.BackAndForthLine`), exported by CasADi code generation into
 the build folder at build time: the C evaluates the same expressions as the Python.
 
 Both builds export the same ``annsym_*`` names; the float build's objects get theirs
@@ -41,7 +41,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from annsym.trajectory import back_and_forth_line
+from annsym.trajectory import PAPER_LINE, BackAndForthLine
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, compiler
 from codegen.generator import DEFAULT_OUT
 from codegen.host import plant_substeps
@@ -120,8 +120,8 @@ def _compile(source: Path, includes: Sequence[Path], flags: Sequence[str], out_d
 
 def trajectory_function(period: float = TRAJECTORY_PERIOD) -> ca.Function:
     """``soak_trajectory(t) -> xd, xd_dot, xd_ddot``: the expressions of
-    :func:`annsym.trajectory.back_and_forth_line` under the C name of the soak."""
-    f = back_and_forth_line(period)
+    :class:`annsym.trajectory.BackAndForthLine` of the paper's line under the C name of the soak."""
+    f = BackAndForthLine(PAPER_LINE.start, PAPER_LINE.velocity, period).function()
     ins = f.sx_in()
     return ca.Function("soak_trajectory", ins, f.call(ins), f.name_in(), f.name_out())
 

@@ -4,7 +4,7 @@
 # Host build of the generated C: one controller library per build directory and the
 # closed-loop example linked against each. Plant and model code (host/) is double.
 #   make                 build every example into $(OUT)/
-#   make run-speed_double run the paper's scenario, CSV on stdout
+#   make run-speed_double run the generation's scenario, CSV on stdout
 ifeq ($(origin CC),default)
 CC = gcc
 endif

@@ -1,4 +1,5 @@
-"""``annsym simulate``: the closed loop of Section 5, with the Python, C or QEMU backend."""
+"""``annsym simulate``: the closed loop of a scenario (the paper's Section 5 by default), with the
+Python, C or QEMU backend."""
 
 from __future__ import annotations
 
@@ -7,10 +8,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from annsym.cli import UserError
-from annsym.params import ControllerParams, ParameterError
-from annsym.robots import PUMA560
-from annsym.trajectory import TRAJECTORIES
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from annsym.scenario import Scenario
 from sim.outputs import summary, write_csv, write_summary
 from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
 
@@ -30,21 +29,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="controller rate in sampled mode (default: the parameters' sample_rate)",
     )
     p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
+    add_scenario_arguments(p)
     p.add_argument(
-        "--config",
-        type=Path,
+        "--trajectory",
         default=None,
-        metavar="FILE.toml",
-        help="controller parameters (paper key names) overriding the paper's values",
+        metavar="NAME",
+        help="one of the robot's trajectories (puma560: line, circle, line-back-and-forth; derived robots: "
+        "circle, line); default: the robot's first",
     )
-    p.add_argument(
-        "--init",
-        choices=("zero", "random"),
-        default=None,
-        help="initial weights: zero (paper) or random V1(0) within (29b)",
-    )
-    p.add_argument("--seed", type=int, default=None, help="seed of --init random")
-    p.add_argument("--trajectory", choices=sorted(TRAJECTORIES), default="line")
     p.add_argument("--no-disturbance", action="store_true", help="switch the paper's tau_ed off")
     p.add_argument("--no-friction", action="store_true", help="plant without friction")
     p.add_argument(
@@ -59,18 +51,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress or messages")
 
 
-def load_params(args: argparse.Namespace) -> ControllerParams:
-    params = ControllerParams.from_toml(args.config) if args.config else ControllerParams()
-    changes = {}
-    if args.init is not None:
-        changes["init"] = args.init
-    if args.seed is not None:
-        changes["seed"] = args.seed
-    params = params.with_values(**changes) if changes else params
-    params.initial_state(PUMA560)  # checks (28)-(29)
-    return params
-
-
 def prepare_out_dir(path: Path) -> Path:
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -82,13 +62,14 @@ def prepare_out_dir(path: Path) -> Path:
     return path
 
 
-def run_backend(args: argparse.Namespace, config: SimulationConfig, params: ControllerParams) -> SimulationResult:
+def run_backend(args: argparse.Namespace, config: SimulationConfig, scenario: Scenario) -> SimulationResult:
     if args.backend == "python":
-        return simulate(config, params, quiet=args.quiet)
+        return simulate(scenario, config, quiet=args.quiet)
     if config.mode != "sampled":
         raise UserError(f"--backend {args.backend} runs the sampled controller: add --mode sampled")
-    if args.trajectory != "line" or args.no_friction or (args.no_disturbance and args.backend == "c"):
-        raise UserError(f"--backend {args.backend} runs the paper's scenario only (line, disturbance, friction)")
+    params = scenario.params
+    if args.backend == "qemu" and scenario != Scenario(params=params, disturbance_gain=scenario.disturbance_gain):
+        raise UserError(f"--backend {args.backend} runs the paper's scenario only (for now)")
     rate = config.rate if config.rate is not None else params.sample_rate
     import time
 
@@ -98,35 +79,39 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, params: Cont
             from codegen.host import run_closed_loop_c
 
             columns, rows = run_closed_loop_c(
-                config.duration, rate, args.precision, Path(tmp), config.log_period, params
+                config.duration,
+                rate,
+                args.precision,
+                Path(tmp),
+                config.log_period,
+                scenario=scenario,
             )
         else:
             from codegen.qemu import run_closed_loop_qemu
 
             columns, rows = run_closed_loop_qemu(
-                config.duration, rate, Path(tmp), config.log_period, params=params, disturbance=config.disturbance
+                config.duration,
+                rate,
+                Path(tmp),
+                config.log_period,
+                params=params,
+                disturbance=scenario.disturbance_gain != 0,
             )
     backend = f"c-{args.precision}" if args.backend == "c" else "qemu-float"
-    return SimulationResult.from_backend(columns, rows, config, params, time.perf_counter() - started, backend)
+    return SimulationResult.from_backend(columns, rows, config, scenario, time.perf_counter() - started, backend)
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        config = SimulationConfig(
-            mode=args.mode,
-            duration=args.duration,
-            rate=args.rate,
-            trajectory=args.trajectory,
-            disturbance=not args.no_disturbance,
-            friction=not args.no_friction,
-        )
-        params = load_params(args)
-    except ParameterError as exc:
-        raise UserError(str(exc)) from exc
+    from annsym.dynamics import FrictionModel
+
+    config = SimulationConfig(mode=args.mode, duration=args.duration, rate=args.rate)
+    friction = FrictionModel(viscous=not args.no_friction, coulomb=not args.no_friction)
+    gain = 0.0 if args.no_disturbance else 1.0
+    scenario = scenario_from_args(args, trajectory=args.trajectory, disturbance_gain=gain, friction=friction)
     out = prepare_out_dir(args.out)
     status = 0
     try:
-        result = run_backend(args, config, params)
+        result = run_backend(args, config, scenario)
     except SimulationDivergedError as exc:
         result, status = exc.result, 1
         print(f"annsym: {exc}; wrote the {len(result.rows)} rows computed before", file=sys.stderr)

@@ -18,33 +18,25 @@ import subprocess
 import sys
 import tempfile
 from collections.abc import Callable
-from functools import cache
 from pathlib import Path
 
 import casadi as ca
 
-import annsym
+from codegen.cache import cache_dir as shared_cache_dir
+from codegen.cache import source_digest as shared_source_digest
 
 #: The simulation library is only ever loaded on the machine that built it.
 CFLAGS = ("-O3", "-march=native", "-fPIC", "-shared")
 
 
 def cache_dir() -> Path:
-    """Where compiled artefacts live (created on demand)."""
-    root = Path(os.environ.get("ANNSYM_CACHE", Path.home() / ".cache" / "annsym"))
-    root.mkdir(parents=True, exist_ok=True)
-    return root
+    """Where compiled artefacts live (created on demand): ``$ANNSYM_CACHE``."""
+    return shared_cache_dir()
 
 
-@cache
 def source_digest() -> str:
-    """SHA-256 over the ``annsym`` package's Python sources (sorted by path)."""
-    h = hashlib.sha256()
-    root = Path(annsym.__file__).parent
-    for path in sorted(root.rglob("*.py")):
-        h.update(str(path.relative_to(root)).encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()
+    """SHA-256 over the ``annsym`` package's sources (which determine every expression)."""
+    return shared_source_digest("annsym")
 
 
 def compiler() -> str | None:

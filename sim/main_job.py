@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.params import ControllerParams
+from annsym.scenario import Scenario
 from sim.cli import prepare_out_dir, write_outputs
 from sim.simulate import SimulationConfig, SimulationResult, simulate
 
@@ -62,7 +62,8 @@ def compare(c: SimulationResult, ref: SimulationResult) -> dict:
 def run(args: argparse.Namespace) -> int:
     out = prepare_out_dir(args.out)
     started = time.perf_counter()
-    params = ControllerParams()
+    scenario = Scenario()
+    params = scenario.params
     report: dict = {"steps": {}}
 
     print("[1/4] generating C ...", flush=True)
@@ -77,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     print("[2/4] simulating Section 5 in Python (continuous, sampled) ...", flush=True)
     runs = {}
     for mode in ("continuous", "sampled"):
-        runs[mode] = simulate(SimulationConfig(mode=mode, duration=args.duration), params)
+        runs[mode] = simulate(scenario, SimulationConfig(mode=mode, duration=args.duration))
         report["steps"][f"python_{mode}"] = write_outputs(runs[mode], prepare_out_dir(out / f"python-{mode}"))
 
     print("[3/4] running the generated C closed loop (double, float) ...", flush=True)
@@ -91,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
             args.duration, params.sample_rate, precision, out / f"c-{precision}" / "build", cfg.log_period, params
         )
         c_runs[precision] = SimulationResult.from_backend(
-            cols, rows, cfg, params, time.perf_counter() - t0, f"c-{precision}"
+            cols, rows, cfg, scenario, time.perf_counter() - t0, f"c-{precision}"
         )
         report["steps"][f"c_{precision}"] = write_outputs(c_runs[precision], out / f"c-{precision}")
     checks = {
@@ -111,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         cols, rows = run_closed_loop_qemu(
             args.qemu_seconds, params.sample_rate, out / "qemu" / "build", cfg.log_period, params=params
         )
-        qemu = SimulationResult.from_backend(cols, rows, cfg, params, time.perf_counter() - t0, "qemu-float")
+        qemu = SimulationResult.from_backend(cols, rows, cfg, scenario, time.perf_counter() - t0, "qemu-float")
         report["steps"]["qemu_float"] = write_outputs(qemu, out / "qemu")
         checks["qemu_float_vs_c_float"] = compare(qemu, c_runs["float"])
         checks["qemu_float_vs_c_float"]["passes"] = checks["qemu_float_vs_c_float"]["tau_max_rel"] <= QEMU_TAU_REL

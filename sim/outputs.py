@@ -53,6 +53,11 @@ def summary(result: SimulationResult) -> dict[str, Any]:
         "compiled_artefact_cached": result.compile_cached,
         "diverged": result.diverged,
         "simulation": dict(result.config.__dict__),
+        "robot": result.scenario.robot.name,
+        "trajectory": result.scenario.trajectory_name,
+        "disturbance_gain": result.scenario.disturbance_gain,
+        "friction": dict(result.scenario.friction.__dict__),
+        "derived_defaults": list(result.scenario.derived),
         "parameters": result.params.to_dict(),
     }
     out.update(result.extra)

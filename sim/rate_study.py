@@ -21,7 +21,7 @@ ERROR_RATIO_LIMIT = 2.0
 
 def study(rates: tuple[float, ...], duration: float) -> list[dict]:
     """One row per rate (plus the continuous reference first)."""
-    ref = summary(simulate(SimulationConfig(duration=duration), quiet=True))
+    ref = summary(simulate(None, SimulationConfig(duration=duration), quiet=True))
     rows = [
         {
             "rate": "continuous",
@@ -33,7 +33,7 @@ def study(rates: tuple[float, ...], duration: float) -> list[dict]:
     ]
     for rate in rates:
         try:
-            s = summary(simulate(SimulationConfig(mode="sampled", rate=rate, duration=duration), quiet=True))
+            s = summary(simulate(None, SimulationConfig(mode="sampled", rate=rate, duration=duration), quiet=True))
         except SimulationDivergedError as exc:
             rows.append(
                 {

@@ -1,4 +1,4 @@
-"""Closed-loop simulation of the paper's scenario with the exported CasADi Functions.
+"""Closed-loop simulation of a :class:`annsym.scenario.Scenario` with the exported CasADi Functions.
 
 :func:`simulate` rolls :class:`annsym.closed_loop.ClosedLoop` forward chunk by chunk: each
 chunk is one compiled ``mapaccum`` Function (cached, see :mod:`sim.compiled`), so Python is
@@ -16,11 +16,8 @@ import numpy as np
 
 from annsym.closed_loop import PLANT_STEP, ClosedLoop, Timing, log_columns, plant_substeps
 from annsym.controller import ControllerBuilder
-from annsym.dynamics import FrictionModel
 from annsym.params import ControllerParams
-from annsym.robot import RobotModel
-from annsym.robots import PUMA560
-from annsym.trajectory import TRAJECTORIES, paper_disturbance
+from annsym.scenario import Scenario
 from sim.compiled import compiled
 
 
@@ -30,9 +27,9 @@ class SimulationError(ValueError):
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """How to simulate. Defaults reproduce Section 5 (continuous, 10 s, line, τ_ed on).
+    """How to simulate a scenario. Defaults reproduce Section 5 (continuous, 10 s).
 
-    ``rate`` [Hz]: controller rate in sampled mode (None = ``ControllerParams.sample_rate``);
+    ``rate`` [Hz]: controller rate in sampled mode (None = the scenario's ``sample_rate``);
     ``continuous_step`` [s]: RK4 step of the continuous form **(choice)**; ``plant_step``
     [s]: largest plant RK4 sub-step between samples **(choice)**; ``log_period`` [s];
     ``chunk`` [s]: simulated time per compiled call (progress granularity).
@@ -44,23 +41,17 @@ class SimulationConfig:
     continuous_step: float = 2.5e-4
     plant_step: float = PLANT_STEP
     log_period: float = 1e-3
-    trajectory: str = "line"
-    disturbance: bool = True
-    friction: bool = True
-    coulomb_v_s: float = 0.01
     chunk: float = 0.5
 
     def __post_init__(self) -> None:
         if self.mode not in ("continuous", "sampled"):
             raise SimulationError(f"mode: must be 'continuous' or 'sampled', got {self.mode!r}")
-        for name in ("duration", "continuous_step", "plant_step", "log_period", "chunk", "coulomb_v_s"):
+        for name in ("duration", "continuous_step", "plant_step", "log_period", "chunk"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise SimulationError(f"{name}: must be a finite number > 0, got {value!r}")
         if self.rate is not None and not (math.isfinite(self.rate) and self.rate > 0):
             raise SimulationError(f"rate: must be a finite number > 0 Hz, got {self.rate!r}")
-        if self.trajectory not in TRAJECTORIES:
-            raise SimulationError(f"trajectory: must be one of {sorted(TRAJECTORIES)}, got {self.trajectory!r}")
 
     def timing(self, params: ControllerParams) -> Timing:
         """The time discretisation: steps per log row rounded so rows fall on steps."""
@@ -80,7 +71,7 @@ class SimulationResult:
     columns: list[str]
     rows: np.ndarray
     config: SimulationConfig
-    params: ControllerParams
+    scenario: Scenario
     timing: Timing
     wall_time_s: float
     compile_cached: bool
@@ -95,14 +86,17 @@ class SimulationResult:
         columns: list[str],
         rows: np.ndarray,
         config: SimulationConfig,
-        params: ControllerParams,
+        scenario: Scenario,
         wall_time_s: float,
         backend: str,
     ) -> SimulationResult:
         """Rows logged by another backend (the C or QEMU closed loop) on ``config``'s grid."""
-        return cls(
-            list(columns), np.asarray(rows), config, params, config.timing(params), wall_time_s, False, backend=backend
-        )
+        timing = config.timing(scenario.params)
+        return cls(list(columns), np.asarray(rows), config, scenario, timing, wall_time_s, False, backend=backend)
+
+    @property
+    def params(self) -> ControllerParams:
+        return self.scenario.params
 
     def column(self, name: str) -> np.ndarray:
         return self.rows[:, self.columns.index(name)]
@@ -123,11 +117,11 @@ class SimulationDivergedError(RuntimeError):
         self.result = result
 
 
-def build_loop(config: SimulationConfig, params: ControllerParams) -> ClosedLoop:
-    friction = FrictionModel(viscous=config.friction, coulomb=config.friction, v_s=config.coulomb_v_s)
-    robot = RobotModel(PUMA560, friction)
-    builder = ControllerBuilder(robot, params.N_h)
-    return ClosedLoop(robot, builder, TRAJECTORIES[config.trajectory](), paper_disturbance(), config.timing(params))
+def build_loop(scenario: Scenario, timing: Timing) -> ClosedLoop:
+    """The closed loop of ``scenario`` with ``timing`` (its Functions from the registry's pieces)."""
+    robot = scenario.model
+    builder = ControllerBuilder(robot, scenario.n_hidden)
+    return ClosedLoop(robot, builder, scenario.trajectory_function(), scenario.disturbance_function(), timing)
 
 
 def _progress(done: float, total: float, started: float) -> None:
@@ -140,34 +134,37 @@ def _progress(done: float, total: float, started: float) -> None:
 
 
 def simulate(
-    config: SimulationConfig | None = None, params: ControllerParams | None = None, *, quiet: bool = False
+    scenario: Scenario | None = None, config: SimulationConfig | None = None, *, quiet: bool = False
 ) -> SimulationResult:
-    """Run the closed loop; raises :class:`SimulationDivergedError` (with the partial result) if
-    any logged signal becomes non-finite."""
+    """Run the closed loop of ``scenario`` (None: the paper's) as ``config`` says; raises
+    :class:`SimulationDivergedError` (with the partial result) if any logged signal becomes
+    non-finite."""
+    scenario = scenario if scenario is not None else Scenario()
     config = config or SimulationConfig()
-    params = params or ControllerParams()
-    params.check_for(PUMA560)
+    params = scenario.params
     started = time.perf_counter()
     timing = config.timing(params)
     n_total = max(1, round(config.duration / timing.log_period)) + 1  # rows at 0, Δ, ..., T
     n_chunk = max(1, min(n_total, round(config.chunk / timing.log_period)))
     spec = {
-        "config": asdict(config) | {"duration": None, "disturbance": None},
+        "config": asdict(config) | {"duration": None},
         "timing": asdict(timing),
-        "N_h": params.N_h,
+        "scenario": scenario.structure(),
         "n_chunk": n_chunk,
     }
     loop_cache: list[ClosedLoop] = []
 
     def loop() -> ClosedLoop:
         if not loop_cache:
-            loop_cache.append(build_loop(config, params))
+            loop_cache.append(build_loop(scenario, timing))
         return loop_cache[0]
 
     rollout, cached = compiled("closed_loop_rollout", spec, lambda: loop().rollout(n_chunk), quiet=quiet)
-    columns = log_columns(PUMA560.n, PUMA560.m, PUMA560.p)
-    X = pack_initial_state(params)
-    P = pack_params(params, config.disturbance)
+    desc = scenario.robot
+    columns = log_columns(desc.n, desc.m, desc.p)
+    layout = ClosedLoop.layout_only(desc, params.N_h)
+    X = pack_initial_state(scenario)
+    P = pack_params(scenario)
     chunks: list[np.ndarray] = []
     n_done = 0
     diverged = None
@@ -193,24 +190,26 @@ def simulate(
         columns,
         np.vstack(chunks) if chunks else np.empty((0, len(columns))),
         config,
-        params,
+        scenario,
         timing,
         time.perf_counter() - started,
         cached,
         diverged=diverged,
-        final_state=ClosedLoop.layout_only(PUMA560, params.N_h).unpack_state(X) if diverged is None else {},
+        final_state=layout.unpack_state(X) if diverged is None else {},
     )
     if diverged:
         raise SimulationDivergedError(diverged, result)
     return result
 
 
-def pack_initial_state(params: ControllerParams) -> np.ndarray:
-    """X(0): q(0) = q̇(0) = 0 (Section 5) and the adaptive estimates of ``params``."""
-    layout = ClosedLoop.layout_only(PUMA560, params.N_h)
-    return layout.pack_state(0.0, np.zeros(PUMA560.n), np.zeros(PUMA560.n), params.initial_state(PUMA560))
+def pack_initial_state(scenario: Scenario) -> np.ndarray:
+    """X(0): q(0) = ``scenario.q0``, q̇(0) = 0 (Section 5: q(0) = 0) and the adaptive estimates."""
+    layout = ClosedLoop.layout_only(scenario.robot, scenario.n_hidden)
+    x0 = scenario.initial_state()
+    return layout.pack_state(0.0, x0["q"], x0["qd"], {k: x0[k] for k in layout.state_shapes})
 
 
-def pack_params(params: ControllerParams, disturbance: bool) -> np.ndarray:
-    layout = ClosedLoop.layout_only(PUMA560, params.N_h)
-    return layout.pack_params(params.runtime_vectors(PUMA560), 1.0 if disturbance else 0.0)
+def pack_params(scenario: Scenario) -> np.ndarray:
+    """P: the runtime parameter vectors and the disturbance gain."""
+    layout = ClosedLoop.layout_only(scenario.robot, scenario.n_hidden)
+    return layout.pack_params(scenario.runtime_vectors(), scenario.disturbance_gain)

@@ -4,4 +4,7 @@ from annsym.robots.description import DHLink, JointDrive, LinkInertia, RobotDesc
 from annsym.robots.planar2 import PLANAR2
 from annsym.robots.puma560 import PUMA560
 
-__all__ = ["PLANAR2", "PUMA560", "DHLink", "JointDrive", "LinkInertia", "RobotDescription"]
+#: the robot of the paper, the default of every command
+DEFAULT_ROBOT = PUMA560
+
+__all__ = ["DEFAULT_ROBOT", "PLANAR2", "PUMA560", "DHLink", "JointDrive", "LinkInertia", "RobotDescription"]

@@ -27,6 +27,7 @@ import subprocess
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 from codegen.embedded import LINKER_SCRIPT, SOURCE_DIR
 from codegen.embedded.plant import PlantSources, generate_plant
@@ -93,13 +94,14 @@ class BuildResult:
         return self.out_dir / "size.json"
 
 
-def generate_controller(src_dir: Path, precision: str, variant: str) -> ControllerSources:
-    """The controller C of ``codegen.generator`` for ``precision`` and ``variant``."""
+def generate_controller(src_dir: Path, precision: str, variant: str, scenario: Any = None) -> ControllerSources:
+    """The controller C of ``codegen.generator`` for ``precision``, ``variant`` and ``scenario``
+    (None: the paper's)."""
     try:
         from codegen.generator import generate
     except ImportError as exc:  # the generator is another module's; say clearly what is missing
         raise ToolchainError(f"codegen.generator is not available: {exc}") from exc
-    manifest = generate(src_dir, precision, variant)
+    manifest = generate(src_dir, precision, variant, scenario=scenario)
     return controller_sources_from_manifest(src_dir, manifest)
 
 
@@ -250,8 +252,10 @@ def build(
     variant: str = "speed",
     *,
     controller: ControllerSources | None = None,
+    scenario: Any = None,
 ) -> BuildResult:
-    """Generate (unless ``controller`` is given), compile, link and measure into ``out_dir``."""
+    """Generate (unless ``controller`` is given), compile, link and measure into ``out_dir``;
+    the controller and the program's plant are those of ``scenario`` (None: the paper's)."""
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
     if variant not in VARIANTS:
@@ -261,10 +265,10 @@ def build(
     out_dir.mkdir(parents=True, exist_ok=True)
     src_dir, obj_dir = out_dir / "src", out_dir / "obj"
     if controller is None:
-        controller = generate_controller(src_dir / "controller", precision, variant)
+        controller = generate_controller(src_dir / "controller", precision, variant, scenario)
     else:
         controller = _copy_controller(controller, src_dir / "controller")
-    plant = generate_plant(src_dir / "plant", precision)
+    plant = generate_plant(src_dir / "plant", precision, scenario)
 
     log: list[str] = []
     library = out_dir / "libannsym.a"
@@ -314,15 +318,21 @@ def _inputs_digest(target: str, precision: str, variant: str, controller: Contro
 
 
 def build_cached(
-    target: str, precision: str, variant: str, workdir: Path, *, controller: ControllerSources | None = None
+    target: str,
+    precision: str,
+    variant: str,
+    workdir: Path,
+    *,
+    controller: ControllerSources | None = None,
+    scenario: Any = None,
 ) -> BuildResult:
     """:func:`build` into the cache: generated sources in ``workdir``, the compiled result
     reused whenever every input (sources, flags, compiler) is unchanged."""
     workdir = Path(workdir)
     src_dir = workdir / "src"
     if controller is None:
-        controller = generate_controller(src_dir / "controller", precision, variant)
-    generate_plant(src_dir / "plant", precision)
+        controller = generate_controller(src_dir / "controller", precision, variant, scenario)
+    generate_plant(src_dir / "plant", precision, scenario)
     key = _inputs_digest(target, precision, variant, controller, src_dir / "plant")
     out = cache_root() / f"{target}-{precision}-{variant}-{key}"
     size_json = out / "size.json"
@@ -340,7 +350,7 @@ def build_cached(
     partial = out.with_name(out.name + f".{os.getpid()}.tmp")
     if partial.exists():
         shutil.rmtree(partial)
-    result = build(partial, target, precision, variant, controller=controller)
+    result = build(partial, target, precision, variant, controller=controller, scenario=scenario)
     try:
         partial.rename(out)
     except OSError:  # a concurrent build finished first: use it

@@ -33,7 +33,7 @@ from annsym.controller import ControllerBuilder
 from annsym.layout import PARAM_INPUTS, STATE_PORTS
 from annsym.params import ControllerParams
 from annsym.registry import registry
-from annsym.trajectory import paper_disturbance, straight_line
+from annsym.scenario import Scenario
 
 #: C names are ``annsym_<key>`` for these keys (see codegen.casadi_export.export).
 KEYS = ("fw_measure", "fw_plant_step", "fw_log")
@@ -57,11 +57,14 @@ class PlantSources:
     config_header: Path
 
 
-def plant_functions(n_hidden: int = 60) -> dict[str, ca.Function]:
-    """The plant-side Functions by key (C name ``annsym_<key>``; see the module docstring)."""
-    reg = registry("speed", n_hidden)
+def plant_functions(scenario: Scenario | None = None) -> dict[str, ca.Function]:
+    """The plant-side Functions of ``scenario`` (None: the paper's) by key (C name
+    ``annsym_<key>``; see the module docstring)."""
+    scenario = scenario if scenario is not None else Scenario()
+    reg = registry(scenario)
     robot = reg.robot
-    trajectory = straight_line()
+    n_hidden = scenario.n_hidden
+    trajectory = reg.reference["trajectory"]
     n, p = robot.n, robot.p
     t, q, qd = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n)
     xd, xd_dot, xd_ddot = trajectory(t)
@@ -69,7 +72,7 @@ def plant_functions(n_hidden: int = 60) -> dict[str, ca.Function]:
     measure = ca.Function("fw_measure", [t, q], [x, xd, xd_dot, xd_ddot], ["t", "q"], ["x", "xd", "xd_dot", "xd_ddot"])
 
     builder = ControllerBuilder(robot, n_hidden)
-    loop = ClosedLoop(robot, builder, trajectory, paper_disturbance(), Timing("sampled", 1.0))
+    loop = ClosedLoop(robot, builder, trajectory, reg.plant["disturbance"], Timing("sampled", 1.0))
     shapes = loop.state_shapes
     phi = ca.SX.sym("phi_hat", p)
     W, V = ca.SX.sym("W", *shapes["W"]), ca.SX.sym("V", *shapes["V"])
@@ -112,38 +115,41 @@ def _check_only_uses(expr: ca.SX, P: ca.SX, used: np.ndarray) -> None:
         raise RuntimeError(f"log_row depends on parameter entries {missing} that the firmware does not pass")
 
 
-def params_layout(n_hidden: int = 60) -> list[tuple[str, int]]:
+def params_layout(scenario: Scenario | None = None) -> list[tuple[str, int]]:
     """Fields of ``annsym_params`` in the order of a parameter file (name, entries): the
     runtime parameters of :data:`annsym.layout.PARAM_INPUTS`, then ``phi0`` and the initial
     weights ``W0``, ``V0`` (column-major)."""
-    sizes = dict(registry("speed", n_hidden).sizes)
+    sizes = (scenario if scenario is not None else Scenario()).sizes
     fields = [(port.name, port.numel(sizes)) for port in PARAM_INPUTS]
     shapes = {port.name: port.shape(sizes) for port in STATE_PORTS}
     initial = [("phi0", sizes["p"]), ("W0", shapes["W"][0] * shapes["W"][1]), ("V0", shapes["V"][0] * shapes["V"][1])]
     return [*fields, *initial]
 
 
-def params_vector(params: ControllerParams, n_hidden: int = 60) -> np.ndarray:
+def params_vector(params: ControllerParams, scenario: Scenario | None = None) -> np.ndarray:
     """The content of a parameter file for ``params``: :func:`params_layout` order, float64
     (the caller casts to the build's precision). Raises ``ParameterError`` unless ``params``
-    is valid for the PUMA 560 with ``n_hidden`` neurons (the C sizes are fixed)."""
+    is valid for the robot of ``scenario`` (None: the paper's) with its N_h (the C sizes are
+    fixed)."""
+    scenario = scenario if scenario is not None else Scenario()
+    n_hidden = scenario.n_hidden
     if params.N_h != n_hidden:
         raise ValueError(f"N_h: the generated C has {n_hidden} hidden neurons, the parameters ask for {params.N_h}")
-    desc = registry("speed", n_hidden).robot.description
+    desc = scenario.robot
     vectors = params.runtime_vectors(desc)
     init = params.initial_state(desc)
     values = {**vectors, "phi0": init["phi_hat"], "W0": init["W"], "V0": init["V"]}
-    parts = [np.ravel(np.asarray(values[name], dtype=float), order="F") for name, _ in params_layout(n_hidden)]
-    for (name, size), part in zip(params_layout(n_hidden), parts, strict=True):
+    parts = [np.ravel(np.asarray(values[name], dtype=float), order="F") for name, _ in params_layout(scenario)]
+    for (name, size), part in zip(params_layout(scenario), parts, strict=True):
         if part.size != size:
             raise ValueError(f"{name}: {part.size} entries, the C layout has {size}")
     return np.concatenate(parts)
 
 
-def _params_loader(n_hidden: int) -> list[str]:
+def _params_loader(scenario: Scenario) -> list[str]:
     """C of ``annsym_fw_load_params``: fills an ``annsym_params`` from a parameter file's
     values (see :func:`params_layout`); W0 and V0 point into the values."""
-    layout = params_layout(n_hidden)
+    layout = params_layout(scenario)
     lines = [
         f"#define ANNSYM_FW_PARAMS_COUNT {sum(size for _, size in layout)}",
         "/* p: annsym_params *, v: const annsym_real * holding ANNSYM_FW_PARAMS_COUNT values */",
@@ -162,26 +168,28 @@ def _params_loader(n_hidden: int) -> list[str]:
     return lines
 
 
-def log_column_indices(n_hidden: int = 60) -> dict[str, int]:
+def log_column_indices(scenario: Scenario | None = None) -> dict[str, int]:
     """Index of every logged column in a row of ``annsym_fw_log``."""
-    robot = registry("speed", n_hidden).robot
+    robot = (scenario if scenario is not None else Scenario()).robot
     return {name: i for i, name in enumerate(log_columns(robot.n, robot.m, robot.p))}
 
 
-def generate_plant(out_dir: Path, precision: str, n_hidden: int = 60) -> PlantSources:
-    """Write ``annsym_fw.c/.h`` (CasADi) and ``annsym_fw_config.h`` (sizes) into ``out_dir``."""
+def generate_plant(out_dir: Path, precision: str, scenario: Scenario | None = None) -> PlantSources:
+    """Write ``annsym_fw.c/.h`` (CasADi) and ``annsym_fw_config.h`` (sizes) of ``scenario``
+    (None: the paper's) into ``out_dir``."""
+    scenario = scenario if scenario is not None else Scenario()
     if precision not in ("float", "double"):
         raise ValueError(f"precision must be 'float' or 'double', got {precision!r}")
     out_dir.mkdir(parents=True, exist_ok=True)
-    funcs = plant_functions(n_hidden)
+    funcs = plant_functions(scenario)
     from codegen.casadi_export import export
 
     banner = "/* Generated by codegen/embedded/plant.py (annsym build) -- do not edit. */\n"
     c_text, h_text = export(funcs, FILE_STEM, precision, INTERNAL_PREFIX, banner)
     (out_dir / f"{FILE_STEM}.c").write_text(c_text)
     (out_dir / f"{FILE_STEM}.h").write_text(h_text)
-    cols = log_column_indices(n_hidden)
-    robot = registry("speed", n_hidden).robot
+    cols = log_column_indices(scenario)
+    robot = scenario.robot
     lines = [
         "/* Generated by codegen/embedded/plant.py (annsym build) -- do not edit. */",
         "#ifndef ANNSYM_FW_CONFIG_H",
@@ -194,7 +202,7 @@ def generate_plant(out_dir: Path, precision: str, n_hidden: int = 60) -> PlantSo
         f"#define ANNSYM_FW_SZ_RES {max(f.sz_res() for f in funcs.values())}",
         f"#define ANNSYM_FW_SZ_IW {max(1, *(f.sz_iw() for f in funcs.values()))}",
         f"#define ANNSYM_FW_SZ_W {max(1, *(f.sz_w() for f in funcs.values()))}",
-        *_params_loader(n_hidden),
+        *_params_loader(scenario),
         "#endif",
         "",
     ]

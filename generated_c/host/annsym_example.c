@@ -1,13 +1,15 @@
 /* generated — do not edit. Regenerate with: annsym generate
  * (annsym 0.1.0 code generator, CasADi 3.8.2; see manifest.json) */
 
-/* Closed-loop example: the paper's scenario (Section 5) with the sampled controller.
+/* Closed-loop example: the scenario of the generation (puma560, trajectory line, disturbance gain 1, q(0) = (0, 0, 0) rad; Section 5 of the paper)
+ * with the sampled controller.
  *
  *   annsym_example [--duration S] [--rate HZ] [--log-period S] [--substeps N]
  *                  [--disturbance GAIN] [--params FILE]
  *
  * Defaults: 10.0 s, 4000.0 Hz, one CSV row every 0.001 s, 1 RK4 plant
- * step(s) per sample, disturbance on, q(0) = qd(0) = 0, the paper's parameters.
+ * step(s) per sample, disturbance gain 1.0, q(0) = q0 below, qd(0) = 0, the
+ * generated default parameters.
  * Every sample: read (q, qd, x = h(q, phi_J)), x_d(t); annsym_step; hold tau for Ts while
  * the plant advances. A row holds the values at the start of its log interval, tau the
  * torque applied over that sample, traces Tr(W Gw^-1 W^T), Tr(V Gv^-1 V^T).
@@ -148,6 +150,9 @@ static void print_real_vec(const annsym_real *x, int n) {
   for (k = 0; k < n; ++k) printf(",%.17g", (double)x[k]);
 }
 
+/* the scenario's initial configuration q(0) [rad] (q_dot(0) = 0) */
+static const double q0[N] = {0.0, 0.0, 0.0};
+
 int main(int argc, char **argv) {
   double duration = 10.0, rate = ANNSYM_DEFAULT_SAMPLE_RATE;
   double log_period = 0.001, gain = 1.0, value;
@@ -213,11 +218,15 @@ int main(int argc, char **argv) {
     free(s);
     return 3;
   }
-  for (k = 0; k < N; ++k) q[k] = qd[k] = 0;
+  for (k = 0; k < N; ++k) {
+    q[k] = q0[k];
+    qd[k] = 0;
+  }
 
   printf("t,x_1,x_2,x_3,xd_1,xd_2,xd_3,e1_1,e1_2,e1_3,q_1,q_2,q_3,qd_1,qd_2,qd_3,tau_1,tau_2,tau_3,e2_1,e2_2,e2_3,phi_hat_1,phi_hat_2,phi_hat_3,phi_hat_4,e1_norm,e2_norm,W_norm,V_norm,trace_W,trace_V\n");
-  for (i = 0; i < n_log; ++i) {
-    for (j = 0; j < per_log; ++j) {
+  /* rows at t = 0, log_period, ..., duration: the last row is one sample (its torque) */
+  for (i = 0; i <= n_log; ++i) {
+    for (j = 0; j < (i < n_log ? per_log : 1); ++j) {
       double W_norm = 0, V_norm = 0, trace_W = 0, trace_V = 0, e2[N], phi[ANNSYM_P];
       annsym_plant_trajectory(&wk, t, xd, xd_dot, xd_ddot);
       annsym_plant_measure(&wk, q, x);

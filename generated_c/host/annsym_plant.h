@@ -3,7 +3,7 @@
 
 /* Host-side plant of the closed-loop example (double precision, not for the MCU):
  * the registry's plant_step (one RK4 step of eq. 4 with tau held) and disturbance, the
- * measurement x = fk(q, phi_J true) and the paper's trajectory x_d(t) (Section 5). */
+ * measurement x = fk(q, phi_J true) and the scenario's trajectory x_d(t). */
 #ifndef ANNSYM_PLANT_H
 #define ANNSYM_PLANT_H
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from annsym.params import ControllerParams
+from annsym.scenario import Scenario
 from sim.outputs import summary
 from sim.simulate import SimulationConfig, simulate
 from tests import tolerances as tol
@@ -15,12 +16,12 @@ pytestmark = pytest.mark.needs_tool("gcc")
 
 @pytest.fixture(scope="module")
 def continuous():
-    return simulate(SimulationConfig(), quiet=True)
+    return simulate(None, SimulationConfig(), quiet=True)
 
 
 @pytest.fixture(scope="module")
 def sampled():
-    return simulate(SimulationConfig(mode="sampled"), quiet=True)
+    return simulate(None, SimulationConfig(mode="sampled"), quiet=True)
 
 
 def test_paper_initial_error(continuous):
@@ -49,7 +50,7 @@ def test_sampled_tracks_like_continuous(continuous, sampled):
 
 def test_continuous_step_converged(continuous):
     """The continuous RK4 step is small enough: halving it changes e1 by < 1 µm."""
-    half = simulate(SimulationConfig(duration=2.0, continuous_step=continuous.timing.dt / 2), quiet=True)
+    half = simulate(None, SimulationConfig(duration=2.0, continuous_step=continuous.timing.dt / 2), quiet=True)
     n = len(half.rows)
     np.testing.assert_allclose(half.block("e1"), continuous.block("e1")[:n], atol=tol.CONTINUOUS_STEP_E1_ABS)
 
@@ -60,7 +61,7 @@ def test_projection_keeps_bounds(mode):
     traces stay ≤ their bounds — at every sample exactly (sampled) or up to the RK4 error
     (continuous)."""
     params = ControllerParams(W_m=2.0, V_m=0.05, init="random", init_scale=0.01, seed=1)
-    result = simulate(SimulationConfig(mode=mode, duration=3.0), params, quiet=True)
+    result = simulate(Scenario(params=params), SimulationConfig(mode=mode, duration=3.0), quiet=True)
     for col, bound in (("trace_W", params.W_m), ("trace_V", params.V_m)):
         tr = result.column(col)
         assert tr.max() >= bound * (1 - 1e-6), f"{col} never reached its bound: the test exercises nothing"
@@ -79,12 +80,16 @@ def test_projection_keeps_bounds(mode):
 def test_zero_initial_weights_keep_neurons_identical():
     """SPEC §6: with Ŵ1(0) = V̂1(0) = 0 every hidden neuron gets the same input and update,
     so all rows of V̂1 and the matching columns of Ŵ1 stay identical; random V̂1(0) breaks it."""
-    zero = simulate(SimulationConfig(mode="sampled", duration=1.0), quiet=True).final_state
+    zero = simulate(None, SimulationConfig(mode="sampled", duration=1.0), quiet=True).final_state
     assert np.abs(zero["V"]).max() > 0 and np.abs(zero["W"][:, 1:]).max() > 0
     rel = tol.NEURON_SYMMETRY_REL
     np.testing.assert_allclose(zero["V"], np.broadcast_to(zero["V"][0], zero["V"].shape), rtol=rel, atol=0)
     W = zero["W"][:, 1:]
     np.testing.assert_allclose(W, np.broadcast_to(W[:, :1], W.shape), rtol=rel, atol=0)
-    rand = simulate(SimulationConfig(mode="sampled", duration=1.0), ControllerParams(init="random", seed=2), quiet=True)
+    rand = simulate(
+        Scenario(params=ControllerParams(init="random", seed=2)),
+        SimulationConfig(mode="sampled", duration=1.0),
+        quiet=True,
+    )
     V = rand.final_state["V"]
     assert np.min(np.ptp(V, axis=0)) > 1e-3

@@ -100,7 +100,7 @@ def test_default_params_are_the_python_defaults():
     """annsym_params_default holds ControllerParams() (paper values, Ts = 1/sample_rate)."""
     params = ControllerParams()
     text = (DEFAULT_OUT / "speed_double" / "annsym.c").read_text()
-    vec = params.runtime_vectors(registry("speed").robot.description)
+    vec = params.runtime_vectors(registry().robot.description)
     for name, values in vec.items():
         literal = ", ".join(repr(float(x)) for x in values)
         line = f"  {literal}, /* {name} */" if len(values) == 1 else f"  {{ {literal} }}, /* {name} */"

@@ -8,12 +8,12 @@ import shutil
 import numpy as np
 import pytest
 
-from annsym.closed_loop import ClosedLoop, Timing, log_columns
-from annsym.controller import ControllerBuilder
+from annsym.closed_loop import Timing, log_columns
 from annsym.params import ControllerParams
-from annsym.registry import registry
-from annsym.trajectory import paper_disturbance, straight_line
+from annsym.robots import PLANAR2
+from annsym.scenario import Scenario
 from codegen.host import ClosedLoopCError, plant_substeps, run_closed_loop_c
+from sim.simulate import build_loop, pack_initial_state, pack_params
 from tests.tolerances import CODEGEN_CLOSED_LOOP_REL, CODEGEN_FLOAT_E1_ABS
 
 RATE = ControllerParams().sample_rate
@@ -31,14 +31,11 @@ def workdir(tmp_path_factory):
 def python_rows(duration: float, params: ControllerParams) -> np.ndarray:
     """ClosedLoop, sampled mode, at the C example's discretisation: Ts = 1/RATE, the same
     plant sub-steps, one row per LOG_PERIOD."""
-    robot = registry("speed").robot
+    scenario = Scenario(params=params)
     Ts = 1.0 / RATE
     timing = Timing("sampled", Ts, plant_substeps(RATE), round(LOG_PERIOD / Ts))
-    loop = ClosedLoop(robot, ControllerBuilder(robot, params.N_h), straight_line(), paper_disturbance(), timing)
-    desc = robot.description
-    X0 = loop.pack_state(0.0, np.zeros(robot.n), np.zeros(robot.n), params.initial_state(desc))
-    P = loop.pack_params(params.runtime_vectors(desc), 1.0)
-    _, rows = loop.rollout(round(duration / LOG_PERIOD))(X0, P)
+    loop = build_loop(scenario, timing)
+    _, rows = loop.rollout(round(duration / LOG_PERIOD) + 1)(pack_initial_state(scenario), pack_params(scenario))
     return np.array(rows).T
 
 
@@ -51,12 +48,13 @@ def _columns(cols: list[str], prefix: str) -> list[int]:
 def test_c_double_equals_python_sampled(workdir, variant):
     """Paper scenario, sampled mode (SPEC §7): the C backend's τ and e1 equal the Python
     closed loop ≤ CODEGEN_CLOSED_LOOP_REL relative (per signal, to its largest value); the
-    CSV has log_columns(3, 3, 4) and one row per log time from t = 0."""
+    CSV has log_columns(3, 3, 4) and one row per log time from t = 0 to the duration, both
+    ends included, as the Python backend writes them."""
     params = ControllerParams()
     cols, c_rows = run_closed_loop_c(SHORT, RATE, "double", workdir, LOG_PERIOD, params, variant=variant)
     py_rows = python_rows(SHORT, params)
     assert cols == log_columns(3, 3, 4)
-    assert c_rows.shape == py_rows.shape == (round(SHORT / LOG_PERIOD), len(cols))
+    assert c_rows.shape == py_rows.shape == (round(SHORT / LOG_PERIOD) + 1, len(cols))
     np.testing.assert_allclose(c_rows[:, 0], np.arange(c_rows.shape[0]) * LOG_PERIOD, rtol=0, atol=1e-12)
     for prefix in ("tau", "e1", "e2", "q", "phi_hat"):
         idx = _columns(cols, prefix)
@@ -96,7 +94,7 @@ def test_float_tracks_double_over_paper_scenario(workdir):
     cols, d = run_closed_loop_c(10.0, RATE, "double", workdir)
     _, f = run_closed_loop_c(10.0, RATE, "float", workdir)
     idx = _columns(cols, "e1")
-    assert d.shape == f.shape == (10000, len(cols))
+    assert d.shape == f.shape == (10001, len(cols))
     assert np.max(np.abs(f[:, idx] - d[:, idx])) <= CODEGEN_FLOAT_E1_ABS
 
 
@@ -132,4 +130,22 @@ def test_singular_estimate_is_damped_not_an_error(workdir):
     params = ControllerParams(phi0=(0.0, 0.0, 0.0, 0.0))
     for precision in ("double", "float"):
         cols, rows = run_closed_loop_c(0.01, RATE, precision, workdir, LOG_PERIOD, params)
-        assert rows.shape[0] == 10 and np.all(np.isfinite(rows[:, _columns(cols, "tau")]))
+        assert rows.shape[0] == 11 and np.all(np.isfinite(rows[:, _columns(cols, "tau")]))
+
+
+@pytest.mark.needs_tool("gcc")
+def test_other_robot_c_equals_python(workdir):
+    """Any scenario through the C backend (SPEC §7, §8): the planar arm with derived defaults —
+    its own generated tree, trajectory and q(0) — gives the Python sampled closed loop's τ and e1
+    ≤ CODEGEN_CLOSED_LOOP_REL relative, on the same time stamps."""
+    scenario = Scenario(robot=PLANAR2, params=ControllerParams.for_robot(PLANAR2, N_h=12))
+    cols, c_rows = run_closed_loop_c(0.2, RATE, "double", workdir, LOG_PERIOD, scenario=scenario)
+    Ts = 1.0 / RATE
+    timing = Timing("sampled", Ts, plant_substeps(RATE), round(LOG_PERIOD / Ts))
+    _, rows = build_loop(scenario, timing).rollout(201)(pack_initial_state(scenario), pack_params(scenario))
+    py_rows = np.array(rows).T
+    assert cols == log_columns(2, 2, 2) and c_rows.shape == py_rows.shape
+    for name in ("tau", "e1", "q"):
+        idx = _columns(cols, name)
+        scale = np.max(np.abs(py_rows[:, idx]), axis=0)
+        assert np.all(np.max(np.abs(c_rows[:, idx] - py_rows[:, idx]), axis=0) <= CODEGEN_CLOSED_LOOP_REL * scale)

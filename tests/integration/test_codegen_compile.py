@@ -119,7 +119,7 @@ def test_example_runs_clean_under_sanitizers(build, sanitizer_dir):
     proc = subprocess.run([str(exe), "--duration", "0.2"], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr[-4000:]
     assert "runtime error" not in proc.stderr and "AddressSanitizer" not in proc.stderr
-    assert len(proc.stdout.splitlines()) == 1 + 200
+    assert len(proc.stdout.splitlines()) == 1 + 201
 
 
 @pytest.mark.needs_tool("gcc")
@@ -139,7 +139,7 @@ def test_makefile_builds_the_example(tmp_path):
     run = subprocess.run(
         [str(out / "annsym_example_size_double"), "--duration", "0.01"], capture_output=True, text=True
     )
-    assert run.returncode == 0 and len(run.stdout.splitlines()) == 11
+    assert run.returncode == 0 and len(run.stdout.splitlines()) == 12
 
 
 @pytest.mark.needs_tool("gcc")
@@ -158,4 +158,4 @@ def test_cmake_builds_the_example(tmp_path):
     run = subprocess.run(
         [str(build / "annsym_example_size_double"), "--duration", "0.01"], capture_output=True, text=True
     )
-    assert run.returncode == 0 and len(run.stdout.splitlines()) == 11
+    assert run.returncode == 0 and len(run.stdout.splitlines()) == 12

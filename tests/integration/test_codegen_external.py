@@ -88,8 +88,8 @@ def _inputs(f: ca.Function, rng: np.random.Generator) -> list[np.ndarray]:
 
 
 def _cases():
-    reg = registry("speed")
-    cases = [(variant, name) for variant in ("speed", "size") for name in registry(variant).stages]
+    reg = registry()
+    cases = [(variant, name) for variant in ("speed", "size") for name in registry(None, variant).stages]
     cases += [("speed", name) for name in [*reg.plant, *reg.model]]
     cases.append(("speed", "trajectory"))
     return cases
@@ -98,10 +98,10 @@ def _cases():
 @pytest.mark.needs_tool("gcc")
 @pytest.mark.parametrize(("variant", "name"), _cases())
 def test_external_equals_python(libraries, variant, name, rng_seed):
-    """registry(variant).all()[name] (and the example's trajectory) evaluated by the
+    """registry(None, variant).all()[name] (and the example's trajectory) evaluated by the
     generated C equals the Python Function, every output, ≤ CODEGEN_EXTERNAL_REL relative to
     the output's largest entry."""
-    reg = registry(variant)
+    reg = registry(None, variant)
     f = straight_line() if name == "trajectory" else (reg.all() | reg.stages)[name]
     ext = ca.external(f"annsym_{name}", str(libraries[variant]))
     assert ext.name_in() == f.name_in() and ext.name_out() == f.name_out()

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from annsym.params import ControllerParams
+from annsym.scenario import Scenario
 from codegen import qemu
 from sim.simulate import SimulationConfig, simulate
 from tests import tolerances as tol
@@ -48,7 +49,9 @@ def runs(builds, args):
 @pytest.fixture(scope="module")
 def python_sampled():
     """The Python simulation of the same scenario (double, sampled form)."""
-    return simulate(SimulationConfig(mode="sampled", duration=DURATION, rate=RATE, log_period=LOG_PERIOD), quiet=True)
+    return simulate(
+        None, SimulationConfig(mode="sampled", duration=DURATION, rate=RATE, log_period=LOG_PERIOD), quiet=True
+    )
 
 
 def _tau(columns, rows):
@@ -117,8 +120,8 @@ def test_runtime_parameters(tmp_path):
     params = ControllerParams(init="random", seed=3, K2=(40.0, 50.0, 60.0))
     columns, rows = qemu.run_closed_loop_qemu(DURATION, RATE, tmp_path, LOG_PERIOD, "size", params=params)
     config = SimulationConfig(mode="sampled", duration=DURATION, rate=RATE, log_period=LOG_PERIOD)
-    ref = simulate(config, params, quiet=True)
-    default = simulate(config, quiet=True)
+    ref = simulate(Scenario(params=params), config, quiet=True)
+    default = simulate(None, config, quiet=True)
     tau, tau_ref, tau_default = _tau(columns, rows), _tau(ref.columns, ref.rows), _tau(default.columns, default.rows)
     scale = np.max(np.abs(tau_ref))
     assert np.max(np.abs(tau - tau_ref)) <= tol.EMBEDDED_TAU_FLOAT_DOUBLE_REL * scale

@@ -1,0 +1,104 @@
+"""Scenario defaults derived from a robot's model, for arms nobody tuned a scenario for.
+
+Each rule is a named function of the model; :class:`annsym.scenario.Scenario` calls them only
+where neither the user nor the robot's preset (:mod:`annsym.robots.presets`) gives a value.
+
+- :func:`initial_configuration` — q(0): the middle of the joint ranges when the tip Jacobian
+  is well conditioned there, else the best-conditioned of a seeded sample of the ranges;
+- :func:`reach` — the largest ‖x(q) − x_base‖ over a seeded sample [m];
+- :func:`derived_trajectories` — a circle around x(q0) (the default) and a line from x(q0),
+  both sized from the reach as the paper's line is for the PUMA (5 cm off x(0) for a reach of
+  about 0.9 m; 3.7 cm/s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from annsym.robot import RobotModel
+from annsym.trajectory import Circle, Line, Trajectory
+
+#: seed of every sample drawn here (defaults are reproducible)
+SEED = 20261215
+#: joint samples for the reach and for the fallback initial configuration
+SAMPLES = 512
+#: normalised manipulability √det(JJᵀ)/s^m (as in the controller's singularity policy) that
+#: the initial configuration must exceed to be kept [-]
+MIN_MANIPULABILITY = 0.2
+#: the paper's line relative to the PUMA's reach (0.86 m): x_d(0) − x(0) ≈ 0.058 reach per
+#: axis and speed ≈ 0.043 reach per second
+OFFSET_PER_REACH = 0.058
+SPEED_PER_REACH = 0.043
+#: period of the derived circle [s]
+CIRCLE_PERIOD = 10.0
+
+
+def manipulability(robot: RobotModel, q: np.ndarray) -> float:
+    """√det(J Jᵀ) / s^m with s² = ‖J‖_F²/m: 1 for a Jacobian whose singular values are equal,
+    0 at a singularity (J at the true φ_J)."""
+    J = robot.jacobian(q, robot.phi_true).full()
+    m = J.shape[0]
+    s2 = float(np.sum(J * J)) / m
+    if s2 <= 0:
+        return 0.0
+    return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)) / s2 ** (m / 2))
+
+
+def _samples(robot: RobotModel, count: int = SAMPLES) -> np.ndarray:
+    return robot.sample_joints(np.random.default_rng(SEED), count)
+
+
+def initial_configuration(robot: RobotModel) -> tuple[float, ...]:
+    """q(0) [rad], see the module docstring."""
+    ranges = robot.description.joint_ranges or ((-np.pi, np.pi),) * robot.n
+    mid = np.array([(lo + hi) / 2 for lo, hi in ranges])
+    if manipulability(robot, mid) >= MIN_MANIPULABILITY:
+        return tuple(float(v) for v in mid)
+    candidates = _samples(robot)
+    scores = np.array([manipulability(robot, q) for q in candidates])
+    good = scores >= MIN_MANIPULABILITY
+    if not np.any(good):
+        return tuple(float(v) for v in candidates[int(np.argmax(scores))])
+    # the well-conditioned sample nearest the middle of the ranges (relative to their widths)
+    width = np.array([hi - lo for lo, hi in ranges])
+    dist = np.linalg.norm((candidates[good] - mid) / width, axis=1)
+    return tuple(float(v) for v in candidates[good][int(np.argmin(dist))])
+
+
+def reach(robot: RobotModel) -> float:
+    """max ‖x(q) − x_base‖ over a seeded sample of the joint ranges [m] (x_base: the base
+    origin on the task axes)."""
+    xs = np.array([robot.fk(q, robot.phi_true).full().ravel() for q in _samples(robot, 256)])
+    return float(np.max(np.linalg.norm(xs, axis=1)))
+
+
+def derived_trajectories(robot: RobotModel, q0: tuple[float, ...]) -> tuple[tuple[str, Trajectory], ...]:
+    """("circle", ...) then ("line", ...): see the module docstring."""
+    x0 = robot.fk(np.array(q0), robot.phi_true).full().ravel()
+    r = reach(robot)
+    offset = OFFSET_PER_REACH * r
+    circle = Circle(centre=tuple(float(v) for v in x0), radius=offset, period=CIRCLE_PERIOD, plane=(0, 1))
+    # a line towards the base, so that it stays inside the reach for long
+    inward = -x0 / max(float(np.linalg.norm(x0)), 1e-9)
+    start = x0 - offset / np.sqrt(robot.m)
+    line = Line(start=tuple(float(v) for v in start), velocity=tuple(float(v) for v in SPEED_PER_REACH * r * inward))
+    out: list[tuple[str, Trajectory]] = [("line", line)]
+    if robot.m >= 2:
+        out.insert(0, ("circle", circle))
+    return tuple(out)
+
+
+#: the paper's disturbance amplitude (largest waveform, joint 1) [N m] and the PUMA's largest
+#: gravity torque over its ranges (≈ 37.5 N m at q = 0 on joint 2): a derived disturbance keeps
+#: their ratio
+PAPER_DISTURBANCE_AMPLITUDE = 5.0
+DISTURBANCE_PER_GRAVITY = 5.0 / 37.5
+
+
+def disturbance_scale(robot: RobotModel) -> tuple[float, ...]:
+    """Per-joint scale of the paper's waveforms so that their amplitude relative to the largest
+    gravity torque over the joint ranges is the paper's on the PUMA (one scale for all joints;
+    1 N m of gravity is assumed for an arm that gravity does not load)."""
+    g_max = max(float(np.max(np.abs(robot.gravity(q).full()))) for q in _samples(robot, 256))
+    s = DISTURBANCE_PER_GRAVITY * max(g_max, 1.0) / PAPER_DISTURBANCE_AMPLITUDE
+    return (s,) * robot.n

@@ -1,0 +1,217 @@
+"""The scenario: the one input of the registry, the simulation, the code generator and the tools.
+
+A :class:`Scenario` is frozen, validated data — the robot (with its uncertain kinematic
+parameters φ_J, their bounds and initial estimates), the controller parameters (gains, bounds,
+N_h, the sample rate), the desired trajectory, the disturbance, the friction model of the plant
+and the initial configuration. ``Scenario()`` is the paper's Section 5 on the PUMA 560.
+
+Where a field is left ``None`` it is filled, in this order, from the robot's preset
+(:mod:`annsym.robots.presets`) or derived from its model (:mod:`annsym.defaults`);
+:attr:`Scenario.derived` lists what was derived. Two scenarios are equal when their resolved
+fields are equal; :meth:`Scenario.structure` is the part that fixes compiled code (everything
+but the runtime values of the parameters and the disturbance gain).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field, replace
+from functools import cache
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from annsym import defaults
+from annsym.dynamics import FrictionModel
+from annsym.params import ControllerParams, ParameterError
+from annsym.robot import RobotModel
+from annsym.robots import DEFAULT_ROBOT
+from annsym.robots.presets import PRESETS
+from annsym.trajectory import Trajectory, disturbance_function
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario: the message names the field and the rule."""
+
+
+@cache
+def robot_model(description: Any, friction: FrictionModel = FrictionModel()) -> RobotModel:  # noqa: B008 (frozen)
+    """The symbolic model of ``description`` with ``friction`` (one per distinct pair)."""
+    return RobotModel(description, friction)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop experiment. Fields (units: SI):
+
+    - ``robot``: a robot description (:class:`annsym.robots.RobotDescription` or a chain from
+      :func:`annsym.robots.load_robot`), default the paper's PUMA 560;
+    - ``params``: :class:`annsym.params.ControllerParams` (None: the paper's gains sized for
+      the robot, φ box and φ̂(0) from its data);
+    - ``trajectory``: a name among :meth:`trajectories` (None: the first, the robot's
+      default) or a :class:`annsym.trajectory.Trajectory`;
+    - ``q0`` [rad]: initial joint configuration (q̇(0) = 0);
+    - ``disturbance_gain`` [-]: multiplies τ_ed(t) (1 = the paper's; 0 = none);
+    - ``friction``: the plant's friction model (:class:`annsym.dynamics.FrictionModel`).
+    """
+
+    robot: Any = DEFAULT_ROBOT
+    params: ControllerParams | None = None
+    trajectory: str | Trajectory | None = None
+    q0: tuple[float, ...] | None = None
+    disturbance_gain: float = 1.0
+    friction: FrictionModel = field(default_factory=FrictionModel)
+    #: names of the fields that were derived from the model (filled in by __post_init__)
+    derived: tuple[str, ...] = field(default=(), compare=False, init=False)
+    trajectory_name: str = field(default="", compare=False, init=False)
+
+    def __post_init__(self) -> None:
+        desc = self.robot
+        for attr in ("n", "m", "p", "name", "phi_true"):
+            if not hasattr(desc, attr):
+                raise ScenarioError(f"robot: not a robot description (no {attr!r}); use annsym.load_robot")
+        if not isinstance(self.friction, FrictionModel):
+            raise ScenarioError(f"friction: must be a FrictionModel, got {type(self.friction).__name__}")
+        gain = self.disturbance_gain
+        if isinstance(gain, bool) or not isinstance(gain, int | float) or not math.isfinite(gain) or gain < 0:
+            raise ScenarioError(f"disturbance_gain: must be a finite number >= 0, got {gain!r}")
+        object.__setattr__(self, "disturbance_gain", float(gain))
+        preset = PRESETS.get(desc.name)
+        derived: list[str] = []
+        params = self.params
+        if params is None:
+            params = ControllerParams.for_robot(desc)
+        elif not isinstance(params, ControllerParams):
+            raise ScenarioError(f"params: must be a ControllerParams, got {type(params).__name__}")
+        try:
+            params.check_for(desc)
+            params.initial_state(desc)
+        except ParameterError as exc:
+            raise ScenarioError(str(exc)) from exc
+        object.__setattr__(self, "params", params)
+        q0 = self.q0
+        if q0 is None:
+            if preset is not None:
+                q0 = preset.q0
+            else:
+                q0, derived = defaults.initial_configuration(self.model), [*derived, "q0"]
+        q0 = tuple(float(v) for v in np.ravel(np.asarray(q0, dtype=float)))
+        if len(q0) != desc.n or not all(math.isfinite(v) for v in q0):
+            raise ScenarioError(f"q0: needs {desc.n} finite joint values [rad], got {self.q0!r}")
+        object.__setattr__(self, "q0", q0)
+        named = self.trajectories()
+        traj = self.trajectory
+        if traj is None or isinstance(traj, str):
+            name = traj if traj is not None else next(iter(named))
+            if name not in named:
+                raise ScenarioError(f"trajectory: {name!r} is not one of {sorted(named)} for {desc.name}")
+            if preset is None:
+                derived.append("trajectory")
+            object.__setattr__(self, "trajectory_name", name)
+            traj = named[name]
+        else:
+            object.__setattr__(self, "trajectory_name", getattr(traj, "name", "custom"))
+        if getattr(traj, "m", desc.m) != desc.m:
+            raise ScenarioError(f"trajectory: has {traj.m} axes, {desc.name} has m = {desc.m} task axes")
+        object.__setattr__(self, "trajectory", traj)
+        if preset is None:
+            derived.append("disturbance")
+        object.__setattr__(self, "derived", tuple(derived))
+
+    # --- the model --------------------------------------------------------------------------
+    @property
+    def model(self) -> RobotModel:
+        """The robot's symbolic model with the plant's friction."""
+        return robot_model(self.robot, self.friction)
+
+    @property
+    def n_hidden(self) -> int:
+        return self.params.N_h
+
+    @property
+    def sample_rate(self) -> float:
+        """Controller rate [Hz] of the sampled form."""
+        return self.params.sample_rate
+
+    @property
+    def sizes(self) -> dict[str, int]:
+        return self.params.sizes(self.robot)
+
+    def trajectories(self) -> dict[str, Trajectory]:
+        """The robot's named trajectories (its preset's, else derived), the default first."""
+        preset = PRESETS.get(self.robot.name)
+        if preset is not None:
+            return dict(preset.trajectories)
+        return dict(_derived_trajectories(self.robot, self.friction, self.q0))
+
+    def trajectory_function(self) -> ca.Function:
+        """``trajectory(t) -> xd, xd_dot, xd_ddot``."""
+        return self.trajectory.function()
+
+    @property
+    def disturbance_scale(self) -> tuple[float, ...] | None:
+        """Per-joint scale of the paper's waveforms (None: the paper's τ_ed as is)."""
+        preset = PRESETS.get(self.robot.name)
+        if preset is not None:
+            return preset.disturbance_scale
+        return _derived_disturbance_scale(self.robot, self.friction)
+
+    def disturbance_function(self) -> ca.Function:
+        """``disturbance(t) -> tau_ed[n]`` [N m] (before the gain)."""
+        return disturbance_function(self.robot.n, self.disturbance_scale)
+
+    # --- values -----------------------------------------------------------------------------
+    def initial_state(self) -> dict[str, np.ndarray]:
+        """q(0), q̇(0) = 0 and the adaptive state φ̂(0), Ŵ1(0), V̂1(0) (checked, (28)–(29))."""
+        n = self.robot.n
+        return {"q": np.array(self.q0), "qd": np.zeros(n), **self.params.initial_state(self.robot)}
+
+    def runtime_vectors(self) -> dict[str, np.ndarray]:
+        return self.params.runtime_vectors(self.robot)
+
+    @property
+    def description(self) -> str:
+        """One line: robot, trajectory, disturbance, initial configuration."""
+        preset = PRESETS.get(self.robot.name)
+        origin = f"; {', '.join(preset.notes)}" if preset is not None and preset.notes else ""
+        q0 = ", ".join(f"{v:g}" for v in self.q0)
+        return (
+            f"{self.robot.name}, trajectory {self.trajectory_name}, disturbance gain {self.disturbance_gain:g}, "
+            f"q(0) = ({q0}) rad{origin}"
+        )
+
+    # --- identity ---------------------------------------------------------------------------
+    def structure(self) -> dict[str, Any]:
+        """What fixes compiled code (JSON-able): robot, friction, trajectory, disturbance shape,
+        N_h. Runtime values (gains, bounds, the disturbance gain, q0) are not part of it."""
+        return {
+            "robot": self.robot.name,
+            "robot_digest": hashlib.sha256(repr(self.robot).encode()).hexdigest(),
+            "friction": repr(self.friction),
+            "trajectory": repr(self.trajectory),
+            "disturbance_scale": self.disturbance_scale,
+            "N_h": self.params.N_h,
+        }
+
+    def with_values(self, **changes: Any) -> Scenario:
+        """A copy with ``changes`` (fields of Scenario) applied and re-resolved."""
+        return replace(self, **changes)
+
+    def with_params(self, **changes: Any) -> Scenario:
+        """A copy whose controller parameters have ``changes`` (paper key names) applied."""
+        return replace(self, params=self.params.with_values(**changes))
+
+
+@cache
+def _derived_trajectories(desc: Any, friction: FrictionModel, q0: tuple[float, ...]) -> tuple:
+    return defaults.derived_trajectories(robot_model(desc, friction), q0)
+
+
+@cache
+def _derived_disturbance_scale(desc: Any, friction: FrictionModel) -> tuple[float, ...]:
+    return defaults.disturbance_scale(robot_model(desc, friction))
+
+
+__all__ = ["Scenario", "ScenarioError", "robot_model"]
