@@ -72,13 +72,14 @@ def scenario_from_args(args: argparse.Namespace, **fields: object) -> object:
     try:
         from annsym.robots import load_robot
     except ImportError:  # until the URDF loader lands: the built-in robots only
-        from annsym.robot import Planar2Link, Puma560
+        from annsym.robot import RobotModel
+        from annsym.robots import PLANAR2, PLANAR3, PUMA560
 
         def load_robot(name: str, **_: object) -> object:
-            builtins = {"puma560": Puma560, "planar2": Planar2Link}
+            builtins = {d.name: d for d in (PUMA560, PLANAR2, PLANAR3)}
             if name not in builtins:
                 raise UserError(f"--robot: {name!r} is not one of {sorted(builtins)}") from None
-            return builtins[name]()
+            return RobotModel(builtins[name])
 
     from annsym.scenario import Scenario, ScenarioError
 
@@ -89,8 +90,8 @@ def scenario_from_args(args: argparse.Namespace, **fields: object) -> object:
         robot = load_robot(args.robot, tip=args.tip, base=args.base, uncertain=uncertain)
         desc = robot.description
         config = getattr(args, "config", None)
-        base = ControllerParams.for_robot(desc)
-        params = ControllerParams.from_toml(config, base) if config else base
+        default = Scenario(robot=desc, **fields)  # the robot's own (preset or derived) parameters
+        params = ControllerParams.from_toml(config, default.params) if config else default.params
         changes: dict[str, object] = {}
         if args.n_hidden is not None:
             changes["N_h"] = args.n_hidden
@@ -99,6 +100,8 @@ def scenario_from_args(args: argparse.Namespace, **fields: object) -> object:
                 changes[key] = getattr(args, key)
         if changes:
             params = params.with_values(**changes)
+        if params == default.params:
+            return default
         return Scenario(robot=desc, params=params, **fields)
     except (ParameterError, ScenarioError) as exc:
         raise UserError(str(exc)) from exc
@@ -139,4 +142,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run as ``python -m annsym.cli``: dispatch through the importable module, so that the
+    # subcommands' UserError is the class main() catches
+    from annsym import cli
+
+    sys.exit(cli.main())

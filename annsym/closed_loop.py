@@ -2,7 +2,7 @@
 
 The closed-loop state is one column X = [t, q, q̇, φ̂_J, vec(Ŵ1), vec(V̂1)] (vec is
 column-major, as CasADi stores matrices). The runtime parameter vector P stacks the
-controller's :data:`annsym.layout.PARAM_INPUTS` in order, then a disturbance gain
+controller's :func:`annsym.layout.param_inputs` in order, then a disturbance gain
 (1 = the paper's τ_ed, 0 = none).
 
 - continuous: controller states integrated with the plant by classical RK4 of fixed step
@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from annsym.controller import ControllerBuilder
-from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, STATE_PORTS
+from annsym.layout import MEASUREMENT_INPUTS, STATE_PORTS, param_inputs
 from annsym.robot import RobotModel
 from annsym.robots.description import RobotDescription
 
@@ -96,7 +96,7 @@ class ClosedLoop:
         sz = builder.sizes
         self.sizes = sz
         self.state_shapes = {port.name: port.shape(sz) for port in STATE_PORTS}
-        self.param_sizes = {port.name: port.numel(sz) for port in PARAM_INPUTS}
+        self.param_sizes = {port.name: port.numel(sz) for port in param_inputs(sz)}
         n = sz["n"]
         self.nx = 1 + 2 * n + sum(r * c for r, c in self.state_shapes.values())
         self.np = sum(self.param_sizes.values()) + 1

@@ -9,7 +9,7 @@
 - ``adaptation_rhs`` — the continuous laws (25)–(27) with their projection branches;
 - ``controller_step`` — the sampled form of SPEC §7: τ and the next adaptive state.
 
-Gains and bounds are runtime inputs (:data:`annsym.layout.PARAM_INPUTS`); structural
+Gains and bounds are runtime inputs (:func:`annsym.layout.param_inputs`); structural
 sizes are fixed when the Functions are built. ``sym`` selects scalar (``ca.SX``, unrolled)
 or matrix (``ca.MX``, loops) graphs from the same code.
 """
@@ -22,7 +22,7 @@ from typing import NamedTuple
 import casadi as ca
 
 from annsym import network
-from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, SAMPLE_PERIOD, STATE_PORTS, Port
+from annsym.layout import MEASUREMENT_INPUTS, SAMPLE_PERIOD, STATE_PORTS, Port, param_inputs
 from annsym.robot import RobotModel
 
 Sym = ca.SX | ca.MX
@@ -57,6 +57,7 @@ class ControllerBuilder:
         self.sym = sym
         n, m, p = robot.n, robot.m, robot.p
         self.sizes = {"n": n, "m": m, "p": p, "N_h": n_hidden, "N_i": 4 * m + n, "N_z": 4 * m + n + 1}
+        self.params = param_inputs(self.sizes)
 
     # --- symbols ------------------------------------------------------------------------
     def _symbols(self, ports: tuple[Port, ...]) -> dict[str, Sym]:
@@ -102,6 +103,15 @@ class ControllerBuilder:
         qd_d += lam - ca.mtimes(J.T, ca.solve(A, ca.mtimes(J, lam)))
         return e1, qd_d, (damped if dls is not None else 0)
 
+    def null_space_term(self, q: Sym, par: dict[str, Sym]) -> Sym:
+        """λ of (15): the constant ``lambda`` plus, for a redundant arm (n > m), the posture
+        term −k_λ∘(q − q_rest) **(choice, SPEC §8)**; for n = m there is no null space and λ
+        is not used."""
+        lam = par["lambda"]
+        if "k_lambda" in par:
+            lam = lam - par["k_lambda"] * (q - par["q_rest"])
+        return lam
+
     @staticmethod
     def _half_power(x: Sym, m: int) -> Sym:
         """x^(m/2) for x ≥ 0 as a product of m square roots (no call of pow, ~100 instructions)."""
@@ -128,7 +138,7 @@ class ControllerBuilder:
             meas["xd"],
             meas["xd_dot"],
             par["K1"],
-            par["lambda"],
+            self.null_space_term(meas["q"], par),
             (par["dls_threshold"], par["dls_damping"]),
         )
         e2 = meas["qd"] - qd_d
@@ -242,7 +252,7 @@ class ControllerBuilder:
     def qd_desired(self) -> ca.Function:
         """``qd_desired(q, phi_hat, x, xd, xd_dot, K1, lambda) -> e1, qd_d`` (13), (15)."""
         ins = self._symbols(MEASUREMENT_INPUTS[:1] + STATE_PORTS[:1] + MEASUREMENT_INPUTS[2:5])
-        ins.update(self._symbols(PARAM_INPUTS[:1] + PARAM_INPUTS[2:3]))
+        ins.update(self._symbols(tuple(p for p in self.params if p.name in ("K1", "lambda"))))
         e1, qd_d, _ = self.desired_joint_velocity(*ins.values())
         return self._function("qd_desired", ins, {"e1": e1, "qd_d": qd_d})
 
@@ -250,7 +260,7 @@ class ControllerBuilder:
     def robust_term(self) -> ca.Function:
         """``robust_term(e2, delta_M, epsilon, k_u) -> gamma`` (23)."""
         ins = {"e2": self.sym.sym("e2", self.sizes["n"])}
-        ins.update(self._symbols(tuple(p for p in PARAM_INPUTS if p.name in ("delta_M", "epsilon", "k_u"))))
+        ins.update(self._symbols(tuple(p for p in self.params if p.name in ("delta_M", "epsilon", "k_u"))))
         return self._function("robust_term", ins, {"gamma": self.robust(*ins.values())})
 
     @cached_property
@@ -259,7 +269,7 @@ class ControllerBuilder:
         return network.build_network(self.sizes["n"], self.sizes["N_h"], self.sizes["N_i"])
 
     def _io(self) -> tuple[dict[str, Sym], dict[str, Sym], dict[str, Sym]]:
-        return self._symbols(MEASUREMENT_INPUTS), self._symbols(STATE_PORTS), self._symbols(PARAM_INPUTS)
+        return self._symbols(MEASUREMENT_INPUTS), self._symbols(STATE_PORTS), self._symbols(self.params)
 
     @cached_property
     def control_torque(self) -> ca.Function:
@@ -351,7 +361,8 @@ class ControllerBuilder:
         meas = {p.name: ca.SX.sym(p.name, *p.shape(self.sizes)) for p in MEASUREMENT_INPUTS}
         phi_hat = ca.SX.sym("phi_hat", self.sizes["p"])
         names = ("K1", "lambda", "gamma_beta", "phi_lo", "phi_hi", "dls_threshold", "dls_damping")
-        par = {p.name: ca.SX.sym(p.name, *p.shape(self.sizes)) for p in PARAM_INPUTS if p.name in names}
+        names += ("k_lambda", "q_rest")
+        par = {p.name: ca.SX.sym(p.name, *p.shape(self.sizes)) for p in self.params if p.name in names}
         Ts = ca.SX.sym("Ts")
         e1, qd_d, e2, zbar, damped = self.kinematic_terms(meas, phi_hat, par)
         phi_next = self.next_phi(meas["q"], qd_d, e1, phi_hat, par, Ts)
@@ -463,7 +474,7 @@ class ControllerBuilder:
         n = sz["n"]
         acc, e2, zbar = S("acc", n + len(self.COLUMN_SUMS)), S("e2", n), S("zbar", sz["N_z"])
         L_W, L_V, Ts = S("L_W"), S("L_V"), S("Ts")
-        par = {p.name: S(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in self._FINISH_PARAMS}
+        par = {p.name: S(p.name, *p.shape(sz)) for p in self.params if p.name in self._FINISH_PARAMS}
         c_W, c_V, uu_V, sw_W = (acc[n + k] for k in range(len(self.COLUMN_SUMS)))
         tau, _ = self.torque(acc[:n], e2, par)
         cW = self.rank_one_coefficients(L_W, c_W, ca.dot(e2, e2), sw_W, par["W_m"], Ts)
@@ -491,7 +502,7 @@ class ControllerBuilder:
         L_W, L_V = ca.MX.sym("L_W"), ca.MX.sym("L_V")
         W, Ts = ca.MX.sym("W", sz["n"], N_h + 1), ca.MX.sym("Ts")
         names = ("K2", "gamma_w", *self._FINISH_PARAMS[1:])
-        par = {p.name: ca.MX.sym(p.name, *p.shape(sz)) for p in PARAM_INPUTS if p.name in names}
+        par = {p.name: ca.MX.sym(p.name, *p.shape(sz)) for p in self.params if p.name in names}
         k, gw = self.column_kernels, par["gamma_w"]
         acc, w0 = k["ctl_bias"](W[:, 0], e2, gw[0])
         sig = k["ctl_sigmoid"].map(N_h)(a.T)
@@ -554,7 +565,7 @@ class ControllerBuilder:
         V_next, e1, e2, damped`` — one sample of the sampled controller (SPEC §7), staged (see above);
         equal to :meth:`sampled_update`."""
         sz, st = self.sizes, self.stages
-        ins = {p.name: ca.MX.sym(p.name, *p.shape(sz)) for p in MEASUREMENT_INPUTS + STATE_PORTS + PARAM_INPUTS}
+        ins = {p.name: ca.MX.sym(p.name, *p.shape(sz)) for p in MEASUREMENT_INPUTS + STATE_PORTS + self.params}
         ins["Ts"] = ca.MX.sym("Ts")
         kin = st["ctl_kinematics"].call({k: ins[k] for k in st["ctl_kinematics"].name_in()})
         a = st["ctl_hidden"](ins["V"], kin["zbar"])

@@ -24,7 +24,7 @@ SEED = 20261215
 SAMPLES = 512
 #: normalised manipulability √det(JJᵀ)/s^m (as in the controller's singularity policy) that
 #: the initial configuration must exceed to be kept [-]
-MIN_MANIPULABILITY = 0.2
+MIN_MANIPULABILITY = 0.5
 #: the paper's line relative to the PUMA's reach (0.86 m): x_d(0) − x(0) ≈ 0.058 reach per
 #: axis and speed ≈ 0.043 reach per second
 OFFSET_PER_REACH = 0.058
@@ -102,3 +102,71 @@ def disturbance_scale(robot: RobotModel) -> tuple[float, ...]:
     g_max = max(float(np.max(np.abs(robot.gravity(q).full()))) for q in _samples(robot, 256))
     s = DISTURBANCE_PER_GRAVITY * max(g_max, 1.0) / PAPER_DISTURBANCE_AMPLITUDE
     return (s,) * robot.n
+
+
+# --- controller parameters --------------------------------------------------------------------
+#: The PUMA's figures the paper's gains were tuned for (this model, SPEC §2): Property 2
+#: bounds of M over the joint ranges [kg m²] (``annsym verify``: m1 = 0.838, m2 = 5.296) and
+#: the largest gravity torque [N m]. A derived parameter keeps its ratio to these.
+REFERENCE_M1 = 0.838
+REFERENCE_M2 = 5.296
+REFERENCE_GRAVITY = 37.5
+#: posture gain k_λ of redundant arms [1/s] **(choice)**
+POSTURE_GAIN = 1.0
+#: the derived sample rate is at least this [Hz] and at least RATE_MARGIN times the
+#: sampled-stability limit; rounded up to RATE_STEP
+MIN_RATE = 4000.0
+RATE_MARGIN = 3.0
+RATE_STEP = 500.0
+
+
+def inertia_bounds(robot: RobotModel) -> tuple[float, float, np.ndarray]:
+    """Property 2 over a seeded sample of the joint ranges: the smallest and largest eigenvalue
+    of M(q) [kg m²] (m1, m2) and per joint the smallest diagonal entry min_q M_ii [kg m²]."""
+    Ms = [robot.mass_matrix(q).full() for q in _samples(robot, 256)]
+    eig = np.array([np.linalg.eigvalsh(M) for M in Ms])
+    diag = np.array([np.diag(M) for M in Ms])
+    return float(eig.min()), float(eig.max()), diag.min(axis=0)
+
+
+def gravity_load(robot: RobotModel) -> float:
+    """max_q ‖G(q)‖∞ over a seeded sample of the joint ranges [N m]."""
+    return max(float(np.max(np.abs(robot.gravity(q).full()))) for q in _samples(robot, 256))
+
+
+def stability_rate(robot: RobotModel, K2: np.ndarray, delta_M: float, epsilon: float, k_u: float) -> float:
+    """The lowest controller rate [Hz] at which the held torque is stable in the small, per SPEC
+    §8: T_s ≲ 2 M_ii / (K2_i + 2 k_u δ_M1² / ε1) on every joint, M_ii at its smallest over the
+    ranges (the PUMA's joint 3: 2·0.94/2278 s, about 1.2 kHz)."""
+    _, _, m_ii = inertia_bounds(robot)
+    slope = 2 * k_u * delta_M**2 / epsilon
+    return float(np.max((np.asarray(K2, dtype=float) + slope) / (2 * np.maximum(m_ii, 1e-12))))
+
+
+def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]]:
+    """Controller parameters for an arm nobody tuned, from the paper's values in ``base`` (the
+    keys of :class:`annsym.params.ControllerParams`), and the names of those derived:
+
+    - K2 = K2_paper · m2 / m2_PUMA (the same damping per unit inertia);
+    - δ_M1 = δ_paper · max(g / g_PUMA, m2 / m2_PUMA) (the same bound relative to the gravity
+      load, or to the inertia for an arm that gravity does not load);
+    - ε1 = ε_paper · (δ_M1/δ_paper)² · m1_PUMA / m1 (the slope 2 k_u δ_M1²/ε1 of (23) per unit
+      of the smallest inertia stays the PUMA's, so the sampled-stability limit does too);
+    - sample_rate: the larger of MIN_RATE and RATE_MARGIN × :func:`stability_rate`;
+    - k_lambda = POSTURE_GAIN for a redundant arm (n > m).
+    """
+    m1, m2, _ = inertia_bounds(robot)
+    g = gravity_load(robot)
+    out = dict(base)
+    inertia = m2 / REFERENCE_M2
+    out["K2"] = tuple(k * inertia for k in base["K2"])
+    delta = base["delta_M"] * max(g / REFERENCE_GRAVITY, inertia)
+    out["delta_M"] = delta
+    out["epsilon"] = base["epsilon"] * (delta / base["delta_M"]) ** 2 * REFERENCE_M1 / max(m1, 1e-12)
+    f_min = stability_rate(robot, np.array(out["K2"]), delta, out["epsilon"], base["k_u"])
+    out["sample_rate"] = max(MIN_RATE, RATE_STEP * np.ceil(RATE_MARGIN * f_min / RATE_STEP))
+    derived = ["K2", "delta_M", "epsilon", "sample_rate"]
+    if robot.n > robot.m:
+        out["k_lambda"] = POSTURE_GAIN
+        derived.append("k_lambda")
+    return out, tuple(derived)

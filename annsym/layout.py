@@ -1,7 +1,9 @@
 """The ordered inputs and outputs shared by the controller Functions, the simulation and the
 generated C: one list, read by everyone, so that nothing is written down twice.
 
-Sizes are given as expressions of the structural sizes n, m, p, N_h, N_z (= N_i + 1).
+Sizes are given as expressions of the structural sizes n, m, p, N_h, N_z (= N_i + 1). A port
+may exist only for some robots (``when``): the posture term of redundant arms (n > m) has
+ports that an arm with n = m does not carry. :func:`param_inputs` lists a robot's parameters.
 """
 
 from __future__ import annotations
@@ -17,6 +19,12 @@ class Port:
     rows: str | int
     cols: str | int = 1
     doc: str = ""
+    #: "" (always) or "redundant" (only when n > m)
+    when: str = ""
+
+    def present(self, sizes: dict[str, int]) -> bool:
+        """Whether a robot of ``sizes`` has this port."""
+        return self.when == "" or (self.when == "redundant" and sizes["n"] > sizes["m"])
 
     def shape(self, sizes: dict[str, int]) -> tuple[int, int]:
         def ev(v: str | int) -> int:
@@ -63,6 +71,15 @@ PARAM_INPUTS: tuple[Port, ...] = (
     Port("phi_hi", "p", doc="upper bound of phi_hat [m] (25)"),
     Port("dls_threshold", 1, doc="normalised manipulability below which (15) is damped"),
     Port("dls_damping", 1, doc="largest damping of (15), relative to the Jacobian's size"),
+    Port("k_lambda", "n", doc="posture gain k_lambda [1/s] of lambda = -k_lambda (q - q_rest) (15)", when="redundant"),
+    Port("q_rest", "n", doc="rest posture q_rest [rad] of the posture term (15)", when="redundant"),
 )
+
+
+def param_inputs(sizes: dict[str, int]) -> tuple[Port, ...]:
+    """The runtime parameters of a robot of ``sizes``, in order (:data:`PARAM_INPUTS` without
+    the ports it does not have)."""
+    return tuple(port for port in PARAM_INPUTS if port.present(sizes))
+
 
 SAMPLE_PERIOD = Port("Ts", 1, doc="sample period [s]")

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from annsym.layout import param_inputs
 from annsym.robots.description import RobotDescription
 
 
@@ -43,6 +44,9 @@ class ControllerParams:
     ``dls_threshold`` q̇_d of (15) is computed by damped least squares with a damping that
     grows to ``dls_damping`` (relative to the Jacobian's RMS singular value) at Ĵ = 0; see
     :meth:`annsym.controller.ControllerBuilder.desired_joint_velocity`.
+    Redundant arms (n > m) only: the posture term λ = ``lambda`` − ``k_lambda``∘(q − ``q_rest``)
+    of (15) **(choice, SPEC §8)**; ``k_lambda`` [1/s] ≥ 0 (0: λ = ``lambda``, the paper's
+    constant term), ``q_rest`` [rad] (None: the scenario's initial configuration q(0)).
     """
 
     K1: tuple[float, ...] = (5.0, 5.0, 5.0)
@@ -66,15 +70,23 @@ class ControllerParams:
     sample_rate: float = 4000.0
     dls_threshold: float = 0.01
     dls_damping: float = 0.1
+    k_lambda: float | tuple[float, ...] = 0.0
+    q_rest: tuple[float, ...] | None = None
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("K1", "K2", "lambda_", "gamma_beta", "phi_lo", "phi_hi", "phi0"):
             object.__setattr__(self, name, _as_tuple(name, getattr(self, name)))
-        for name in ("gamma_w", "gamma_v"):
+        for name in ("gamma_w", "gamma_v", "k_lambda"):
             v = getattr(self, name)
             if not np.isscalar(v):
                 object.__setattr__(self, name, _as_tuple(name, v))
+        if self.q_rest is not None:
+            object.__setattr__(self, "q_rest", _as_tuple("q_rest", self.q_rest))
+            _all_finite("q_rest", self.q_rest)
+        k_lam = np.atleast_1d(np.asarray(self.k_lambda, dtype=float))
+        if not np.all(np.isfinite(k_lam)) or np.any(k_lam < 0):
+            raise ParameterError(f"k_lambda: must be finite and >= 0, got {self.k_lambda}")
         _positive_int("N_h", self.N_h)
         for name in ("K1", "K2", "gamma_beta", "gamma_w", "gamma_v"):
             _all_positive(name, getattr(self, name), "positive definite (every entry > 0)")
@@ -128,10 +140,12 @@ class ControllerParams:
             "phi0": sz["p"],
             "gamma_w": sz["N_h"] + 1,
             "gamma_v": sz["N_z"],
+            "k_lambda": sz["n"],
+            "q_rest": sz["n"],
         }
         for key, size in want.items():
             value = getattr(self, _attr(key))
-            if np.isscalar(value):
+            if value is None or np.isscalar(value):
                 continue
             if len(value) != size:
                 raise ParameterError(
@@ -140,14 +154,15 @@ class ControllerParams:
 
     def runtime_vectors(self, desc: RobotDescription) -> dict[str, np.ndarray]:
         """The runtime parameter inputs of the controller Functions, by name (see
-        :data:`annsym.layout.PARAM_INPUTS`), scalars broadcast to full diagonals."""
+        :func:`annsym.layout.param_inputs`), scalars broadcast to full diagonals; ``q_rest``
+        None gives zeros (:meth:`annsym.scenario.Scenario.runtime_vectors` puts q(0) there)."""
         self.check_for(desc)
         sz = self.sizes(desc)
 
         def diag(value: float | tuple[float, ...], size: int) -> np.ndarray:
             return np.full(size, float(value)) if np.isscalar(value) else np.array(value)
 
-        return {
+        vectors = {
             "K1": np.array(self.K1),
             "K2": np.array(self.K2),
             "lambda": np.array(self.lambda_),
@@ -163,7 +178,10 @@ class ControllerParams:
             "phi_hi": np.array(self.phi_hi),
             "dls_threshold": np.array([self.dls_threshold]),
             "dls_damping": np.array([self.dls_damping]),
+            "k_lambda": diag(self.k_lambda, sz["n"]),
+            "q_rest": np.array(self.q_rest) if self.q_rest is not None else np.zeros(sz["n"]),
         }
+        return {port.name: vectors[port.name] for port in param_inputs(sz)}
 
     def initial_state(self, desc: RobotDescription) -> dict[str, np.ndarray]:
         """φ̂_J(0) (p), Ŵ1(0) (n×(N_h+1)), V̂1(0) (N_h×N_z), checked against (28)–(29)."""

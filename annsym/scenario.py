@@ -83,6 +83,9 @@ class Scenario:
         params = self.params
         if params is None:
             params = ControllerParams.for_robot(desc)
+            if preset is None:
+                params, names = _derived_params(desc, self.friction, params)
+                derived += names
         elif not isinstance(params, ControllerParams):
             raise ScenarioError(f"params: must be a ControllerParams, got {type(params).__name__}")
         try:
@@ -169,7 +172,19 @@ class Scenario:
         return {"q": np.array(self.q0), "qd": np.zeros(n), **self.params.initial_state(self.robot)}
 
     def runtime_vectors(self) -> dict[str, np.ndarray]:
-        return self.params.runtime_vectors(self.robot)
+        """The runtime parameter vectors of the controller Functions; the posture term's rest
+        configuration (redundant arms) is q(0) unless the parameters give one."""
+        vectors = self.params.runtime_vectors(self.robot)
+        if "q_rest" in vectors and self.params.q_rest is None:
+            vectors["q_rest"] = np.array(self.q0)
+        return vectors
+
+    def stability_rate(self) -> float:
+        """The lowest controller rate [Hz] at which the held torque is stable in the small
+        (SPEC §8; :func:`annsym.defaults.stability_rate`) with these parameters."""
+        vec = self.params.runtime_vectors(self.robot)
+        p = self.params
+        return defaults.stability_rate(self.model, vec["K2"], p.delta_M, p.epsilon, p.k_u)
 
     @property
     def description(self) -> str:
@@ -207,6 +222,12 @@ class Scenario:
 @cache
 def _derived_trajectories(desc: Any, friction: FrictionModel, q0: tuple[float, ...]) -> tuple:
     return defaults.derived_trajectories(robot_model(desc, friction), q0)
+
+
+@cache
+def _derived_params(desc: Any, friction: FrictionModel, paper: ControllerParams) -> tuple[ControllerParams, list[str]]:
+    values, names = defaults.derived_params(robot_model(desc, friction), paper.to_dict())
+    return paper.with_values(**{k: values[k] for k in names}), list(names)
 
 
 @cache

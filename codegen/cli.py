@@ -1,8 +1,10 @@
 """``annsym generate``: regenerate the C code (``generated_c/`` by default).
 
-With no options the whole committed tree is written, every variant and precision it holds;
-``--precision`` / ``--variant`` restrict the builds; ``--out`` writes elsewhere; ``--check``
-regenerates into a temporary directory and fails (status 1) on any difference.
+With no options the whole committed tree of the paper's scenario is written, every variant and
+precision it holds; ``--precision`` / ``--variant`` restrict the builds; ``--out`` writes
+elsewhere; ``--check`` regenerates into a temporary directory and fails (status 1) on any
+difference. ``--robot`` (and the other scenario options) generate another robot's C, which
+needs ``--out``: the committed ``generated_c/`` stays the paper's.
 """
 
 from __future__ import annotations
@@ -10,17 +12,23 @@ from __future__ import annotations
 import argparse
 import filecmp
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
 from annsym.registry import VARIANTS
+from annsym.scenario import Scenario
 from codegen.generator import COMMAND, DEFAULT_OUT, PRECISIONS, TREE_BUILDS, generate_tree
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--precision", choices=PRECISIONS, help="only the builds of this precision (default: all)")
     parser.add_argument("--variant", choices=VARIANTS, help="only the builds of this variant (default: all)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default: {DEFAULT_OUT})")
+    parser.add_argument(
+        "--out", type=Path, default=None, help=f"output directory (default for the paper's scenario: {DEFAULT_OUT})"
+    )
     parser.add_argument("--check", action="store_true", help="compare with --out instead of writing it")
+    add_scenario_arguments(parser)
 
 
 def selected_builds(precision: str | None, variant: str | None) -> list[tuple[str, str]]:
@@ -28,9 +36,9 @@ def selected_builds(precision: str | None, variant: str | None) -> list[tuple[st
     return [(v, p) for v, p in TREE_BUILDS if (precision in (None, p)) and (variant in (None, v))]
 
 
-def command_line(precision: str | None, variant: str | None) -> str:
+def command_line(precision: str | None, variant: str | None, scenario_args: Sequence[str] = ()) -> str:
     """The command named in the banners (the output directory is not part of it)."""
-    parts = [COMMAND]
+    parts = [COMMAND, *scenario_args]
     if precision:
         parts += ["--precision", precision]
     if variant:
@@ -53,17 +61,46 @@ def differences(a: Path, b: Path) -> list[str]:
     return diff
 
 
+def scenario_options(args: argparse.Namespace) -> list[str]:
+    """The scenario options given on the command line, as they are named in the banners."""
+    out: list[str] = []
+    for flag, key, default in (
+        ("--robot", "robot", "puma560"),
+        ("--tip", "tip", None),
+        ("--base", "base", None),
+        ("--uncertain", "uncertain", "auto"),
+        ("--n-hidden", "n_hidden", None),
+        ("--config", "config", None),
+        ("--init", "init", None),
+        ("--seed", "seed", None),
+    ):
+        value = getattr(args, key, default)
+        if value != default:
+            out += [flag, str(value)]
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     builds = selected_builds(args.precision, args.variant)
-    command = command_line(args.precision, args.variant)
+    scenario = scenario_from_args(args)
+    paper = scenario == Scenario()
+    if args.out is None and not paper:
+        raise UserError(f"--out: needed for {scenario.robot.name} (generated_c/ holds the paper's scenario)")
+    out = args.out if args.out is not None else DEFAULT_OUT
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out: {out} is not a directory")
+    command = command_line(args.precision, args.variant, scenario_options(args))
     if args.check:
         with tempfile.TemporaryDirectory() as tmp:
-            generate_tree(Path(tmp), builds, command)
-            diff = differences(Path(tmp), args.out)
+            generate_tree(Path(tmp), builds, command, scenario=scenario)
+            diff = differences(Path(tmp), out)
         for rel in diff:
             print(f"differs: {rel}")
         print("generated C is up to date" if not diff else f"{len(diff)} file(s) differ; run: {command}")
         return 1 if diff else 0
-    manifest = generate_tree(args.out, builds, command)
-    print(f"wrote {len(manifest['files'])} files to {args.out} (content hash {manifest['content_hash'][:16]})")
+    manifest = generate_tree(out, builds, command, scenario=scenario)
+    print(f"wrote {len(manifest['files'])} files to {out} (content hash {manifest['content_hash'][:16]})")
+    derived = ", ".join(scenario.derived)
+    if derived:
+        print(f"derived from the model of {scenario.robot.name}: {derived}")
     return 0

@@ -36,7 +36,7 @@ import numpy as np
 import annsym
 from annsym.closed_loop import log_columns
 from annsym.controller import ControllerBuilder
-from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, SAMPLE_PERIOD, STATE_PORTS, Port
+from annsym.layout import MEASUREMENT_INPUTS, PARAM_INPUTS, SAMPLE_PERIOD, STATE_PORTS, Port, param_inputs
 from annsym.registry import VARIANTS, registry
 from annsym.scenario import Scenario
 from codegen import casadi_export
@@ -94,6 +94,8 @@ PARAM_RULES: dict[str, tuple[str, str]] = {
     "phi_hi": ("finite", "ANNSYM_ERR_PARAM"),
     "dls_threshold": ("positive", "ANNSYM_ERR_PARAM"),
     "dls_damping": ("positive", "ANNSYM_ERR_PARAM"),
+    "k_lambda": ("finite", "ANNSYM_ERR_PARAM"),
+    "q_rest": ("finite", "ANNSYM_ERR_PARAM"),
 }
 
 #: error codes of the C API: (name, value, message)
@@ -194,8 +196,8 @@ def _port(port: Port, sizes: dict[str, int]) -> dict[str, Any]:
     }
 
 
-def _check_layout(step: ca.Function) -> None:
-    want_in = [p.name for p in MEASUREMENT_INPUTS + STATE_PORTS + PARAM_INPUTS] + [SAMPLE_PERIOD.name]
+def _check_layout(step: ca.Function, sizes: dict[str, int]) -> None:
+    want_in = [p.name for p in MEASUREMENT_INPUTS + STATE_PORTS + param_inputs(sizes)] + [SAMPLE_PERIOD.name]
     if step.name_in() != want_in:
         raise GenerationError(f"controller_step inputs {step.name_in()} differ from annsym.layout {want_in}")
     outs = step.name_out()
@@ -359,7 +361,7 @@ def _build_context(
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
     reg = registry(scenario, variant)
     step = reg.controller["controller_step"]
-    _check_layout(step)
+    _check_layout(step, base["sizes"])
     outputs = []
     for k, name in enumerate(step.name_out()):
         field = name[: -len("_next")] if name.endswith("_next") else name
@@ -436,7 +438,7 @@ def context(
     reg = registry(scenario, "speed")
     desc = reg.robot.description
     sizes = dict(reg.sizes)
-    vec = params.runtime_vectors(desc)
+    vec = scenario.runtime_vectors()
     init = params.initial_state(desc)
     base: dict[str, Any] = {
         "_banner": f"generated — do not edit. Regenerate with: {command}",
@@ -454,7 +456,7 @@ def context(
             "state": [_port(p, sizes) for p in STATE_PORTS],
             "params": [
                 {**_port(p, sizes), "rule": PARAM_RULES[p.name][0], "error": PARAM_RULES[p.name][1]}
-                for p in PARAM_INPUTS
+                for p in param_inputs(sizes)
             ],
             "sample_period": _port(SAMPLE_PERIOD, sizes),
         },

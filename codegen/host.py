@@ -38,8 +38,11 @@ def params_file_text(params: ControllerParams, scenario: Scenario | None = None)
     """The ``--params`` file of the example: every runtime parameter, φ̂(0) and, unless
     zero, the initial weights W0, V0 (column-major), one ``name v1 v2 …`` line each, for the
     robot of ``scenario`` (None: the paper's)."""
-    desc = (scenario if scenario is not None else Scenario()).robot
-    vec = params.runtime_vectors(desc)
+    scenario = scenario if scenario is not None else Scenario()
+    if params != scenario.params:
+        scenario = scenario.with_values(params=params)
+    desc = scenario.robot
+    vec = scenario.runtime_vectors()
     init = params.initial_state(desc)
     lines = [f"{k} " + " ".join(repr(float(x)) for x in np.ravel(v)) for k, v in vec.items()]
     lines.append("phi0 " + " ".join(repr(float(x)) for x in init["phi_hat"]))

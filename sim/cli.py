@@ -108,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
     friction = FrictionModel(viscous=not args.no_friction, coulomb=not args.no_friction)
     gain = 0.0 if args.no_disturbance else 1.0
     scenario = scenario_from_args(args, trajectory=args.trajectory, disturbance_gain=gain, friction=friction)
+    warn_rate(scenario, config, quiet=args.quiet)
     out = prepare_out_dir(args.out)
     status = 0
     try:
@@ -126,6 +127,22 @@ def run(args: argparse.Namespace) -> int:
                 f"wall time {s['wall_time_s']:.2f} s"
             )
     return status
+
+
+def warn_rate(scenario: Scenario, config: SimulationConfig, *, quiet: bool = False) -> None:
+    """Warn (stderr) when the sampled controller's rate is below the sampled-stability limit
+    of the held torque (SPEC §8, :meth:`annsym.scenario.Scenario.stability_rate`)."""
+    if config.mode != "sampled" or quiet:
+        return
+    rate = config.rate if config.rate is not None else scenario.sample_rate
+    limit = scenario.stability_rate()
+    if rate < limit:
+        print(
+            f"annsym: warning: --rate {rate:g} Hz is below the sampled-stability limit {limit:.0f} Hz of "
+            f"{scenario.robot.name} with these gains (T_s < 2 M_ii / (K2_i + 2 k_u delta_M^2 / epsilon)); "
+            "expect torque chatter",
+            file=sys.stderr,
+        )
 
 
 def write_outputs(result: SimulationResult, out: Path, *, figures: bool = True) -> dict:

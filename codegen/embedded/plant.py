@@ -30,7 +30,7 @@ import numpy as np
 
 from annsym.closed_loop import ClosedLoop, Timing, log_columns
 from annsym.controller import ControllerBuilder
-from annsym.layout import PARAM_INPUTS, STATE_PORTS
+from annsym.layout import PARAM_INPUTS, STATE_PORTS, param_inputs
 from annsym.params import ControllerParams
 from annsym.registry import registry
 from annsym.scenario import Scenario
@@ -120,7 +120,7 @@ def params_layout(scenario: Scenario | None = None) -> list[tuple[str, int]]:
     runtime parameters of :data:`annsym.layout.PARAM_INPUTS`, then ``phi0`` and the initial
     weights ``W0``, ``V0`` (column-major)."""
     sizes = (scenario if scenario is not None else Scenario()).sizes
-    fields = [(port.name, port.numel(sizes)) for port in PARAM_INPUTS]
+    fields = [(port.name, port.numel(sizes)) for port in param_inputs(sizes)]
     shapes = {port.name: port.shape(sizes) for port in STATE_PORTS}
     initial = [("phi0", sizes["p"]), ("W0", shapes["W"][0] * shapes["W"][1]), ("V0", shapes["V"][0] * shapes["V"][1])]
     return [*fields, *initial]
@@ -136,7 +136,7 @@ def params_vector(params: ControllerParams, scenario: Scenario | None = None) ->
     if params.N_h != n_hidden:
         raise ValueError(f"N_h: the generated C has {n_hidden} hidden neurons, the parameters ask for {params.N_h}")
     desc = scenario.robot
-    vectors = params.runtime_vectors(desc)
+    vectors = (scenario if params == scenario.params else scenario.with_values(params=params)).runtime_vectors()
     init = params.initial_state(desc)
     values = {**vectors, "phi0": init["phi_hat"], "W0": init["W"], "V0": init["V"]}
     parts = [np.ravel(np.asarray(values[name], dtype=float), order="F") for name, _ in params_layout(scenario)]

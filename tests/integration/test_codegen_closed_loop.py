@@ -10,7 +10,7 @@ import pytest
 
 from annsym.closed_loop import Timing, log_columns
 from annsym.params import ControllerParams
-from annsym.robots import PLANAR2
+from annsym.robots import PLANAR2, PLANAR3
 from annsym.scenario import Scenario
 from codegen.host import ClosedLoopCError, plant_substeps, run_closed_loop_c
 from sim.simulate import build_loop, pack_initial_state, pack_params
@@ -134,17 +134,20 @@ def test_singular_estimate_is_damped_not_an_error(workdir):
 
 
 @pytest.mark.needs_tool("gcc")
-def test_other_robot_c_equals_python(workdir):
-    """Any scenario through the C backend (SPEC §7, §8): the planar arm with derived defaults —
-    its own generated tree, trajectory and q(0) — gives the Python sampled closed loop's τ and e1
-    ≤ CODEGEN_CLOSED_LOOP_REL relative, on the same time stamps."""
-    scenario = Scenario(robot=PLANAR2, params=ControllerParams.for_robot(PLANAR2, N_h=12))
+@pytest.mark.parametrize("robot", [PLANAR2, PLANAR3], ids=lambda r: r.name)
+def test_other_robot_c_equals_python(workdir, robot):
+    """Any scenario through the C backend (SPEC §7, §8): planar arms with derived defaults —
+    their own generated tree, trajectory, q(0), and for the redundant one (n = 3 > m = 2) the
+    posture term with q_rest — give the Python sampled closed loop's τ and e1 ≤
+    CODEGEN_CLOSED_LOOP_REL relative, on the same time stamps."""
+    derived = Scenario(robot=robot)
+    scenario = derived.with_values(params=derived.params.with_values(N_h=12))
     cols, c_rows = run_closed_loop_c(0.2, RATE, "double", workdir, LOG_PERIOD, scenario=scenario)
     Ts = 1.0 / RATE
     timing = Timing("sampled", Ts, plant_substeps(RATE), round(LOG_PERIOD / Ts))
     _, rows = build_loop(scenario, timing).rollout(201)(pack_initial_state(scenario), pack_params(scenario))
     py_rows = np.array(rows).T
-    assert cols == log_columns(2, 2, 2) and c_rows.shape == py_rows.shape
+    assert cols == log_columns(robot.n, robot.m, robot.p) and c_rows.shape == py_rows.shape
     for name in ("tau", "e1", "q"):
         idx = _columns(cols, name)
         scale = np.max(np.abs(py_rows[:, idx]), axis=0)

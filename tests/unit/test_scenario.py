@@ -58,7 +58,7 @@ def test_derived_defaults_for_a_robot_without_preset():
     default trajectory (x_d(0) one radius off x(q0)) and a scaled disturbance; the scenario
     says which fields were derived."""
     s = Scenario(robot=PLANAR2)
-    assert set(s.derived) == {"q0", "trajectory", "disturbance"}
+    assert {"q0", "trajectory", "disturbance"} <= set(s.derived)
     model = s.model
     J = np.array(model.jacobian(s.q0, model.phi_true))
     assert abs(np.linalg.det(J)) > 0.1 * np.sum(J * J) / 2  # well away from the stretched arm
@@ -67,3 +67,23 @@ def test_derived_defaults_for_a_robot_without_preset():
     xd0 = np.ravel(np.array(s.trajectory_function()(0.0)[0]))
     assert np.linalg.norm(xd0 - x0) == pytest.approx(s.trajectory.radius, rel=1e-12)
     assert s.disturbance_scale is not None and len(s.disturbance_scale) == 2
+
+
+def test_derived_controller_parameters_keep_the_papers_ratios():
+    """Parameters derived for an untuned arm (annsym.defaults.derived_params): K2 per unit of
+    inertia and the slope 2 k_u δ²/ε of (23) per unit of the smallest inertia are the PUMA's
+    with the paper's gains, and the rate is ≥ 3× the sampled-stability limit (SPEC §8)."""
+    from annsym import defaults
+
+    puma, arm = Scenario(), Scenario(robot=PLANAR2)
+    assert {"K2", "delta_M", "epsilon", "sample_rate"} <= set(arm.derived)
+    m1, m2, _ = defaults.inertia_bounds(arm.model)
+    p, q = puma.params, arm.params
+    assert q.K2[0] / m2 == pytest.approx(p.K2[0] / defaults.REFERENCE_M2, rel=1e-12)
+    slope = lambda s: 2 * s.k_u * s.delta_M**2 / s.epsilon  # noqa: E731
+    assert slope(q) / m1 == pytest.approx(slope(p) / defaults.REFERENCE_M1, rel=1e-12)
+    assert q.sample_rate >= defaults.RATE_MARGIN * arm.stability_rate()
+    # the PUMA's reference figures are this model's (Property 2 and the gravity load)
+    pm1, pm2, _ = defaults.inertia_bounds(puma.model)
+    assert pm1 >= defaults.REFERENCE_M1 * 0.98 and pm2 <= defaults.REFERENCE_M2 * 1.02
+    assert puma.stability_rate() == pytest.approx(1213, rel=0.02)
