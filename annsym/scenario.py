@@ -29,7 +29,7 @@ from annsym.params import ControllerParams, ParameterError
 from annsym.robot import RobotModel
 from annsym.robots import DEFAULT_ROBOT
 from annsym.robots.presets import PRESETS
-from annsym.trajectory import Trajectory, disturbance_function
+from annsym.trajectory import Trajectory, disturbance_function, read_trajectory_csv
 
 
 class ScenarioError(ValueError):
@@ -51,7 +51,8 @@ class Scenario:
     - ``params``: :class:`annsym.params.ControllerParams` (None: the paper's gains sized for
       the robot, φ box and φ̂(0) from its data);
     - ``trajectory``: a name among :meth:`trajectories` (None: the first, the robot's
-      default) or a :class:`annsym.trajectory.Trajectory`;
+      default), a CSV file (``*.csv``, :func:`annsym.trajectory.read_trajectory_csv`) or a
+      :class:`annsym.trajectory.Trajectory`;
     - ``q0`` [rad]: initial joint configuration (q̇(0) = 0);
     - ``disturbance_gain`` [-]: multiplies τ_ed(t) (1 = the paper's; 0 = none);
     - ``friction``: the plant's friction model (:class:`annsym.dynamics.FrictionModel`).
@@ -106,6 +107,11 @@ class Scenario:
         object.__setattr__(self, "q0", q0)
         named = self.trajectories()
         traj = self.trajectory
+        if isinstance(traj, str) and traj.lower().endswith(".csv"):
+            try:
+                traj = read_trajectory_csv(traj)
+            except ValueError as exc:
+                raise ScenarioError(str(exc)) from exc
         if traj is None or isinstance(traj, str):
             name = traj if traj is not None else next(iter(named))
             if name not in named:

@@ -1,18 +1,22 @@
 """Desired task-space trajectories and the external disturbance (Section 5, SPEC §2–3).
 
 A trajectory is a frozen, validated description (:class:`Line`, :class:`BackAndForthLine`,
-:class:`Circle`); its :meth:`function` is a ``casadi.Function`` ``name(t) -> xd, xd_dot,
-xd_ddot`` (m each, [m], [m/s], [m/s²]) with analytic derivatives obtained by differentiating
-x_d(t) symbolically. Being data, a trajectory is part of a :class:`annsym.scenario.Scenario`
-and of the cache keys of what is compiled from it.
+:class:`Circle`, :class:`SampledTrajectory` from a CSV file); its :meth:`function` is a
+``casadi.Function`` ``name(t) -> xd, xd_dot, xd_ddot`` (m each, [m], [m/s], [m/s²]) with
+derivatives obtained by differentiating x_d(t) symbolically. Being data, a trajectory is part
+of a :class:`annsym.scenario.Scenario` and of the cache keys of what is compiled from it.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from annsym.dynamics import paper_disturbance_expr
 
@@ -126,7 +130,128 @@ class Circle:
         return _from_position(self.name, t, ca.vertcat(*axes))
 
 
-Trajectory = Line | BackAndForthLine | Circle
+@dataclass(frozen=True)
+class SampledTrajectory:
+    """x_d given at time stamps (e.g. read from a CSV file by :func:`read_trajectory_csv`).
+
+    ``t`` (K,) [s] strictly increasing; ``xd`` (K rows of m) [m]; optionally ``xd_dot`` [m/s]
+    and ``xd_ddot`` [m/s²] at the same stamps. Between the stamps each given signal is a cubic
+    B-spline through the samples (CasADi's ``bspline`` interpolant, exported to C like every
+    Function); a derivative not given is the spline's derivative **(choice)** — exact for data
+    that is smooth at the sampling rate, but it differentiates noise too: smooth noisy data
+    first, or give the derivative columns. Before t_0 and after t_K the reference holds its end
+    values (the time is clamped).
+    """
+
+    t: tuple[float, ...]
+    xd: tuple[tuple[float, ...], ...]
+    xd_dot: tuple[tuple[float, ...], ...] | None = None
+    xd_ddot: tuple[tuple[float, ...], ...] | None = None
+    source: str = ""
+
+    name = "sampled"
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float)
+        label = f"trajectory {self.source}".strip()
+        if t.ndim != 1 or len(t) < 4:
+            raise ValueError(f"{label}: needs at least 4 time stamps, got {t.size}")
+        if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+            raise ValueError(f"{label}: the time stamps must be finite and strictly increasing")
+        object.__setattr__(self, "t", tuple(float(v) for v in t))
+        for key in ("xd", "xd_dot", "xd_ddot"):
+            value = getattr(self, key)
+            if value is None:
+                continue
+            arr = np.asarray(value, dtype=float)
+            if arr.ndim != 2 or arr.shape[0] != len(t) or arr.shape[1] < 1:
+                raise ValueError(f"{label}: {key} needs one row of m values per time stamp, got shape {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"{label}: {key} has values that are not finite")
+            object.__setattr__(self, key, tuple(tuple(float(v) for v in row) for row in arr))
+        widths = {len(getattr(self, k)[0]) for k in ("xd", "xd_dot", "xd_ddot") if getattr(self, k) is not None}
+        if len(widths) != 1:
+            raise ValueError(f"{label}: xd, xd_dot and xd_ddot need the same number of axes")
+        if self.xd_ddot is not None and self.xd_dot is None:
+            raise ValueError(f"{label}: xd_ddot given without xd_dot")
+
+    @property
+    def m(self) -> int:
+        return len(self.xd[0])
+
+    def _spline(self, key: str, k: int) -> ca.Function:
+        data = np.asarray(getattr(self, key))[:, k]
+        return ca.interpolant(f"{key}_{k + 1}", "bspline", [list(self.t)], data.tolist())
+
+    def function(self) -> ca.Function:
+        t = ca.SX.sym("t")
+        # clamped with if_else: the derivative of fmin/fmax at the end stamps would be ½
+        tc = ca.if_else(t < self.t[0], self.t[0], ca.if_else(t > self.t[-1], self.t[-1], t))
+        xd = ca.vertcat(*[self._spline("xd", k)(tc) for k in range(self.m)])
+        v = ca.jacobian(xd, t)
+        if self.xd_dot is not None:
+            v = ca.vertcat(*[self._spline("xd_dot", k)(tc) for k in range(self.m)])
+        a = ca.jacobian(v, t)
+        if self.xd_ddot is not None:
+            a = ca.vertcat(*[self._spline("xd_ddot", k)(tc) for k in range(self.m)])
+        return ca.Function(self.name, [t], [xd, v, a], ["t"], ["xd", "xd_dot", "xd_ddot"])
+
+    @property
+    def duration(self) -> float:
+        return self.t[-1] - self.t[0]
+
+    def __repr__(self) -> str:
+        # the data itself is long: its digest identifies it (cache keys, manifests)
+        digest = hashlib.sha256(json.dumps([self.t, self.xd, self.xd_dot, self.xd_ddot]).encode()).hexdigest()
+        return f"SampledTrajectory(source={self.source!r}, stamps={len(self.t)}, m={self.m}, sha256={digest[:16]})"
+
+
+def read_trajectory_csv(path: str | Path) -> SampledTrajectory:
+    """A :class:`SampledTrajectory` from a CSV file with a header row: ``t`` then the positions
+    ``xd_1 … xd_m`` [m], optionally followed by ``xd_dot_1 … xd_dot_m`` [m/s] and then
+    ``xd_ddot_1 … xd_ddot_m`` [m/s²]; one row per time stamp [s]. Errors name the file (and the
+    line)."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise ValueError(f"trajectory: cannot read {path}: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"trajectory: {path} is not UTF-8 text") from exc
+    rows = [(i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")]
+    if not rows:
+        raise ValueError(f"trajectory: {path} is empty")
+    header = [h.strip() for h in rows[0][1].split(",")]
+    m = sum(1 for h in header if h.startswith("xd_") and h[3:].isdigit())
+    want = ["t", *(f"xd_{k + 1}" for k in range(m))]
+    for group in ("xd_dot", "xd_ddot"):
+        if len(header) > len(want):
+            want += [f"{group}_{k + 1}" for k in range(m)]
+    if m == 0 or header != want:
+        raise ValueError(
+            f"trajectory: {path}:{rows[0][0]}: header must be t,xd_1..xd_m[,xd_dot_1..m[,xd_ddot_1..m]], got {header}"
+        )
+    data = []
+    for lineno, ln in rows[1:]:
+        cells = ln.split(",")
+        if len(cells) != len(header):
+            raise ValueError(f"trajectory: {path}:{lineno}: {len(cells)} values, the header has {len(header)}")
+        try:
+            data.append([float(c) for c in cells])
+        except ValueError:
+            raise ValueError(f"trajectory: {path}:{lineno}: not a number in {ln.strip()!r}") from None
+    arr = np.array(data, dtype=float).reshape(len(data), len(header))
+    groups = [arr[:, 1 + g * m : 1 + (g + 1) * m] for g in range((len(header) - 1) // m)]
+    return SampledTrajectory(
+        t=tuple(arr[:, 0]),
+        xd=groups[0],
+        xd_dot=groups[1] if len(groups) > 1 else None,
+        xd_ddot=groups[2] if len(groups) > 2 else None,
+        source=str(path),
+    )
+
+
+Trajectory = Line | BackAndForthLine | Circle | SampledTrajectory
 
 #: The paper's line of Section 5, x_d(t) = (0.01t + 0.4021, 0.03t − 0.2001, 0.02t + 0.3818) [m].
 PAPER_LINE = Line(start=(0.4021, -0.2001, 0.3818), velocity=(0.01, 0.03, 0.02))

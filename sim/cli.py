@@ -33,9 +33,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--trajectory",
         default=None,
-        metavar="NAME",
+        metavar="NAME|FILE.csv",
         help="one of the robot's trajectories (puma560: line, circle, line-back-and-forth; derived robots: "
-        "circle, line); default: the robot's first",
+        "circle, line; default: the robot's first) or a CSV file with columns t,xd_1..xd_m "
+        "[,xd_dot_1..m[,xd_ddot_1..m]]",
     )
     p.add_argument("--no-disturbance", action="store_true", help="switch the paper's tau_ed off")
     p.add_argument("--no-friction", action="store_true", help="plant without friction")
