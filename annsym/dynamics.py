@@ -2,8 +2,9 @@
 
 M(q) q̈ + V(q, q̇) q̇ + F(q̇) + G(q) + τ_ed = τ.
 
-M is assembled from each link's translational and rotational Jacobians (locked joints at
-q = 0, their links riding rigidly on the last actuated link), plus the reflected motor
+M is assembled from each moving body's translational and rotational Jacobians (locked joints
+at q = 0, their links riding rigidly on the last actuated link; the bodies come from
+:func:`annsym.kinematics.moving_bodies`, for any description type), plus the reflected motor
 inertias Jm G² on the diagonal. V comes from the Christoffel symbols of M, so that
 Ṁ − 2V is skew-symmetric (Property 3, eq. 5). G is the gradient of the potential energy.
 """
@@ -13,10 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
-import numpy as np
 
-from annsym.kinematics import link_frames
-from annsym.robots.description import RobotDescription
+from annsym import kinematics as kin
+from annsym.robots.common import ArmDescription
 
 
 @dataclass(frozen=True)
@@ -36,36 +36,31 @@ class FrictionModel:
             raise ValueError(f"friction v_s must be > 0 rad/s, got {self.v_s}")
 
 
-def _principal_inertia(principal: tuple[float, float, float]) -> ca.DM:
-    return ca.DM(np.diag(principal))
+def mass_matrix_expr(desc: ArmDescription, q: ca.SX, phi: ca.SX | ca.DM) -> ca.SX:
+    """Joint-space inertia matrix M(q) (n×n) [kg m²] at kinematic parameters phi.
 
-
-def mass_matrix_expr(desc: RobotDescription, q: ca.SX, phi: ca.SX | ca.DM) -> ca.SX:
-    """Joint-space inertia matrix M(q) (n×n) [kg m²] at kinematic parameters phi."""
+    M = Σ_bodies m Jvᵀ Jv + Jwᵀ (R I Rᵀ) Jw + diag(Jm G²), Jv the Jacobian of the body's
+    centre of mass (by algorithmic differentiation), Jw its angular Jacobian.
+    """
     n = desc.n
-    frames = link_frames(desc, q, phi)
-    z_axes = [ca.DM([0, 0, 1])] + [T[0:3, 2] for T in frames[: n - 1]]
     M = ca.SX.zeros(n, n)
-    for i, (T, link) in enumerate(zip(frames, desc.links, strict=True)):
-        R, o = T[0:3, 0:3], T[0:3, 3]
-        com = o + ca.mtimes(R, ca.DM(link.com))
+    for body in kin.moving_bodies(desc, q, phi):
+        R, o = body.T[0:3, 0:3], body.T[0:3, 3]
+        com = o + ca.mtimes(R, body.com)
         Jv = ca.jacobian(com, q)
-        # Angular velocity of link i: joints j <= i (all of them past the actuated ones).
-        n_moving = min(i + 1, n)
-        Jw = ca.horzcat(*z_axes[:n_moving], ca.SX.zeros(3, n - n_moving))
-        I_base = ca.mtimes([R, _principal_inertia(link.inertia), R.T])
-        M += link.mass * ca.mtimes(Jv.T, Jv) + ca.mtimes([Jw.T, I_base, Jw])
+        I_base = ca.mtimes([R, body.inertia, R.T])
+        M += body.mass * ca.mtimes(Jv.T, Jv) + ca.mtimes([body.Jw.T, I_base, body.Jw])
     reflected = [d.motor_inertia * d.gear_ratio**2 for d in desc.drives]
     return M + ca.diag(ca.DM(reflected))
 
 
-def potential_energy_expr(desc: RobotDescription, q: ca.SX, phi: ca.SX | ca.DM) -> ca.SX:
-    """Gravitational potential energy P(q) [J] = −Σ m_i gᵀ p_ci."""
+def potential_energy_expr(desc: ArmDescription, q: ca.SX, phi: ca.SX | ca.DM) -> ca.SX:
+    """Gravitational potential energy P(q) [J] = −Σ m_i gᵀ p_ci (static bodies left out)."""
     g = ca.DM(desc.gravity)
     P = 0
-    for T, link in zip(link_frames(desc, q, phi), desc.links, strict=True):
-        com = T[0:3, 3] + ca.mtimes(T[0:3, 0:3], ca.DM(link.com))
-        P -= link.mass * ca.dot(g, com)
+    for body in kin.moving_bodies(desc, q, phi):
+        com = body.T[0:3, 3] + ca.mtimes(body.T[0:3, 0:3], body.com)
+        P -= body.mass * ca.dot(g, com)
     return P
 
 
@@ -86,7 +81,7 @@ def coriolis_expr(M: ca.SX, q: ca.SX, qd: ca.SX) -> ca.SX:
     return V
 
 
-def friction_expr(desc: RobotDescription, qd: ca.SX, model: FrictionModel) -> ca.SX:
+def friction_expr(desc: ArmDescription, qd: ca.SX, model: FrictionModel) -> ca.SX:
     """Link-side friction F(q̇) (n) [N m]: B G² q̇ + |G| Tc(q̇), smoothed switch (SPEC §2)."""
     terms = []
     for i, drive in enumerate(desc.drives):

@@ -1,10 +1,12 @@
-"""Robot descriptions as frozen, validated data.
+"""Robot descriptions as frozen, validated data: the Denavit–Hartenberg form.
 
 A robot is described by its Denavit–Hartenberg table, the inertial data of each link and
 the drive data (motor inertia, gear ratio, friction) of each actuated joint. Lengths that
 are *uncertain* (the kinematic parameter vector φ_J of the paper, eq. 2) are given by name
 instead of by value; their true values live in ``phi_true``. A new robot is a new data
-module that builds one :class:`RobotDescription`; no code changes.
+module that builds one :class:`RobotDescription`, or a robot data file
+(:mod:`annsym.robots.robot_file`); no code changes. Arms given by joint origins and axes
+(URDF) are :class:`annsym.robots.chain.ChainDescription`.
 
 Units: metres, radians, kilograms, kg·m², N·m, N·m·s/rad, seconds.
 """
@@ -15,43 +17,91 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: A DH length is either a number [m] or the name of an uncertain parameter of φ_J.
-Length = float | str
+from annsym.robots.common import Length, check_common, check_inertia_tensor, check_vector
+
+#: joint types of a DH row
+DH_JOINT_TYPES = ("revolute", "prismatic")
 
 
 @dataclass(frozen=True)
 class DHLink:
     """One row of a standard DH table, ``A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)``.
 
-    θ_i = q_i + ``theta_offset`` [rad]; ``d`` and ``a`` [m] are numbers or names of
-    uncertain parameters; ``alpha`` [rad] is a number.
+    ``joint="revolute"``: θ_i = q_i + ``theta_offset`` [rad], d_i = ``d``.
+    ``joint="prismatic"``: d_i = q_i + ``d`` [m] (``d`` must then be a number), θ_i =
+    ``theta_offset``. ``d`` and ``a`` [m] are numbers or names of uncertain parameters;
+    ``alpha`` [rad] is a number.
     """
 
     d: Length = 0.0
     a: Length = 0.0
     alpha: float = 0.0
     theta_offset: float = 0.0
+    joint: str = "revolute"
+
+    def __post_init__(self) -> None:
+        if self.joint not in DH_JOINT_TYPES:
+            raise ValueError(f"DHLink.joint must be one of {DH_JOINT_TYPES}, got {self.joint!r}")
+        for label in ("d", "a"):
+            value = getattr(self, label)
+            if isinstance(value, str):
+                if not value:
+                    raise ValueError(f"DHLink.{label}: a parameter name must not be empty")
+            else:
+                check_vector("DHLink", label, (value,), 1)
+        check_vector("DHLink", "alpha, theta_offset", (self.alpha, self.theta_offset), 2)
+        if self.joint == "prismatic" and isinstance(self.d, str):
+            raise ValueError(f"DHLink.d: a prismatic joint needs a numeric offset d, got the name {self.d!r}")
+
+    @property
+    def prismatic(self) -> bool:
+        """True for a prismatic joint (q_i is the length d_i)."""
+        return self.joint == "prismatic"
 
 
 @dataclass(frozen=True)
 class LinkInertia:
-    """Rigid-body data of one link, in that link's DH frame.
+    """Rigid-body data of one link, in that link's frame (DH frame, or URDF link frame).
 
-    ``mass`` [kg]; ``com`` [m] the centre of mass; ``inertia`` [kg m²] the principal
-    moments (Ixx, Iyy, Izz) about the centre of mass, axes parallel to the link frame.
+    ``mass`` [kg]; ``com`` [m] the centre of mass; ``inertia`` [kg m²] the moments
+    (Ixx, Iyy, Izz) and ``products`` [kg m²] the products (Ixy, Ixz, Iyz) of the inertia
+    tensor about the centre of mass, axes parallel to the link frame (URDF sign convention:
+    the tensor is [[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]]). Principal axes
+    parallel to the link frame: products zero (the default).
     """
 
     mass: float
     com: tuple[float, float, float]
     inertia: tuple[float, float, float]
+    products: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
+        check_vector("LinkInertia", "mass", (self.mass,), 1)
         if self.mass < 0:
-            raise ValueError(f"link mass must be >= 0, got {self.mass}")
-        if len(self.com) != 3 or len(self.inertia) != 3:
-            raise ValueError("com and inertia must each have 3 entries")
+            raise ValueError(f"LinkInertia.mass must be >= 0, got {self.mass}")
+        check_vector("LinkInertia", "com", self.com, 3)
+        check_vector("LinkInertia", "inertia", self.inertia, 3)
+        check_vector("LinkInertia", "products", self.products, 3)
         if min(self.inertia) < 0:
-            raise ValueError(f"principal inertias must be >= 0, got {self.inertia}")
+            raise ValueError(f"LinkInertia.inertia: moments must be >= 0, got {self.inertia}")
+        check_inertia_tensor("LinkInertia.inertia/products", self.tensor)
+
+    @property
+    def tensor(self) -> np.ndarray:
+        """The 3×3 inertia tensor [kg m²] about the centre of mass, link-frame axes."""
+        (ixx, iyy, izz), (ixy, ixz, iyz) = self.inertia, self.products
+        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float)
+
+    @classmethod
+    def from_tensor(cls, mass: float, com: tuple[float, float, float], tensor: np.ndarray) -> LinkInertia:
+        """From a full 3×3 tensor [kg m²] (symmetrised; entries of ±0 become 0)."""
+        t = 0.5 * (np.asarray(tensor, dtype=float) + np.asarray(tensor, dtype=float).T) + 0.0
+        return cls(
+            float(mass),
+            (float(com[0]), float(com[1]), float(com[2])),
+            (float(t[0, 0]), float(t[1, 1]), float(t[2, 2])),
+            (float(t[0, 1]), float(t[0, 2]), float(t[1, 2])),
+        )
 
 
 @dataclass(frozen=True)
@@ -70,20 +120,24 @@ class JointDrive:
     coulomb_neg: float = 0.0
 
     def __post_init__(self) -> None:
+        values = (self.motor_inertia, self.gear_ratio, self.viscous, self.coulomb_pos, self.coulomb_neg)
+        check_vector("JointDrive", "motor_inertia, gear_ratio, viscous, coulomb_pos, coulomb_neg", values, 5)
         if self.motor_inertia < 0 or self.viscous < 0:
-            raise ValueError("motor inertia and viscous friction must be >= 0")
+            raise ValueError("JointDrive: motor_inertia and viscous friction must be >= 0")
         if self.coulomb_pos < 0 or self.coulomb_neg > 0:
-            raise ValueError("Coulomb friction needs Tc+ >= 0 and Tc- <= 0")
+            raise ValueError("JointDrive: Coulomb friction needs coulomb_pos >= 0 and coulomb_neg <= 0")
 
 
 @dataclass(frozen=True)
 class RobotDescription:
-    """Everything the symbolic model needs to know about one manipulator.
+    """Everything the symbolic model needs to know about one manipulator given by DH rows.
 
     ``dh`` lists all links of the chain; only the first ``n_actuated`` joints move, the
     rest are locked at q = 0 (and ride rigidly on the last actuated link). The task-space
     vector x ∈ R^m is the end-effector position (origin of the last DH frame) restricted
-    to ``task_axes`` of the base frame.
+    to ``task_axes`` of the base frame. ``joint_names`` default to "joint1".."jointN";
+    ``effort_limits`` [N m, or N for a prismatic joint] and ``velocity_limits`` [rad/s or
+    m/s] are empty when unknown.
     """
 
     name: str
@@ -100,6 +154,9 @@ class RobotDescription:
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     joint_ranges: tuple[tuple[float, float], ...] = field(default=())
     reference: str = ""
+    joint_names: tuple[str, ...] = ()
+    effort_limits: tuple[float, ...] = ()
+    velocity_limits: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         n_links = len(self.dh)
@@ -109,26 +166,11 @@ class RobotDescription:
             raise ValueError(f"{self.name}: n_actuated must be in 1..{n_links}")
         if len(self.drives) != self.n_actuated:
             raise ValueError(f"{self.name}: need one JointDrive per actuated joint")
-        p = len(self.phi_names)
-        for label in ("phi_true", "phi_lo", "phi_hi", "phi0"):
-            if len(getattr(self, label)) != p:
-                raise ValueError(f"{self.name}: {label} must have {p} entries")
-        lo, hi = np.asarray(self.phi_lo), np.asarray(self.phi_hi)
-        if np.any(lo > hi):
-            raise ValueError(f"{self.name}: phi_lo must be <= phi_hi")
-        for label in ("phi_true", "phi0"):
-            v = np.asarray(getattr(self, label))
-            if np.any(v < lo) or np.any(v > hi):
-                raise ValueError(f"{self.name}: {label} must lie in [phi_lo, phi_hi]")
+        if not self.joint_names:
+            # frozen: the default names are filled in once, here
+            object.__setattr__(self, "joint_names", tuple(f"joint{i + 1}" for i in range(self.n_actuated)))
         used = {x for row in self.dh for x in (row.d, row.a) if isinstance(x, str)}
-        if used != set(self.phi_names):
-            raise ValueError(f"{self.name}: DH names {sorted(used)} != phi_names")
-        if not set(self.task_axes) <= {0, 1, 2} or len(set(self.task_axes)) != len(self.task_axes):
-            raise ValueError(f"{self.name}: task_axes must be distinct entries of 0, 1, 2")
-        if len(self.task_axes) > self.n_actuated:
-            raise ValueError(f"{self.name}: m = {len(self.task_axes)} exceeds n = {self.n_actuated}")
-        if self.joint_ranges and len(self.joint_ranges) != self.n_actuated:
-            raise ValueError(f"{self.name}: joint_ranges needs one (lo, hi) per actuated joint")
+        check_common(self, used)
 
     @property
     def n(self) -> int:
