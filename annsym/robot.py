@@ -2,7 +2,8 @@
 
 ``RobotModel(description)`` builds every Function once; the plant Functions use the true
 kinematic parameters φ_J, the kinematic Functions take φ as an input. ``Puma560()`` is the
-paper's robot (SPEC §1–2).
+paper's robot (SPEC §1–2). The description is a DH table or a serial chain (SPEC §8); see
+:func:`annsym.robots.load_robot` for models from URDF and robot data files.
 """
 
 from __future__ import annotations
@@ -16,14 +17,14 @@ from annsym import dynamics as dyn
 from annsym import kinematics as kin
 from annsym.dynamics import FrictionModel
 from annsym.robots import PLANAR2, PUMA560
-from annsym.robots.description import RobotDescription
+from annsym.robots.common import ArmDescription
 
 
 class RobotModel:
     """Symbolic model of one manipulator.
 
     Functions (all ``casadi.Function``, SX, named inputs/outputs; n joints, m task axes,
-    p kinematic parameters):
+    p kinematic parameters; joint coordinates in rad, or m for a prismatic joint):
 
     - ``fk(q[n], phi[p]) -> x[m]`` — h(q, φ_J) [m]
     - ``jacobian(q, phi) -> J[m×n]`` — ∂h/∂q (eq. 2)
@@ -36,10 +37,12 @@ class RobotModel:
     - ``forward_dynamics(q, qd, tau, tau_ed) -> qdd[n]`` [rad/s²], q̈ = M⁻¹(τ − Vq̇ − F − G − τ_ed)
     """
 
-    def __init__(self, description: RobotDescription, friction: FrictionModel | None = None) -> None:
+    def __init__(self, description: ArmDescription, friction: FrictionModel | None = None) -> None:
         self.description = description
         self.friction_model = friction if friction is not None else FrictionModel()
         self.n, self.m, self.p = description.n, description.m, description.p
+        #: names of the actuated joints, base to tip
+        self.joint_names: tuple[str, ...] = tuple(description.joint_names)
         self.phi_true = np.array(description.phi_true, dtype=float)
         self.phi_lo = np.array(description.phi_lo, dtype=float)
         self.phi_hi = np.array(description.phi_hi, dtype=float)
@@ -112,7 +115,8 @@ class RobotModel:
         )
 
     def sample_joints(self, rng: np.random.Generator, count: int) -> np.ndarray:
-        """``count`` random joint vectors (count×n) [rad], uniform in the joint ranges."""
+        """``count`` random joint vectors (count×n) [rad or m], uniform in the joint ranges
+        (±π where the description gives none)."""
         ranges = self.description.joint_ranges or ((-np.pi, np.pi),) * self.n
         lo = np.array([r[0] for r in ranges])
         hi = np.array([r[1] for r in ranges])

@@ -6,10 +6,12 @@ physics identity, a closed form derived by hand, a literature value. Each check 
 function returning a :class:`CheckResult`; :func:`run_checks` runs all of them for one
 robot, and :func:`run` prints them as a table (the ``annsym verify`` subcommand).
 
-The checks are generic over the robot (the paper's PUMA 560 and the planar two-link arm run
-the same code); only the hand-derived closed forms and the reference values are per robot,
-listed in :data:`CLOSED_FORMS` and :data:`REFERENCE_VALUES`. A robot without an entry gets
-those rows marked "skip".
+The checks are generic over the robot (the paper's PUMA 560, the planar two-link arm, a
+robot data file or a URDF arm run the same code); only the hand-derived closed forms and the
+reference values are per robot, listed in :data:`CLOSED_FORMS` and :data:`REFERENCE_VALUES`.
+A robot without an entry gets those rows marked "skip". The plain numpy product that h is
+checked against is the DH product for a DH robot and the product of the chain's homogeneous
+joint transforms (rotations from scipy) for a chain.
 
 Equation numbers are the paper's (SPEC §1–2): h and J (1)–(2), Property 1 (3), the
 dynamics (4), Property 2 (bounds m1, m2 of M), Property 3 (5).
@@ -31,15 +33,20 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from annsym.dynamics import FrictionModel
 from annsym.robot import Planar2Link, Puma560, RobotModel
+from annsym.robots.chain import ChainDescription
+from annsym.robots.common import ArmDescription
 from annsym.robots.description import RobotDescription
+from annsym.robots.loader import load_robot
 
 # --- tolerances (each with the reason for its size) --------------------------------------
 #: x(0) against its closed form: rounding of a few products of lengths [m].
 FK_ZERO_ABS = 1e-12
-#: h against a plain numpy DH product: the same products, another evaluation order [m].
+#: h against a plain numpy DH (or chain) product: the same products, another evaluation
+#: order [m].
 FK_DH_ABS = 1e-12
 #: J against central finite differences of h (step FD_STEP): truncation O(step²) ~ 1e-12
 #: plus rounding O(eps |h| / step) ~ 1e-10, relative to the largest |J| entry.
@@ -75,6 +82,11 @@ FD_STEP = 1e-6
 #: RK4 step [s] and length [s] of the free-swing energy tests.
 ENERGY_STEP = 1e-4
 ENERGY_DURATION = 2.0
+#: work limit of one free swing: RK4 steps × 4 × instructions of ``forward_dynamics`` (the
+#: SX virtual machine runs about 2e8 instructions/s). The paper's PUMA (3.4 k instructions)
+#: and the planar arm swing the full ENERGY_DURATION; a larger model (a 7-dof arm: about
+#: 29 k) swings proportionally shorter, and the table row says so.
+ENERGY_MAX_INSTRUCTIONS = 3e8
 #: joint velocities of random samples and of the free swing's start [rad/s]: uniform in ±.
 VELOCITY_RANGE = 1.0
 #: default number of random samples and default seed (the test suite's seed).
@@ -158,14 +170,17 @@ def dh_position_numpy(desc: RobotDescription, q: np.ndarray, phi: np.ndarray) ->
     """End-effector position, shape (m,) [m], by a plain numpy product of the standard DH matrices.
 
     Independent of :mod:`annsym.kinematics`: A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i), locked
-    joints at 0. q: (n,) [rad]; phi: (p,) [m].
+    joints at 0; θ_i = q_i + θ offset (revolute) or d_i = q_i + d (prismatic). q: (n,)
+    [rad or m]; phi: (p,) [m].
     """
     values = dict(zip(desc.phi_names, phi, strict=True))
     T = np.eye(4)
     for i, row in enumerate(desc.dh):
-        theta = (q[i] if i < desc.n else 0.0) + row.theta_offset
+        qi = q[i] if i < desc.n else 0.0
         d = values[row.d] if isinstance(row.d, str) else row.d
         a = values[row.a] if isinstance(row.a, str) else row.a
+        theta = row.theta_offset + (0.0 if row.prismatic else qi)
+        d = d + (qi if row.prismatic else 0.0)
         ct, st, cal, sal = np.cos(theta), np.sin(theta), np.cos(row.alpha), np.sin(row.alpha)
         A = np.array(
             [
@@ -179,10 +194,42 @@ def dh_position_numpy(desc: RobotDescription, q: np.ndarray, phi: np.ndarray) ->
     return T[list(desc.task_axes), 3]
 
 
+def chain_position_numpy(desc: ChainDescription, q: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Tip position, shape (m,) [m], by a plain numpy product of the chain's 4×4 transforms.
+
+    Independent of :mod:`annsym.kinematics`: each joint is [R(rpy), t] · [Rot(a, q), 0]
+    (revolute) or · [E, q a] (prismatic), R(rpy) and Rot(a, q) from
+    ``scipy.spatial.transform.Rotation`` (extrinsic x-y-z Euler angles, rotation vector q a).
+    q: (n,) [rad or m]; phi: (p,) [m].
+    """
+    values = dict(zip(desc.phi_names, phi, strict=True))
+    T = np.eye(4)
+    i = 0
+    for joint in desc.joints:
+        origin = np.eye(4)
+        origin[:3, :3] = Rotation.from_euler("xyz", joint.rpy).as_matrix()
+        origin[:3, 3] = [values[x] if isinstance(x, str) else x for x in joint.xyz]
+        motion = np.eye(4)
+        if joint.type in ("revolute", "continuous"):
+            motion[:3, :3] = Rotation.from_rotvec(q[i] * np.asarray(joint.axis)).as_matrix()
+        elif joint.type == "prismatic":
+            motion[:3, 3] = q[i] * np.asarray(joint.axis)
+        i += joint.actuated
+        T = T @ origin @ motion
+    return T[list(desc.task_axes), 3]
+
+
+def position_numpy(desc: ArmDescription, q: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """The plain numpy tip position of either description type, (m,) [m]."""
+    if isinstance(desc, ChainDescription):
+        return chain_position_numpy(desc, q, phi)
+    return dh_position_numpy(desc, q, phi)
+
+
 def check_fk_zero(robot: RobotModel) -> CheckResult:
     """x(0) = h(0, φ_true) against the reference position of :data:`REFERENCE_VALUES`."""
     name, eq = "x(0) = reference [m]", "x(0) = h(0) (1)"
-    ref = REFERENCE_VALUES.get(robot.name, {}).get("x0")
+    ref = _references(robot).get("x0")
     if ref is None:
         return _skip(name, eq, f"no reference x(0) for {robot.name}")
     x0 = np.array(robot.fk(np.zeros(robot.n), robot.phi_true)).ravel()
@@ -190,11 +237,13 @@ def check_fk_zero(robot: RobotModel) -> CheckResult:
 
 
 def check_fk_dh(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
-    """h(q, φ) against :func:`dh_position_numpy` at random (q, φ) [m]."""
+    """h(q, φ) against :func:`position_numpy` (DH or chain product) at random (q, φ) [m]."""
     q, phi = robot.sample_joints(rng, count), sample_phi(robot, rng, count)
     (x,) = evaluate(robot.fk, q, phi)
-    ref = np.array([dh_position_numpy(robot.description, qk, pk) for qk, pk in zip(q, phi, strict=True)])
-    return _result("h vs numpy DH product [m]", "x = h(q, φ) (1)", np.max(np.abs(x[:, :, 0] - ref)), FK_DH_ABS, count)
+    ref = np.array([position_numpy(robot.description, qk, pk) for qk, pk in zip(q, phi, strict=True)])
+    kind = "chain" if isinstance(robot.description, ChainDescription) else "DH"
+    error = np.max(np.abs(x[:, :, 0] - ref))
+    return _result(f"h vs numpy {kind} product [m]", "x = h(q, φ) (1)", error, FK_DH_ABS, count)
 
 
 def check_jacobian_fd(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
@@ -213,12 +262,21 @@ def check_jacobian_fd(robot: RobotModel, rng: np.random.Generator, count: int) -
 
 
 def check_regressor(robot: RobotModel, rng: np.random.Generator, count: int) -> CheckResult:
-    """Property 1 (eq. 3): |J(q, φ) v − Y_J(q, v) φ| [m/s] at random (q, v, φ)."""
+    """Property 1 (eq. 3): |J(q, φ) v − Y_J(q, v) φ − J(q, 0) v| [m/s] at random (q, v, φ).
+
+    J(q, 0) v is the part of J v that no φ multiplies. It is zero when h is linear in φ (the
+    paper's PUMA: every length is uncertain); a prismatic joint (its term q_i R a_i carries no
+    φ) or a length that is not uncertain makes J affine in φ, and then Property 1 holds in
+    the form J(q, φ̂) v − J(q, φ) v = Y_J (φ̂ − φ), which is what the update law (25) uses.
+    """
     q, v, phi = robot.sample_joints(rng, count), sample_velocities(robot, rng, count), sample_phi(robot, rng, count)
     (J,) = evaluate(robot.jacobian, q, phi)
+    (J0,) = evaluate(robot.jacobian, q, np.zeros_like(phi))
     (Y,) = evaluate(robot.regressor, q, v)
-    resid = np.einsum("kij,kj->ki", J, v) - np.einsum("kij,kj->ki", Y, phi)
-    return _result("J v − Y_J φ [m/s]", "Prop. 1 (3)", np.max(np.abs(resid)), REGRESSOR_ABS, count)
+    offset = np.einsum("kij,kj->ki", J0, v)
+    resid = np.einsum("kij,kj->ki", J, v) - np.einsum("kij,kj->ki", Y, phi) - offset
+    name = "J v − Y_J φ [m/s]" if not np.any(offset) else "J v − Y_J φ − J(q, 0) v [m/s]"
+    return _result(name, "Prop. 1 (3)", np.max(np.abs(resid)), REGRESSOR_ABS, count)
 
 
 def check_regressor_structure(robot: RobotModel) -> CheckResult:
@@ -272,7 +330,7 @@ def check_mass_positive_definite(robot: RobotModel, q: np.ndarray) -> CheckResul
 
 
 def variant(
-    robot: RobotModel, description: RobotDescription | None = None, friction: FrictionModel | None = None
+    robot: RobotModel, description: ArmDescription | None = None, friction: FrictionModel | None = None
 ) -> RobotModel:
     """A model of the same class as ``robot`` with another description or friction model.
 
@@ -282,7 +340,7 @@ def variant(
     return type(robot)(desc, robot.friction_model if friction is None else friction)
 
 
-def without_motor_inertia(desc: RobotDescription) -> RobotDescription:
+def without_motor_inertia(desc: ArmDescription) -> ArmDescription:
     """The same robot with Jm = 0 on every drive."""
     drives = tuple(dataclasses.replace(d, motor_inertia=0.0) for d in desc.drives)
     return dataclasses.replace(desc, drives=drives)
@@ -458,10 +516,18 @@ REFERENCE_VALUES: dict[str, dict[str, tuple[float, ...]]] = {
 }
 
 
+def _references(robot: RobotModel) -> dict[str, tuple[float, ...]]:
+    """The reference values of ``robot`` (none for a chain: the table is for the DH built-ins)."""
+    if not isinstance(robot.description, RobotDescription):
+        return {}
+    return REFERENCE_VALUES.get(robot.name, {})
+
+
 def check_closed_form(robot: RobotModel, q: np.ndarray) -> list[CheckResult]:
     """M(q) and G(q) against the hand-derived closed form of :data:`CLOSED_FORMS` at q (N×n)."""
     eq_m, eq_g = "(4), by hand", "(4), by hand"
-    form = CLOSED_FORMS.get(robot.name)
+    # closed forms are written for the built-in DH tables; a chain of the same name is not one
+    form = CLOSED_FORMS.get(robot.name) if isinstance(robot.description, RobotDescription) else None
     if form is None:
         note = f"no hand-derived closed form for {robot.name}"
         return [_skip("M vs closed form (rel.)", eq_m, note), _skip("G vs closed form (rel.)", eq_g, note)]
@@ -477,7 +543,7 @@ def check_closed_form(robot: RobotModel, q: np.ndarray) -> list[CheckResult]:
 def check_literature_gravity(robot: RobotModel) -> CheckResult:
     """G(0) against a published value (Corke's ``gravload(qz)`` for the PUMA 560) [N m]."""
     name, eq = "G(0) vs literature [N m]", "(4), Corke RTB"
-    ref = REFERENCE_VALUES.get(robot.name, {}).get("gravity0")
+    ref = _references(robot).get("gravity0")
     if ref is None:
         return _skip(name, eq, f"no literature G(0) for {robot.name}")
     G0 = np.array(robot.gravity(np.zeros(robot.n))).ravel()
@@ -485,8 +551,24 @@ def check_literature_gravity(robot: RobotModel) -> CheckResult:
 
 
 # --- energy of a free swing ------------------------------------------------------------
+def energy_steps(robot: RobotModel) -> int:
+    """RK4 steps of a free swing: ENERGY_DURATION / ENERGY_STEP, fewer for a large model
+    (ENERGY_MAX_INSTRUCTIONS)."""
+    full = round(ENERGY_DURATION / ENERGY_STEP)
+    return max(1, min(full, int(ENERGY_MAX_INSTRUCTIONS / (4 * robot.forward_dynamics.n_instructions()))))
+
+
+def _swing_label(robot: RobotModel) -> tuple[str, str]:
+    """(duration as printed, note) of the free swing of ``robot``."""
+    steps = energy_steps(robot)
+    shortened = steps < round(ENERGY_DURATION / ENERGY_STEP)
+    note = f"shortened from {ENERGY_DURATION:g} s: large model" if shortened else ""
+    return f"{steps * ENERGY_STEP:g} s", note
+
+
 def free_swing(robot: RobotModel, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate τ = 0, τ_ed = 0 from x0 = (q, q̇) by RK4 (ENERGY_STEP) for ENERGY_DURATION.
+    """Integrate τ = 0, τ_ed = 0 from x0 = (q, q̇) by RK4 (ENERGY_STEP) for ENERGY_DURATION
+    (shorter for a large model: :func:`energy_steps`).
 
     Steps are rolled into one Function (``mapaccum``) over ``robot.forward_dynamics``.
     Returns (kinetic ½ q̇ᵀMq̇, kinetic + potential) [J] at every step, including t = 0.
@@ -504,7 +586,7 @@ def free_swing(robot: RobotModel, x0: np.ndarray) -> tuple[np.ndarray, np.ndarra
     k3 = rhs(x + h / 2 * k2)
     k4 = rhs(x + h * k3)
     step = ca.Function("rk4_step", [x], [ca.cse(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))])
-    n_steps = round(ENERGY_DURATION / ENERGY_STEP)
+    n_steps = energy_steps(robot)
     states = np.hstack([np.reshape(x0, (-1, 1)), np.array(step.mapaccum(n_steps)(x0))])
     q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
     kinetic = 0.5 * ca.bilin(robot.mass_matrix(q), qd, qd)
@@ -524,12 +606,14 @@ def check_energy_conservation(robot: RobotModel, rng: np.random.Generator) -> Ch
     """
     frictionless = variant(robot, friction=FrictionModel(viscous=False, coulomb=False))
     T, E = free_swing(frictionless, _swing_start(robot, rng))
+    duration, note = _swing_label(robot)
     return _result(
-        f"energy drift, no friction (rel.), {ENERGY_DURATION:g} s",
+        f"energy drift, no friction (rel.), {duration}",
         "(4)",
         np.max(np.abs(E - E[0])) / T.max(),
         ENERGY_REL,
         len(E),
+        note,
     )
 
 
@@ -537,14 +621,21 @@ def check_energy_dissipation(robot: RobotModel, rng: np.random.Generator) -> Che
     """τ = 0, viscous + Coulomb friction on: energy never increases (q̇ᵀ F(q̇) ≥ 0, eq. 4).
 
     Error: largest one-step increase of E, relative to the peak kinetic energy; the check
-    also requires the swing to lose energy overall (else friction would be inactive).
+    also requires the swing to lose energy overall (else friction would be inactive). A
+    robot without friction data (e.g. a URDF without <dynamics>) is skipped.
     """
+    duration, note = _swing_label(robot)
+    name = f"energy rise per step, friction (rel.), {duration}"
+    drives = robot.description.drives
+    if not any(d.viscous or d.coulomb_pos or d.coulomb_neg for d in drives):
+        return _skip(name, "(4)", f"no friction data for {robot.name}")
     rubbing = variant(robot, friction=FrictionModel(viscous=True, coulomb=True, v_s=robot.friction_model.v_s))
     T, E = free_swing(rubbing, _swing_start(robot, rng))
     rise = float(np.max(np.diff(E)) / T.max())
     lost = float(E[0] - E[-1])
-    name = f"energy rise per step, friction (rel.), {ENERGY_DURATION:g} s"
-    result = _result(name, "(4)", rise, ENERGY_MONOTONE_REL, len(E), f"E(0) − E(end) = {lost:.3g} J")
+    result = _result(
+        name, "(4)", rise, ENERGY_MONOTONE_REL, len(E), "; ".join(filter(None, [f"E(0) − E(end) = {lost:.3g} J", note]))
+    )
     return dataclasses.replace(result, passed=result.passed and lost > 0)
 
 
@@ -622,7 +713,19 @@ def format_table(results: list[CheckResult]) -> str:
 # --- command line -------------------------------------------------------------------------
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``annsym verify``."""
-    parser.add_argument("--robot", choices=[*ROBOTS, "all"], default="puma560", help="robot (default: puma560)")
+    parser.add_argument(
+        "--robot",
+        default="puma560",
+        metavar="NAME|FILE",
+        help=f"built-in robot ({', '.join(ROBOTS)}, or all), a robot data file (.toml) or a URDF (default: puma560)",
+    )
+    parser.add_argument("--tip", help="URDF: tip link of the chain (needed when the tree has several leaves)")
+    parser.add_argument("--base", help="URDF: base link of the chain (default: the root link)")
+    parser.add_argument(
+        "--uncertain",
+        default="auto",
+        help="URDF: uncertain parameters, comma-separated '<joint>.origin.<x|y|z>', or auto, all (default: auto)",
+    )
     parser.add_argument(
         "--samples", type=int, default=DEFAULT_SAMPLES, help=f"random samples per check (default: {DEFAULT_SAMPLES})"
     )
@@ -631,21 +734,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _robots(args: argparse.Namespace) -> list[tuple[str, Callable[[], RobotModel]]]:
+    """(label, builder) of the robots that ``args`` select."""
+    if args.robot == "all":
+        return list(ROBOTS.items())
+    if args.robot in ROBOTS and args.tip is None and args.base is None and args.uncertain == "auto":
+        return [(args.robot, ROBOTS[args.robot])]
+
+    def build() -> RobotModel:
+        return load_robot(args.robot, tip=args.tip, base=args.base, uncertain=args.uncertain)
+
+    return [(args.robot, build)]
+
+
 def run(args: argparse.Namespace) -> int:
     """Run every check for the chosen robot(s), print the tables; 1 if any check failed."""
     if args.samples < 1:
         raise ValueError(f"--samples must be >= 1, got {args.samples}")
-    names = list(ROBOTS) if args.robot == "all" else [args.robot]
     failed = 0
-    for name in names:
+    for label, build in _robots(args):
         start = time.perf_counter()
-        robot = ROBOTS[name]()
+        robot = build()
         results = run_checks(robot, args.samples, args.seed)
         m1, m2 = inertia_bounds(robot, workspace_samples(robot, args.samples, args.seed))
         bad = [r for r in results if r.status == "FAIL"]
         failed += len(bad)
         sizes = f"n = {robot.n}, m = {robot.m}, p = {robot.p}"
-        print(f"annsym verify: {name} ({sizes}), {args.samples} samples, seed {args.seed}")
+        print(f"annsym verify: {robot.name} ({sizes}), {args.samples} samples, seed {args.seed}")
+        if label != robot.name:
+            desc = robot.description
+            print(f"  from {label}: {desc.reference}" if desc.reference else f"  from {label}")
+            print(f"  joints: {', '.join(robot.joint_names)}")
+            print(f"  uncertain φ_J: {', '.join(desc.phi_names)}")
         print(format_table(results))
         print(
             f"Property 2 over {args.samples} seeded joint samples: m1 = min λ_min(M) = {m1:.6g} kg m², "

@@ -21,6 +21,9 @@ import numpy as np
 #: A length is either a number [m] or the name of an uncertain parameter of φ_J.
 Length = float | str
 
+#: Gravity [m/s²] of a loaded robot, in its base frame: 9.81 m/s² along −z.
+GRAVITY = (0.0, 0.0, -9.81)
+
 #: Default relative error of the initial estimate of a loaded robot: φ̂(0) = (1 − PHI_ERROR) φ_true.
 PHI_ERROR = 0.2
 #: Default half-width of the box of a loaded robot, relative: φ_true ± PHI_MARGIN |φ_true|.

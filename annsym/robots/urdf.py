@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from annsym.robots.chain import ACTUATED_TYPES, AXES, JOINT_TYPES, ChainDescription, ChainJoint, merge_inertias, snap
-from annsym.robots.common import PHI_ERROR, PHI_MARGIN, RobotFileError, parse_task_axes, phi_box
+from annsym.robots.common import GRAVITY, PHI_ERROR, PHI_MARGIN, RobotFileError, parse_task_axes, phi_box
 from annsym.robots.description import JointDrive, LinkInertia
 
 if TYPE_CHECKING:
@@ -40,8 +40,6 @@ if TYPE_CHECKING:
 #: range [rad] of a continuous joint (and of a revolute joint whose URDF gives no limits),
 #: used for random samples
 CONTINUOUS_RANGE = (-math.pi, math.pi)
-#: gravity [m/s²] in the base frame
-GRAVITY = (0.0, 0.0, -9.81)
 #: two unit vectors are parallel when their cross product is below this (a translation
 #: along every preceding joint axis never moves: its column of Y_J is zero)
 PARALLEL_ABS = 1e-12
@@ -141,7 +139,9 @@ def chain_from_urdf(
     roots = [name for name in links if name not in parent_joint]
     if base is None:
         if len(roots) != 1:
-            raise RobotFileError(f"{path}: {len(roots)} root links ({', '.join(roots)}); pass base=")
+            raise RobotFileError(
+                f"{path}: {len(roots)} root links ({', '.join(roots)}); choose the base link (base=, --base)"
+            )
         base = roots[0]
     elif base not in links:
         raise RobotFileError(f"{path}: base link {base!r} not found; links: {', '.join(links)}")
@@ -156,7 +156,8 @@ def chain_from_urdf(
     if tip is None:
         if len(leaves) != 1:
             raise RobotFileError(
-                f"{path}: the tree below {base!r} has {len(leaves)} leaves ({', '.join(leaves)}); pass tip="
+                f"{path}: the tree below {base!r} has {len(leaves)} leaves ({', '.join(leaves)}); "
+                "choose the tip link (tip=, --tip)"
             )
         tip = leaves[0]
     elif tip not in links:
