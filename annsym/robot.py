@@ -19,6 +19,9 @@ from annsym.dynamics import FrictionModel
 from annsym.robots import PLANAR2, PUMA560
 from annsym.robots.common import ArmDescription
 
+#: cached Functions and expressions of RobotModel that do not depend on the friction model
+_FRICTION_FREE = ("_M_expr", "mass_matrix", "coriolis", "potential_energy", "gravity")
+
 
 class RobotModel:
     """Symbolic model of one manipulator.
@@ -113,6 +116,19 @@ class RobotModel:
             ["q", "qd", "tau", "tau_ed"],
             ["qdd"],
         )
+
+    def with_friction(self, friction: FrictionModel) -> RobotModel:
+        """The same robot with another friction model.
+
+        The Functions that do not depend on friction (M, V, G, P) are shared with this model
+        (built once, and the very same Functions are then checked); the symbols q, q̇ are
+        shared with them, so that expressions built later stay consistent.
+        """
+        other = type(self)(self.description, friction)
+        for key in ("_q", "_qd", *_FRICTION_FREE):
+            if key in self.__dict__:  # cached_property keeps built values in the instance dict
+                other.__dict__[key] = self.__dict__[key]
+        return other
 
     def sample_joints(self, rng: np.random.Generator, count: int) -> np.ndarray:
         """``count`` random joint vectors (count×n) [rad or m], uniform in the joint ranges

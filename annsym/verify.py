@@ -336,8 +336,10 @@ def variant(
 
     The same class, so that a check of a variant still checks ``robot``'s own Functions.
     """
-    desc = robot.description if description is None else description
-    return type(robot)(desc, robot.friction_model if friction is None else friction)
+    if description is None or description is robot.description:
+        # only the friction differs: share the Functions that do not depend on it
+        return robot.with_friction(robot.friction_model if friction is None else friction)
+    return type(robot)(description, robot.friction_model if friction is None else friction)
 
 
 def without_motor_inertia(desc: ArmDescription) -> ArmDescription:
@@ -574,10 +576,12 @@ def free_swing(robot: RobotModel, x0: np.ndarray) -> tuple[np.ndarray, np.ndarra
     Returns (kinetic ½ q̇ᵀMq̇, kinetic + potential) [J] at every step, including t = 0.
     """
     n = robot.n
-    x = ca.SX.sym("x", 2 * n)
+    # MX: the step calls forward_dynamics four times instead of inlining (and re-simplifying)
+    # its expression; as fast to evaluate, and cheap to build for a large model.
+    x = ca.MX.sym("x", 2 * n)
     zero = ca.DM.zeros(n)
 
-    def rhs(state: ca.SX) -> ca.SX:
+    def rhs(state: ca.MX) -> ca.MX:
         return ca.vertcat(state[n:], robot.forward_dynamics(state[:n], state[n:], zero, zero))
 
     h = ENERGY_STEP
@@ -585,7 +589,7 @@ def free_swing(robot: RobotModel, x0: np.ndarray) -> tuple[np.ndarray, np.ndarra
     k2 = rhs(x + h / 2 * k1)
     k3 = rhs(x + h / 2 * k2)
     k4 = rhs(x + h * k3)
-    step = ca.Function("rk4_step", [x], [ca.cse(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))])
+    step = ca.Function("rk4_step", [x], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
     n_steps = energy_steps(robot)
     states = np.hstack([np.reshape(x0, (-1, 1)), np.array(step.mapaccum(n_steps)(x0))])
     q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)

@@ -20,6 +20,16 @@ from annsym.verify import (  # noqa: F401 (re-exported for the tests)
     SKEW_ABS,
 )
 
+# --- robots from URDF and data files (issue 10: your arm, not only the PUMA) --------------
+#: tip position, tip Jacobian, M, Coriolis vector V q̇ and G of a URDF arm against Pinocchio
+#: (an independent implementation: recursive algorithms instead of our Jacobian sums),
+#: relative to the largest |entry| of each quantity over the samples. Observed 1e-15
+#: (x, J, M, G) and up to 5e-12 (V q̇, a difference of larger terms).
+PINOCCHIO_REL = 1e-8
+#: a merged rigid body (mass, centre of mass, tensor) against the sum written by hand:
+#: a few roundings of products of O(1) numbers.
+MERGE_ABS = 1e-14
+
 # --- controller and update laws (issue: controller simulated) -----------------------------
 #: the rank-one trace expansion of the sampled step against a direct evaluation.
 SAMPLED_STEP_REL = 1e-12

@@ -49,9 +49,15 @@ UNCERTAIN_MODES = ("auto", "all", "none")
 
 def _load(path: Path) -> yourdfpy.URDF:
     import yourdfpy  # lazily: it takes a second to import, and only URDF users need it
+    from lxml import etree  # yourdfpy's XML parser
 
     if not path.is_file():
         raise RobotFileError(f"{path}: no such file")
+    try:
+        # Well-formed XML first: yourdfpy would otherwise "recover" a broken file silently.
+        etree.parse(str(path))
+    except etree.XMLSyntaxError as exc:
+        raise RobotFileError(f"{path}: not well-formed XML ({exc})") from exc
     try:
         return yourdfpy.URDF.load(
             str(path),
@@ -152,6 +158,8 @@ def chain_from_urdf(
         name = stack.pop()
         below.append(name)
         stack.extend(j.child for j in reversed(child_joints[name]))
+    if len(below) == 1:
+        raise RobotFileError(f"{path}: no joint below the base link {base!r}")
     leaves = [name for name in below if not child_joints[name] and name != base]
     if tip is None:
         if len(leaves) != 1:
@@ -201,6 +209,28 @@ def chain_from_urdf(
         mass, com, tensor = merge_inertias(subtree(joint.child))
         inertias.append(LinkInertia.from_tensor(mass, com, tensor))
 
+    drives, ranges, efforts, velocities = [], [], [], []
+    for joint in actuated:
+        dyn = joint.dynamics
+        damping = _number(dyn.damping if dyn else None)
+        friction = _number(dyn.friction if dyn else None)
+        drives.append(
+            JointDrive(motor_inertia=0.0, gear_ratio=1.0, viscous=damping, coulomb_pos=friction, coulomb_neg=-friction)
+        )
+        limit = joint.limit
+        lower = None if limit is None else limit.lower
+        upper = None if limit is None else limit.upper
+        if joint.type == "continuous" or (
+            joint.type == "revolute" and not (lower is not None and upper is not None and lower < upper)
+        ):
+            ranges.append(CONTINUOUS_RANGE)
+        elif lower is None or upper is None or not lower < upper:
+            raise RobotFileError(f"{path}: prismatic joint {joint.name!r} needs <limit lower upper> with lower < upper")
+        else:
+            ranges.append((float(lower), float(upper)))
+        efforts.append(_number(None if limit is None else limit.effort))
+        velocities.append(_number(None if limit is None else limit.velocity))
+
     # Geometry: every translation component gets a name; the uncertain ones stay names.
     components: list[tuple[str, float]] = []
     joints_geometry = []
@@ -249,28 +279,6 @@ def chain_from_urdf(
             for k in range(3)
         )
         chain_joints.append(ChainJoint(joint.name, joint.type, xyz, rpy, tuple(float(a) for a in axis)))
-
-    drives, ranges, efforts, velocities = [], [], [], []
-    for joint in actuated:
-        dyn = joint.dynamics
-        damping = _number(dyn.damping if dyn else None)
-        friction = _number(dyn.friction if dyn else None)
-        drives.append(
-            JointDrive(motor_inertia=0.0, gear_ratio=1.0, viscous=damping, coulomb_pos=friction, coulomb_neg=-friction)
-        )
-        limit = joint.limit
-        lower = None if limit is None else limit.lower
-        upper = None if limit is None else limit.upper
-        if joint.type == "continuous" or (
-            joint.type == "revolute" and not (lower is not None and upper is not None and lower < upper)
-        ):
-            ranges.append(CONTINUOUS_RANGE)
-        elif lower is None or upper is None or not lower < upper:
-            raise RobotFileError(f"{path}: prismatic joint {joint.name!r} needs <limit lower upper> with lower < upper")
-        else:
-            ranges.append((float(lower), float(upper)))
-        efforts.append(_number(None if limit is None else limit.effort))
-        velocities.append(_number(None if limit is None else limit.velocity))
 
     phi_true = tuple(values[name] for name in names)
     try:
