@@ -284,7 +284,9 @@ def build_regressor(desc: ArmDescription) -> ca.Function:
     """``regressor(q[n], v[n]) -> Y[m×p]`` with J(q, φ) v = Y(q, v) φ (Property 1, eq. 3).
 
     Y = ∂(J v)/∂φ. Because h is linear in φ, Y does not depend on φ; it is still derived
-    with φ symbolic, and the Function is built only after checking that independence.
+    with φ symbolic, and the Function is built only after checking that independence. (With
+    a prismatic joint, or a length that is not uncertain, h is affine in φ: then
+    J(q, φ) v = Y φ + J(q, 0) v, and differences J(q, φ̂) v − J(q, φ) v = Y (φ̂ − φ) exactly.)
     """
     s = symbols(desc)
     x = end_effector_position(desc, s["q"], s["phi"])

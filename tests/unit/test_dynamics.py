@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -19,11 +20,13 @@ from annsym import dynamics as dyn
 from annsym import verify
 from annsym.dynamics import FrictionModel
 from annsym.robot import Planar2Link, Puma560, RobotModel
+from annsym.robots import load_robot
 from tests import tolerances as tol
 
 ROBOTS = {"puma560": Puma560, "planar2": Planar2Link}
 SAMPLES = 500
 G0 = 9.81  # [m/s²], SPEC §2
+SCARA_DH = Path(__file__).resolve().parents[1] / "data" / "robots" / "scara_dh.toml"
 
 
 @pytest.fixture(scope="module", params=list(ROBOTS))
@@ -235,6 +238,44 @@ def test_planar2_textbook_mass_matrix_and_gravity(q: tuple[float, float]) -> Non
     atol = tol.CLOSED_FORM_REL * max(np.max(np.abs(M_expected)), np.max(np.abs(G)))
     np.testing.assert_allclose(np.array(robot.mass_matrix(np.array(q))), M_expected, rtol=0, atol=atol)
     np.testing.assert_allclose(np.array(robot.gravity(np.array(q))).ravel(), G, rtol=0, atol=atol)
+
+
+# --- a prismatic DH joint (tests/data/robots/scara_dh.toml) ------------------------------------
+def test_prismatic_quill_mass_matrix_row_and_gravity_by_hand() -> None:
+    """Eq. (4) for the SCARA's vertical quill (DH prismatic row 3): it carries links 3 and 4
+    straight down while every other joint turns about a vertical axis, so its row of M is
+    (0, 0, m3 + m4 + Jm3 G3², 0) and G = (0, 0, −(m3 + m4) g0, 0) — the potential energy falls
+    as q3 grows. Masses 0.9 kg each, Jm3 G3² = 2e-5 · 400² kg (file values)."""
+    robot = load_robot(SCARA_DH)
+    m34, reflected = 0.9 + 0.9, 2.0e-5 * 400.0**2
+    for q in robot.sample_joints(np.random.default_rng(11), 10):
+        M = np.array(robot.mass_matrix(q))
+        np.testing.assert_allclose(M[2], [0.0, 0.0, m34 + reflected, 0.0], rtol=0, atol=tol.CLOSED_FORM_REL * M[2, 2])
+        G = np.array(robot.gravity(q)).ravel()
+        np.testing.assert_allclose(G, [0.0, 0.0, -m34 * G0, 0.0], rtol=0, atol=tol.CLOSED_FORM_REL * m34 * G0)
+
+
+def test_prismatic_dh_robot_passes_every_generic_check() -> None:
+    """Properties 2 and 3 (eq. 5), the Lagrange form of V, G = ∂P/∂q and the energy balance
+    of eq. (4) hold with a prismatic joint (only the per-robot hand rows are skipped)."""
+    results = verify.run_checks(load_robot(SCARA_DH), samples=100, seed=3)
+    assert all(r.passed for r in results), [r for r in results if not r.passed]
+    assert sum(r.skipped for r in results) == 4
+
+
+def test_friction_variant_shares_the_friction_free_functions() -> None:
+    """``with_friction`` changes F and the forward dynamics only: M, V, G and P are the very
+    same Functions (built once), so checks on a variant check the model's own."""
+    robot = Planar2Link()
+    _ = robot.mass_matrix, robot.coriolis, robot.gravity
+    other = robot.with_friction(FrictionModel(viscous=False, coulomb=False))
+    assert other.mass_matrix is robot.mass_matrix and other.coriolis is robot.coriolis
+    assert other.gravity is robot.gravity
+    qd = np.array([0.3, -0.2])
+    assert np.all(np.array(other.friction(qd)) == 0) and np.all(np.array(robot.friction(qd)) != 0)
+    q, tau = np.array([0.1, 0.4]), np.zeros(2)
+    fd, fd0 = robot.forward_dynamics(q, qd, tau, tau), other.forward_dynamics(q, qd, tau, tau)
+    assert float(np.max(np.abs(np.array(fd - fd0)))) > 0
 
 
 # --- the checks have teeth ---------------------------------------------------------------------

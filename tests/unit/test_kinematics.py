@@ -1,14 +1,16 @@
 """Kinematics of the symbolic robot model: h, J and Y_J (paper eqs. 1–3, Property 1).
 
-Every test runs for both robots (PUMA 560 and the planar two-link arm) unless its name says
+Every test runs for the three DH robots (PUMA 560, the planar two-link arm, and the RRPR
+SCARA of ``tests/data/robots/scara_dh.toml`` with its prismatic joint) unless its name says
 otherwise; the checks themselves live in :mod:`annsym.verify` and are the rows of
 ``annsym verify``. Closed forms in this file are derived by hand, independently of the DH
-code.
+code. URDF chains are tested in ``test_urdf_loader.py`` and ``test_pinocchio_oracle.py``.
 """
 
 from __future__ import annotations
 
 from functools import cached_property
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -17,9 +19,11 @@ import pytest
 from annsym import kinematics as kin
 from annsym import verify
 from annsym.robot import Planar2Link, Puma560, RobotModel
+from annsym.robots import load_robot
 from tests import tolerances as tol
 
-ROBOTS = {"puma560": Puma560, "planar2": Planar2Link}
+SCARA_DH = Path(__file__).resolve().parents[1] / "data" / "robots" / "scara_dh.toml"
+ROBOTS = {"puma560": Puma560, "planar2": Planar2Link, "scara_dh": lambda: load_robot(SCARA_DH)}
 SAMPLES = 1000
 
 
@@ -55,18 +59,39 @@ def planar2_fk_by_hand(q: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return np.array([l1 * np.cos(q[0]) + l2 * np.cos(q[0] + q[1]), l1 * np.sin(q[0]) + l2 * np.sin(q[0] + q[1])])
 
 
-FK_BY_HAND = {"puma560": puma_fk_by_hand, "planar2": planar2_fk_by_hand}
+#: SCARA column height d1, quill offset d3 and flange d4 of scara_dh.toml [m]
+SCARA_D1, SCARA_D3, SCARA_D4 = 0.4, 0.02, 0.1
+
+
+def scara_fk_by_hand(q: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """RRPR SCARA tip: α2 = π turns z2 down, so the quill q3 and the flange d4 lower the tip
+    and the wrist turns the tool offset a4 the other way: with θ = q1 + q2 − q4,
+    (a1 c1 + a2 c12 + a4 cos θ, a1 s1 + a2 s12 + a4 sin θ, d1 − q3 − d3 − d4)."""
+    a1, a2, a4 = phi
+    t12, t = q[0] + q[1], q[0] + q[1] - q[3]
+    return np.array(
+        [
+            a1 * np.cos(q[0]) + a2 * np.cos(t12) + a4 * np.cos(t),
+            a1 * np.sin(q[0]) + a2 * np.sin(t12) + a4 * np.sin(t),
+            SCARA_D1 - q[2] - SCARA_D3 - SCARA_D4,
+        ]
+    )
+
+
+FK_BY_HAND = {"puma560": puma_fk_by_hand, "planar2": planar2_fk_by_hand, "scara_dh": scara_fk_by_hand}
 
 #: x(0) written out: PUMA (a2 + a3, −d3, d4) = the paper's x(0) (Sec. 5, with d3 = 0.15005
-#: instead of the printed 0.1500); planar (l1 + l2, 0).
-X0 = {"puma560": (0.4521, -0.15005, 0.4318), "planar2": (1.8, 0.0)}
+#: instead of the printed 0.1500); planar (l1 + l2, 0); SCARA (a1 + a2 + a4, 0, d1 − d3 − d4).
+X0 = {"puma560": (0.4521, -0.15005, 0.4318), "planar2": (1.8, 0.0), "scara_dh": (0.65, 0.0, 0.28)}
 
 
 def test_x0_is_the_papers_initial_position(robot: RobotModel) -> None:
-    """x(0) = h(0, φ_J) = (0.4521, −0.15005, 0.4318) m for the PUMA (Sec. 5; SPEC §1)."""
+    """x(0) = h(0, φ_J) = (0.4521, −0.15005, 0.4318) m for the PUMA (Sec. 5; SPEC §1); the
+    other robots' x(0) written out by hand (verify has references for the built-ins only)."""
     x0 = np.array(robot.fk(np.zeros(robot.n), robot.phi_true)).ravel()
     np.testing.assert_allclose(x0, X0[robot.name], rtol=0, atol=tol.FK_ZERO_ABS)
-    assert verify.check_fk_zero(robot).max_error <= tol.FK_ZERO_ABS
+    result = verify.check_fk_zero(robot)
+    assert result.skipped if robot.name not in verify.REFERENCE_VALUES else result.max_error <= tol.FK_ZERO_ABS
 
 
 def test_fk_matches_hand_closed_form(robot: RobotModel, rng: np.random.Generator) -> None:
@@ -107,7 +132,8 @@ def test_planar2_jacobian_and_regressor_closed_form(rng: np.random.Generator) ->
 
 
 def test_regressor_reproduces_jacobian_times_velocity(robot: RobotModel, rng: np.random.Generator) -> None:
-    """Property 1 (eq. 3): J(q, φ) v = Y_J(q, v) φ to 1e-12 at 1000 random (q, v, φ)."""
+    """Property 1 (eq. 3): J(q, φ) v = Y_J(q, v) φ (+ J(q, 0) v, nonzero only for the SCARA's
+    prismatic joint, which no φ multiplies) to 1e-12 at 1000 random (q, v, φ)."""
     result = verify.check_regressor(robot, rng, SAMPLES)
     assert result.samples == SAMPLES
     assert result.max_error <= tol.REGRESSOR_ABS, result
@@ -134,6 +160,20 @@ def test_fk_is_linear_in_phi(robot: RobotModel) -> None:
     for i in range(robot.m):
         assert ca.hessian(x[i], phi)[0].nnz() == 0
     assert verify.check_fk_linear(robot).max_error == 0.0
+
+
+def test_prismatic_dh_joint_moves_the_tip_along_its_axis() -> None:
+    """DH prismatic row (d_i = q_i + d): the SCARA's quill column of J is (0, 0, −1) (z2
+    points down), independent of q and φ, and is exactly the φ-free part: J(q, 0) v =
+    (0, 0, −v3); the quill adds nothing to Y_J."""
+    robot = load_robot(SCARA_DH)
+    rng = np.random.default_rng(5)
+    for q, v in zip(robot.sample_joints(rng, 20), rng.uniform(-1, 1, (20, 4)), strict=True):
+        J = np.array(robot.jacobian(q, robot.phi_true))
+        np.testing.assert_array_equal(J[:, 2], [0.0, 0.0, -1.0])
+        np.testing.assert_allclose(np.array(robot.jacobian(q, np.zeros(3))) @ v, [0.0, 0.0, -v[2]], atol=0)
+    q = ca.SX.sym("q", 4)
+    assert not ca.depends_on(robot.regressor(q, ca.SX.sym("v", 4)), q[2])
 
 
 # --- the checks have teeth ---------------------------------------------------------------

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -49,6 +50,8 @@ ISSUE_CHECKS = [
     "G vs closed form",
     "G(0) vs literature",
 ]
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "robots"
 
 HEADER = re.compile(r"^check\s+equation\s+max error\s+tolerance\s+result$", re.MULTILINE)
 BOUNDS = re.compile(r"m1 = min λ_min\(M\) = (\S+) kg m², m2 = max λ_max\(M\) = (\S+) kg m²")
@@ -129,6 +132,60 @@ def test_a_new_robot_runs_every_generic_check_unchanged() -> None:
         "G(0) vs literature [N m]",
     }
     assert all(r.passed for r in results if not r.skipped)
+
+
+@pytest.mark.parametrize(
+    ("args", "product"),
+    [
+        (["--robot", str(DATA / "scara.urdf"), "--tip", "tool0"], "h vs numpy chain product"),
+        (["--robot", str(DATA / "scara.urdf"), "--tip", "tool0", "--uncertain", "elbow.origin.x,wrist.origin.y"], None),
+        (["--robot", str(DATA / "scara_dh.toml")], "h vs numpy DH product"),
+    ],
+)
+def test_verify_runs_on_urdf_and_data_files(
+    args: list[str], product: str | None, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``annsym verify --robot FILE [--tip LINK] [--uncertain ...]``: every generic row
+    (eqs. 1–5, Properties 1–3) passes for a URDF chain and a DH data file; the per-robot
+    hand rows are skipped; the joints and uncertain parameters are listed. (Free swings
+    cut short for time: ENERGY_MAX_INSTRUCTIONS = 1e7.)"""
+    monkeypatch.setattr(verify, "ENERGY_MAX_INSTRUCTIONS", 1e7)
+    assert cli.main(["verify", *args, "--samples", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "all checks passed" in out and "FAIL" not in out
+    assert "joints: shoulder, elbow, quill, wrist" in out
+    if product:
+        assert any(line.startswith(product) and " pass" in line for line in rows(out))
+    else:
+        assert "uncertain φ_J: elbow.origin.x, wrist.origin.y" in out
+    assert sum(" skip" in line for line in rows(out)) == 4
+
+
+def test_verify_of_the_puma_data_file_runs_the_puma_hand_checks(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The PUMA as a data file is the PUMA: its closed forms and literature values apply
+    (nothing skipped; free swings cut short for time)."""
+    monkeypatch.setattr(verify, "ENERGY_MAX_INSTRUCTIONS", 1e7)
+    assert cli.main(["verify", "--robot", str(DATA / "puma560.toml"), "--samples", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "skip" not in out and "all checks passed" in out
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--robot", "puma999"], "neither a built-in robot"),
+        (["--robot", str(DATA / "scara.urdf")], "choose the tip link (tip=, --tip)"),
+        (["--robot", str(DATA / "scara.urdf"), "--tip", "tool0", "--uncertain", "x.origin.y"], "is not on the chain"),
+        (["--robot", "puma560", "--tip", "link3"], "a built-in robot takes no tip"),
+    ],
+)
+def test_verify_robot_errors_are_one_line(args: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """A robot that cannot be loaded is a user error: one line on stderr, exit status 2."""
+    assert cli.main(["verify", *args, "--samples", "5"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
 
 
 def test_evaluate_returns_one_matrix_per_point() -> None:
