@@ -205,10 +205,9 @@ def lumped_links(desc: ChainDescription, phi: ca.SX | ca.DM) -> list[tuple[int, 
     """The chain's links merged per actuated joint (fixed joints carry no motion).
 
     One entry (k, mass [kg], com (3) [m], tensor (3×3) [kg m²]) per actuated joint that
-    carries mass or inertia, k its
-    index in ``desc.joints``: the child link of joint k plus the child links of the fixed
-    joints up to the next actuated one, all in the frame of child link k (parallel-axis
-    theorem). Casadi arithmetic, so that a symbolic φ (fixed-joint offsets may be
+    carries mass or inertia, k its index in ``desc.joints``: the child link of joint k plus
+    the child links of the fixed joints up to the next actuated one, all in the frame of
+    child link k (parallel-axis theorem). Casadi arithmetic, so that a symbolic φ (fixed-joint offsets may be
     uncertain) stays exact; with a numeric φ it folds to numbers.
     """
     phi_by_name = {name: phi[k] for k, name in enumerate(desc.phi_names)}
