@@ -48,7 +48,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         default="auto",
         metavar="NAMES",
         help="URDF: comma-separated uncertain translation components, e.g. elbow.origin.z "
-        "(default auto: every non-zero one on the chain)",
+        "(default auto: every one that moves the tip; all: every non-zero one on the chain)",
     )
     g.add_argument("--n-hidden", type=int, default=None, metavar="N", help="hidden neurons N_h (default: 60)")
     if params:
@@ -68,23 +68,11 @@ def scenario_from_args(args: argparse.Namespace, **fields: object) -> object:
     """The :class:`annsym.scenario.Scenario` the options of :func:`add_scenario_arguments`
     describe, with ``fields`` (Scenario fields) on top; bad input raises :class:`UserError`."""
     from annsym.params import ControllerParams, ParameterError
-
-    try:
-        from annsym.robots import load_robot
-    except ImportError:  # until the URDF loader lands: the built-in robots only
-        from annsym.robot import RobotModel
-        from annsym.robots import PLANAR2, PLANAR3, PUMA560
-
-        def load_robot(name: str, **_: object) -> object:
-            builtins = {d.name: d for d in (PUMA560, PLANAR2, PLANAR3)}
-            if name not in builtins:
-                raise UserError(f"--robot: {name!r} is not one of {sorted(builtins)}") from None
-            return RobotModel(builtins[name])
-
+    from annsym.robots import load_robot
     from annsym.scenario import Scenario, ScenarioError
 
     uncertain = args.uncertain
-    if uncertain not in ("auto", "none"):
+    if uncertain not in ("auto", "all"):
         uncertain = [u.strip() for u in uncertain.split(",") if u.strip()]
     try:
         robot = load_robot(args.robot, tip=args.tip, base=args.base, uncertain=uncertain)
