@@ -129,6 +129,11 @@ def inertia_bounds(robot: RobotModel) -> tuple[float, float, np.ndarray]:
     return float(eig.min()), float(eig.max()), diag.min(axis=0)
 
 
+def largest_diagonal_inertia(robot: RobotModel) -> np.ndarray:
+    """Per joint max_q M_ii over a seeded sample of the joint ranges [kg m²]."""
+    return np.max([np.diag(robot.mass_matrix(q).full()) for q in _samples(robot, 256)], axis=0)
+
+
 def gravity_load(robot: RobotModel) -> float:
     """max_q ‖G(q)‖∞ over a seeded sample of the joint ranges [N m]."""
     return max(float(np.max(np.abs(robot.gravity(q).full()))) for q in _samples(robot, 256))
@@ -147,7 +152,9 @@ def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]
     """Controller parameters for an arm nobody tuned, from the paper's values in ``base`` (the
     keys of :class:`annsym.params.ControllerParams`), and the names of those derived:
 
-    - K2 = K2_paper · m2 / m2_PUMA (the same damping per unit inertia);
+    - K2_i = K2_paper · max_q M_ii / m2_PUMA (the same damping per unit inertia, joint by
+      joint: a light wrist joint gets a small gain, so the held torque stays stable at a rate
+      set by the robust term);
     - δ_M1 = δ_paper · max(g / g_PUMA, m2 / m2_PUMA) (the same bound relative to the gravity
       load, or to the inertia for an arm that gravity does not load);
     - ε1 = ε_paper · (δ_M1/δ_paper)² · m1_PUMA / m1 (the slope 2 k_u δ_M1²/ε1 of (23) per unit
@@ -156,10 +163,11 @@ def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]
     - k_lambda = POSTURE_GAIN for a redundant arm (n > m).
     """
     m1, m2, _ = inertia_bounds(robot)
+    m_ii = largest_diagonal_inertia(robot)
     g = gravity_load(robot)
     out = dict(base)
     inertia = m2 / REFERENCE_M2
-    out["K2"] = tuple(k * inertia for k in base["K2"])
+    out["K2"] = tuple(k * mi / REFERENCE_M2 for k, mi in zip(base["K2"], m_ii, strict=True))
     delta = base["delta_M"] * max(g / REFERENCE_GRAVITY, inertia)
     out["delta_M"] = delta
     out["epsilon"] = base["epsilon"] * (delta / base["delta_M"]) ** 2 * REFERENCE_M1 / max(m1, 1e-12)

@@ -71,7 +71,7 @@ def test_derived_defaults_for_a_robot_without_preset():
 
 def test_derived_controller_parameters_keep_the_papers_ratios():
     """Parameters derived for an untuned arm (annsym.defaults.derived_params): K2 per unit of
-    inertia and the slope 2 k_u δ²/ε of (23) per unit of the smallest inertia are the PUMA's
+    each joint's largest inertia and the slope 2 k_u δ²/ε of (23) per unit of the smallest inertia are the PUMA's
     with the paper's gains, and the rate is ≥ 3× the sampled-stability limit (SPEC §8)."""
     from annsym import defaults
 
@@ -79,7 +79,8 @@ def test_derived_controller_parameters_keep_the_papers_ratios():
     assert {"K2", "delta_M", "epsilon", "sample_rate"} <= set(arm.derived)
     m1, m2, _ = defaults.inertia_bounds(arm.model)
     p, q = puma.params, arm.params
-    assert q.K2[0] / m2 == pytest.approx(p.K2[0] / defaults.REFERENCE_M2, rel=1e-12)
+    m_ii = defaults.largest_diagonal_inertia(arm.model)
+    np.testing.assert_allclose(np.array(q.K2) / m_ii, p.K2[0] / defaults.REFERENCE_M2, rtol=1e-12)
     slope = lambda s: 2 * s.k_u * s.delta_M**2 / s.epsilon  # noqa: E731
     assert slope(q) / m1 == pytest.approx(slope(p) / defaults.REFERENCE_M1, rel=1e-12)
     assert q.sample_rate >= defaults.RATE_MARGIN * arm.stability_rate()
