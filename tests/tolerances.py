@@ -46,6 +46,11 @@ CODEGEN_EXTERNAL_REL = 1e-12
 #: the C closed loop (double) against annsym.closed_loop.ClosedLoop, sampled mode, tau and
 #: e1 over the first second, relative to each signal's largest magnitude.
 CODEGEN_CLOSED_LOOP_REL = 1e-9
+#: ... and exactly, for τ, e1, e2, q, q̇, φ̂ at every sample [abs]: annsym.c runs the kernels of
+#: the Python stages in their order of summation (blocked loops and their remainders alike),
+#: the example's plant is the same CasADi graph, and -std=c99 on x86-64 contracts no FMA. Only
+#: the norms of the log differ (the example sums them in its own order: CODEGEN_CLOSED_LOOP_REL).
+CODEGEN_BITWISE_ABS = 0.0
 #: the float controller against the double one over the paper's 10 s scenario, on e1 [m]
 #: (observed about 5e-8 m; float rounding in the network and the weights).
 CODEGEN_FLOAT_E1_ABS = 1e-5
