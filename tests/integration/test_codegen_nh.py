@@ -193,10 +193,13 @@ def objects(workdir):
         for variant, precision in TREE_BUILDS:
             build = f"{variant}_{precision}"
             extra = ("-Wdouble-promotion", "-Wfloat-conversion") if precision == "float" else ()
-            for name in ("annsym.c", "annsym_controller_casadi.c"):
-                src = tree / build / name
-                dest = workdir / "obj" / f"{robot}_{n_hidden}" / build
-                objs[(build, name)] = compile_object(src, dest, [src.parent], (*PIC_FLAGS, *extra))
+            flags = (*PIC_FLAGS, *extra)
+            ctl = tree / build
+            objs[(build, "annsym.c")] = compile_object(ctl / "annsym.c", workdir / "obj" / build, [ctl], flags)
+            # CasADi's stages include nothing of the build and do not depend on N_h: one object
+            # per arm (compile_object reuses it by content)
+            src = ctl / "annsym_controller_casadi.c"
+            objs[(build, src.name)] = compile_object(src, workdir / "obj" / build, [], flags)
         out[(robot, n_hidden)] = objs
     return out
 
