@@ -77,13 +77,13 @@ def derived_trajectories(robot: RobotModel, q0: tuple[float, ...]) -> tuple[tupl
     x0 = robot.fk(np.array(q0), robot.phi_true).full().ravel()
     r = reach(robot)
     offset = OFFSET_PER_REACH * r
-    circle = Circle(centre=tuple(float(v) for v in x0), radius=offset, period=CIRCLE_PERIOD, plane=(0, 1))
     # a line towards the base, so that it stays inside the reach for long
     inward = -x0 / max(float(np.linalg.norm(x0)), 1e-9)
     start = x0 - offset / np.sqrt(robot.m)
     line = Line(start=tuple(float(v) for v in start), velocity=tuple(float(v) for v in SPEED_PER_REACH * r * inward))
     out: list[tuple[str, Trajectory]] = [("line", line)]
     if robot.m >= 2:
+        circle = Circle(centre=tuple(float(v) for v in x0), radius=offset, period=CIRCLE_PERIOD, plane=(0, 1))
         out.insert(0, ("circle", circle))
     return tuple(out)
 

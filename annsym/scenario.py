@@ -105,7 +105,6 @@ class Scenario:
         if len(q0) != desc.n or not all(math.isfinite(v) for v in q0):
             raise ScenarioError(f"q0: needs {desc.n} finite joint values [rad], got {self.q0!r}")
         object.__setattr__(self, "q0", q0)
-        named = self.trajectories()
         traj = self.trajectory
         if isinstance(traj, str) and traj.lower().endswith(".csv"):
             try:
@@ -113,6 +112,7 @@ class Scenario:
             except ValueError as exc:
                 raise ScenarioError(str(exc)) from exc
         if traj is None or isinstance(traj, str):
+            named = self.trajectories()
             name = traj if traj is not None else next(iter(named))
             if name not in named:
                 raise ScenarioError(f"trajectory: {name!r} is not one of {sorted(named)} for {desc.name}")
