@@ -77,7 +77,7 @@ def test_derived_controller_parameters_keep_the_papers_ratios():
 
     puma, arm = Scenario(), Scenario(robot=PLANAR2)
     assert {"K2", "delta_M", "epsilon", "sample_rate"} <= set(arm.derived)
-    m1, m2, _ = defaults.inertia_bounds(arm.model)
+    m1, _, _ = defaults.inertia_bounds(arm.model)
     p, q = puma.params, arm.params
     m_ii = defaults.largest_diagonal_inertia(arm.model)
     np.testing.assert_allclose(np.array(q.K2) / m_ii, p.K2[0] / defaults.REFERENCE_M2, rtol=1e-12)
