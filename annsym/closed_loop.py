@@ -40,6 +40,9 @@ def log_columns(n: int, m: int, p: int) -> list[str]:
     return ["t"] + [c for name, k in signals for c in vec(name, k)] + norms
 
 
+#: Operations of the forward dynamics up to which an RK4 step inlines them (the PUMA's: 3.4k).
+INLINE_DYNAMICS_MAX_OPS = 10_000
+
 #: Largest plant RK4 sub-step between controller samples [s] **(choice)**.
 PLANT_STEP = 1e-4
 
@@ -168,8 +171,12 @@ class ClosedLoop:
         """``plant_step(t, q, qd, tau, gain, h) -> q_next, qd_next``: one RK4 step of h [s]
         of the plant (4) with τ held and τ_ed(t) scaled by ``gain``."""
         n = self.sizes["n"]
-        t, h, g = ca.SX.sym("t"), ca.SX.sym("h"), ca.SX.sym("gain")
-        q, qd, tau = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("tau", n)
+        # Small dynamics are inlined four times (SX); past INLINE_DYNAMICS_MAX_OPS the stage
+        # calls them (MX): one inlined RK4 step of a 7-joint arm is ~115k operations, 2.4 MB
+        # of C that gcc needs ~55 s to compile at -O2 (superlinear in the function's size).
+        sym = ca.SX if self.robot.forward_dynamics.n_instructions() <= INLINE_DYNAMICS_MAX_OPS else ca.MX
+        t, h, g = sym.sym("t"), sym.sym("h"), sym.sym("gain")
+        q, qd, tau = sym.sym("q", n), sym.sym("qd", n), sym.sym("tau", n)
         y = ca.vertcat(q, qd)
 
         def f(tt: ca.SX, yy: ca.SX) -> ca.SX:

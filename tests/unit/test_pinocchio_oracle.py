@@ -14,9 +14,7 @@ Pinocchio's gravity is 9.81 m/s² along −z, ours too; URDFs carry no motor ine
 
 from __future__ import annotations
 
-import importlib.metadata
 from functools import cache
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -26,34 +24,13 @@ from annsym import verify
 from annsym.robot import RobotModel
 from annsym.robots import load_robot
 from tests import tolerances as tol
+from tests.arms import ARMS, urdf_path
 
 pin = pytest.importorskip("pinocchio")
 
-DATA = Path(__file__).resolve().parents[1] / "data" / "robots"
 #: configurations per arm
 SAMPLES = 100
 SEED = 20261013
-
-#: arm -> (URDF path inside example-robot-data's robots/ folder, or ours; tip link)
-ARMS = {
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
-    "panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp"),
-    "kinova": ("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector"),
-    "z1": ("z1_description/urdf/z1.urdf", "gripperStator"),
-    "scara": (str(DATA / "scara.urdf"), "tool0"),
-}
-
-
-def urdf_path(arm: str) -> Path:
-    """The URDF of ``arm``: ours, or one of example-robot-data (skip if not installed)."""
-    rel = ARMS[arm][0]
-    if Path(rel).is_absolute():
-        return Path(rel)
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
-    return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))) / rel
 
 
 @cache
