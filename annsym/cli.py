@@ -32,12 +32,15 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
     """The options that choose a :class:`annsym.scenario.Scenario`, shared by every command:
     the robot (``--robot``, ``--tip``, ``--base``, ``--uncertain``), ``--n-hidden`` and, with
     ``params``, the controller parameters (``--config``, ``--init``, ``--seed``)."""
+    from annsym.robots import BUILTIN_ROBOTS, DEFAULT_ROBOT
+
     g = p.add_argument_group("scenario")
     g.add_argument(
         "--robot",
-        default="puma560",
+        default=DEFAULT_ROBOT.name,
         metavar="NAME|FILE",
-        help="built-in robot (puma560, planar2), a robot data file (.toml) or a URDF (default: puma560)",
+        help=f"built-in robot ({', '.join(BUILTIN_ROBOTS)}), a robot data file (.toml) or a URDF "
+        f"(default: {DEFAULT_ROBOT.name})",
     )
     g.add_argument(
         "--tip", default=None, metavar="LINK", help="URDF: the tip link (needed when the tree has several leaves)"

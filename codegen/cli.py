@@ -17,6 +17,7 @@ from pathlib import Path
 
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
 from annsym.registry import VARIANTS
+from annsym.robots import DEFAULT_ROBOT
 from annsym.scenario import Scenario
 from codegen.generator import COMMAND, DEFAULT_OUT, PRECISIONS, TREE_BUILDS, generate_tree
 
@@ -65,7 +66,7 @@ def scenario_options(args: argparse.Namespace) -> list[str]:
     """The scenario options given on the command line, as they are named in the banners."""
     out: list[str] = []
     for flag, key, default in (
-        ("--robot", "robot", "puma560"),
+        ("--robot", "robot", DEFAULT_ROBOT.name),
         ("--tip", "tip", None),
         ("--base", "base", None),
         ("--uncertain", "uncertain", "auto"),
