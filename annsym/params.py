@@ -75,14 +75,18 @@ class ControllerParams:
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        for name in ("K1", "K2", "lambda_", "gamma_beta", "phi_lo", "phi_hi", "phi0"):
-            object.__setattr__(self, name, _as_tuple(name, getattr(self, name)))
-        for name in ("gamma_w", "gamma_v", "k_lambda"):
-            v = getattr(self, name)
-            if not np.isscalar(v):
-                object.__setattr__(self, name, _as_tuple(name, v))
+        # vectors: a scalar is kept as a float and broadcast when sized for a robot
+        for name in (*VECTOR_FIELDS, "q_rest"):
+            value = getattr(self, name)
+            if value is not None or name != "q_rest":
+                object.__setattr__(self, name, _vector_or_scalar(name, value, scalar=name != "q_rest"))
+        for name in SCALAR_FIELDS:
+            object.__setattr__(self, name, _number(name, getattr(self, name)))
+        for name in ("N_h", "seed"):
+            object.__setattr__(self, name, _integer(name, getattr(self, name)))
+        if not isinstance(self.init, str):
+            raise ParameterError(f"init: must be 'zero' or 'random', got {self.init!r}")
         if self.q_rest is not None:
-            object.__setattr__(self, "q_rest", _as_tuple("q_rest", self.q_rest))
             _all_finite("q_rest", self.q_rest)
         k_lam = np.atleast_1d(np.asarray(self.k_lambda, dtype=float))
         if not np.all(np.isfinite(k_lam)) or np.any(k_lam < 0):
@@ -107,10 +111,10 @@ class ControllerParams:
             if getattr(self, name) < 16 * np.sqrt(eps):
                 raise ParameterError(f"{name}: must be >= {16 * np.sqrt(eps):.3g} (below that it is rounding noise)")
         _all_finite("lambda", self.lambda_)
-        lo, hi, phi0 = (np.array(getattr(self, k)) for k in ("phi_lo", "phi_hi", "phi0"))
+        lo, hi, phi0 = (np.atleast_1d(np.array(getattr(self, k))) for k in ("phi_lo", "phi_hi", "phi0"))
         _all_finite("phi_lo", lo)
         _all_finite("phi_hi", hi)
-        if not (len(lo) == len(hi) == len(phi0)):
+        if len({len(v) for v in (lo, hi, phi0) if len(v) > 1}) > 1:
             raise ParameterError("phi_lo, phi_hi, phi0: must have the same length p")
         if np.any(lo > hi):
             raise ParameterError("phi_lo: must be <= phi_hi entry by entry")
@@ -118,7 +122,7 @@ class ControllerParams:
             raise ParameterError(f"phi0: must lie in [phi_lo, phi_hi] (eq. 28), got {phi0}")
         if self.init not in ("zero", "random"):
             raise ParameterError(f"init: must be 'zero' or 'random', got {self.init!r}")
-        if not isinstance(self.seed, int) or self.seed < 0:
+        if self.seed < 0:
             raise ParameterError(f"seed: must be an integer >= 0, got {self.seed!r}")
 
     # --- sizes -------------------------------------------------------------------------
@@ -163,10 +167,10 @@ class ControllerParams:
             return np.full(size, float(value)) if np.isscalar(value) else np.array(value)
 
         vectors = {
-            "K1": np.array(self.K1),
-            "K2": np.array(self.K2),
-            "lambda": np.array(self.lambda_),
-            "gamma_beta": np.array(self.gamma_beta),
+            "K1": diag(self.K1, sz["m"]),
+            "K2": diag(self.K2, sz["n"]),
+            "lambda": diag(self.lambda_, sz["n"]),
+            "gamma_beta": diag(self.gamma_beta, sz["p"]),
             "gamma_w": diag(self.gamma_w, sz["N_h"] + 1),
             "gamma_v": diag(self.gamma_v, sz["N_z"]),
             "W_m": np.array([self.W_m]),
@@ -174,8 +178,8 @@ class ControllerParams:
             "delta_M": np.array([self.delta_M]),
             "epsilon": np.array([self.epsilon]),
             "k_u": np.array([self.k_u]),
-            "phi_lo": np.array(self.phi_lo),
-            "phi_hi": np.array(self.phi_hi),
+            "phi_lo": diag(self.phi_lo, sz["p"]),
+            "phi_hi": diag(self.phi_hi, sz["p"]),
             "dls_threshold": np.array([self.dls_threshold]),
             "dls_damping": np.array([self.dls_damping]),
             "k_lambda": diag(self.k_lambda, sz["n"]),
@@ -191,7 +195,8 @@ class ControllerParams:
         if self.init == "random":
             rng = np.random.default_rng(self.seed)
             V0 = rng.uniform(-self.init_scale, self.init_scale, V0.shape)
-        state = {"phi_hat": np.array(self.phi0), "W": W0, "V": V0}
+        phi0 = np.full(sz["p"], self.phi0) if np.isscalar(self.phi0) else np.array(self.phi0)
+        state = {"phi_hat": phi0, "W": W0, "V": V0}
         self.check_initial_state(desc, state)
         return state
 
@@ -284,11 +289,59 @@ def _attr(key: str) -> str:
     return "lambda_" if key == "lambda" else key
 
 
-def _as_tuple(name: str, value: Any) -> tuple[float, ...]:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.ndim != 1:
-        raise ParameterError(f"{_key(name)}: must be a scalar or a vector, got shape {arr.shape}")
-    return tuple(float(v) for v in arr)
+#: fields that are vectors (diagonals of gain matrices, bounds): a scalar is broadcast
+VECTOR_FIELDS = ("K1", "K2", "lambda_", "gamma_beta", "gamma_w", "gamma_v", "phi_lo", "phi_hi", "phi0", "k_lambda")
+#: fields that are one number
+SCALAR_FIELDS = (
+    "W_m",
+    "V_m",
+    "delta_M",
+    "epsilon",
+    "k_u",
+    "init_scale",
+    "sample_rate",
+    "dls_threshold",
+    "dls_damping",
+)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool | np.bool_)
+
+
+def _type_name(value: Any) -> str:
+    return f"{value!r} ({type(value).__name__})"
+
+
+def _number(name: str, value: Any) -> float:
+    """``value`` as a float; booleans, strings, dates, None and vectors are refused."""
+    if not _is_number(value):
+        raise ParameterError(f"{_key(name)}: must be a number, got {_type_name(value)}")
+    return float(value)
+
+
+def _integer(name: str, value: Any) -> int:
+    """``value`` as an int (numpy integers too); floats, booleans and strings are refused."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise ParameterError(f"{_key(name)}: must be an integer, got {_type_name(value)}")
+    return int(value)
+
+
+def _vector_or_scalar(name: str, value: Any, scalar: bool = True) -> float | tuple[float, ...]:
+    """A number (kept, broadcast later, when ``scalar``) or a non-empty 1-D sequence of numbers."""
+    if scalar and _is_number(value):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if not isinstance(value, list | tuple):
+        what = "a number or a list of numbers" if scalar else "a list of numbers"
+        raise ParameterError(f"{_key(name)}: must be {what}, got {_type_name(value)}")
+    if not value:
+        raise ParameterError(f"{_key(name)}: must not be empty")
+    bad = [v for v in value if not _is_number(v)]
+    if bad:
+        raise ParameterError(f"{_key(name)}: every entry must be a number, got {_type_name(bad[0])}")
+    return tuple(float(v) for v in value)
 
 
 def _key(name: str) -> str:
@@ -307,7 +360,7 @@ def _all_finite(name: str, value: Any) -> None:
 
 
 def _positive_int(name: str, value: Any) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+    if value < 1:
         raise ParameterError(f"{name}: must be an integer >= 1, got {value!r}")
 
 

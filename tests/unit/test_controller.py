@@ -365,3 +365,38 @@ def test_singular_jacobian_is_damped(puma):
         q=p["q"], phi_hat=p["phi_hat"], x=p["x"], xd=p["xd"], xd_dot=p["xd_dot"], K1=p["K1"], **{"lambda": p["lambda"]}
     )
     np.testing.assert_allclose(np.array(out["e2"]).ravel(), p["qd"] - np.array(exact["qd_d"]).ravel(), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        ({"K1": True}, "K1: must be a number or a list of numbers, got True"),
+        ({"K1": "five"}, "K1: must be a number or a list of numbers, got 'five'"),
+        ({"K1": []}, "K1: must not be empty"),
+        ({"K1": None}, "K1: must be a number or a list of numbers, got None"),
+        ({"K1": [1.0, "x", 2.0]}, "K1: every entry must be a number, got 'x'"),
+        ({"W_m": "1000"}, "W_m: must be a number, got '1000'"),
+        ({"W_m": [1, 2]}, "W_m: must be a number, got \\[1, 2\\]"),
+        ({"gamma_w": "10"}, "gamma_w: must be a number or a list of numbers"),
+        ({"N_h": 10.0}, "N_h: must be an integer, got 10.0"),
+        ({"seed": "3"}, "seed: must be an integer"),
+    ],
+)
+def test_params_refuse_values_of_the_wrong_type(values, message):
+    """Every ControllerParams field checks its type and names itself: booleans, strings, dates,
+    None and empty vectors are refused (no silent conversion)."""
+    from annsym.params import ParameterError
+
+    with pytest.raises(ParameterError, match=message):
+        ControllerParams(**values)
+
+
+def test_params_broadcast_scalars_and_accept_numpy_integers(puma):
+    """A scalar given for a vector is broadcast to the robot's size (K2 = 50 means diag(50, 50,
+    50)); numpy integers are integers."""
+    p = ControllerParams(K2=40.0, K1=np.float64(4.0), phi0=0.2, N_h=np.int64(12))
+    vec = p.runtime_vectors(puma.description)
+    np.testing.assert_array_equal(vec["K2"], [40.0, 40.0, 40.0])
+    np.testing.assert_array_equal(vec["K1"], [4.0, 4.0, 4.0])
+    np.testing.assert_array_equal(p.initial_state(puma.description)["phi_hat"], [0.2] * 4)
+    assert p.N_h == 12 and type(p.N_h) is int
