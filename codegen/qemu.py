@@ -1,8 +1,12 @@
 """The closed loop on an emulated Cortex-M4F: QEMU's mps2-an386 board runs ``firmware.elf``.
 
 **Where the plant runs**: the whole closed loop is inside the firmware — the controller from
-``libannsym.a`` and the PUMA 560 plant generated from the registry's ``plant_step``
-(:mod:`codegen.embedded.plant`), both in single precision. The firmware prints its log over
+``libannsym.a`` and the scenario's plant generated from the registry's ``plant_step``
+(:mod:`codegen.embedded.plant`: its robot, friction, disturbance, trajectory and q(0)), both in
+single precision but for the plant's state (q, q̇), which is double. Any
+:class:`annsym.scenario.Scenario` runs (the paper's Section 5 by default); the firmware is
+compiled for its structure (:func:`build_scenario`) and its parameters reach the program in
+a parameter file. The firmware prints its log over
 semihosting; each number is the hexadecimal bit pattern of a ``float``, so nothing is lost
 in formatting. :func:`run_closed_loop_host` runs the very same program built for the host,
 the reference the firmware's τ sequence is compared with.
@@ -101,12 +105,15 @@ class ClosedLoopArgs:
             args.append(path)
         return args
 
-    def with_params(self, params: ControllerParams | None, workdir: Path, real_bytes: int = 4) -> ClosedLoopArgs:
+    def with_params(
+        self, params: ControllerParams | None, workdir: Path, real_bytes: int = 4, scenario: Scenario | None = None
+    ) -> ClosedLoopArgs:
         """These arguments with ``params`` (None: the generated defaults) written to a
-        parameter file in ``workdir``."""
+        parameter file in ``workdir``, laid out for the robot and N_h of ``scenario`` (None:
+        the paper's)."""
         if params is None:
             return self
-        return replace(self, params_file=write_params_file(params, Path(workdir), real_bytes))
+        return replace(self, params_file=write_params_file(params, Path(workdir), real_bytes, scenario))
 
     @property
     def n_samples(self) -> int:
@@ -131,17 +138,23 @@ def _bits(value: float, real_bytes: int) -> str:
     return f"{int(np.float64(value).view(np.uint64)):016x}"
 
 
-def closed_loop_args(duration: float, rate: float, log_period: float, disturbance: bool = True) -> ClosedLoopArgs:
+def closed_loop_args(
+    duration: float, rate: float, log_period: float, disturbance: bool | float = True
+) -> ClosedLoopArgs:
     """Rows at t = 0, Δ, …, duration as the simulation logs them (sim.simulate): Δ rounded
-    to whole samples, plant sub-steps by :func:`annsym.closed_loop.plant_substeps`."""
+    to whole samples, plant sub-steps by :func:`annsym.closed_loop.plant_substeps`;
+    ``disturbance`` the gain of τ_ed (True = 1, False = 0, or a number ≥ 0)."""
     for name, value in (("duration", duration), ("rate", rate), ("log_period", log_period)):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    gain = float(disturbance)
+    if not (math.isfinite(gain) and gain >= 0):
+        raise ValueError(f"disturbance gain must be a finite number >= 0, got {disturbance!r}")
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))
     n_sub = plant_substeps(Ts)
     n_rows = max(1, round(duration / (per_log * Ts))) + 1
-    return ClosedLoopArgs(n_rows, per_log, n_sub, Ts, 1.0 if disturbance else 0.0)
+    return ClosedLoopArgs(n_rows, per_log, n_sub, Ts, gain)
 
 
 def parse_output(text: str, columns: list[str]) -> ClosedLoopRun:
@@ -330,14 +343,52 @@ def step_cost(elf: Path, run: ClosedLoopRun) -> StepCost:
 # --- the closed loop ------------------------------------------------------------------------
 
 
-def firmware(workdir: Path, variant: str = "speed", precision: str = "float") -> BuildResult:
-    """The Cortex-M4 build for ``variant`` (cached; see codegen.embedded.build)."""
-    return build_cached("cortex-m4", precision, variant, Path(workdir))
+def build_scenario(scenario: Scenario | None = None) -> Scenario:
+    """The scenario the closed-loop program is compiled for: the structure and q(0) of
+    ``scenario`` (None: the paper's) with the default parameters of its robot and N_h
+    (:meth:`ControllerParams.for_robot`) and disturbance gain 1. Gains, bounds and the gain
+    of τ_ed reach the program at run time, so changing them never recompiles it."""
+    scenario = scenario if scenario is not None else Scenario()
+    params = ControllerParams.for_robot(scenario.robot, N_h=scenario.n_hidden)
+    return scenario.with_values(params=params, disturbance_gain=1.0)
 
 
-def host_program(workdir: Path, variant: str = "speed", precision: str = "float") -> BuildResult:
+def firmware(
+    workdir: Path, variant: str = "speed", precision: str = "float", scenario: Scenario | None = None
+) -> BuildResult:
+    """The Cortex-M4 build of ``scenario`` (None: the paper's) for ``variant`` (cached; see
+    codegen.embedded.build and :func:`build_scenario`)."""
+    return build_cached("cortex-m4", precision, variant, Path(workdir), scenario=build_scenario(scenario))
+
+
+def host_program(
+    workdir: Path, variant: str = "speed", precision: str = "float", scenario: Scenario | None = None
+) -> BuildResult:
     """The host build of the same closed-loop program (cached)."""
-    return build_cached("host", precision, variant, Path(workdir))
+    return build_cached("host", precision, variant, Path(workdir), scenario=build_scenario(scenario))
+
+
+def scenario_args(
+    scenario: Scenario | None,
+    duration: float,
+    rate: float,
+    workdir: Path,
+    log_period: float = 1e-3,
+    *,
+    params: ControllerParams | None = None,
+    disturbance: bool = True,
+    real_bytes: int = 4,
+) -> ClosedLoopArgs:
+    """The program's arguments for the closed loop of ``scenario`` (None: the paper's):
+    its parameters (or ``params``; N_h must be the scenario's) in a parameter file unless
+    they are the compiled defaults, its disturbance gain (0 without ``disturbance``)."""
+    scenario = scenario if scenario is not None else Scenario()
+    params = params if params is not None else scenario.params
+    gain = scenario.disturbance_gain if disturbance else 0.0
+    args = closed_loop_args(duration, rate, log_period, gain)
+    if params == build_scenario(scenario).params:
+        return args
+    return args.with_params(params, Path(workdir), real_bytes, scenario)
 
 
 def run_closed_loop_qemu(
@@ -349,18 +400,21 @@ def run_closed_loop_qemu(
     *,
     params: ControllerParams | None = None,
     disturbance: bool = True,
+    scenario: Scenario | None = None,
 ) -> tuple[list[str], np.ndarray]:
-    """The sampled closed loop of Section 5 on the emulated Cortex-M4 (float).
+    """The sampled closed loop of ``scenario`` (None: the paper's Section 5) on the emulated
+    Cortex-M4 (float).
 
     ``duration`` [s] simulated time; ``rate`` [Hz] controller rate; ``workdir`` for the
     generated sources and the parameter file; ``log_period`` [s] between rows (rounded to
     whole samples); ``variant`` "speed" or "size"; ``params`` the controller parameters
-    (None: the generated defaults, which are the paper's; N_h must be the generated 60);
-    ``disturbance`` the paper's τ_ed on or off. Returns the column names of
-    :func:`annsym.closed_loop.log_columns` and one row per log period, t = 0 … duration.
+    (None: the scenario's; N_h must be the scenario's, the size of the compiled C);
+    ``disturbance`` the scenario's τ_ed (at its gain) on or off. Returns the column names of
+    :func:`annsym.closed_loop.log_columns` for the scenario's robot and one row per log
+    period, t = 0 … duration.
     """
-    args = closed_loop_args(duration, rate, log_period, disturbance).with_params(params, Path(workdir))
-    result = run_firmware(firmware(workdir, variant).program, args)
+    args = scenario_args(scenario, duration, rate, workdir, log_period, params=params, disturbance=disturbance)
+    result = run_firmware(firmware(workdir, variant, scenario=scenario).program, args, scenario=scenario)
     return result.columns, result.rows
 
 
@@ -373,9 +427,10 @@ def run_closed_loop_host(
     *,
     params: ControllerParams | None = None,
     disturbance: bool = True,
+    scenario: Scenario | None = None,
 ) -> tuple[list[str], np.ndarray]:
     """The same closed-loop program built for the host, in float: the reference for
     :func:`run_closed_loop_qemu` (same arguments)."""
-    args = closed_loop_args(duration, rate, log_period, disturbance).with_params(params, Path(workdir))
-    result = run_host_program(host_program(workdir, variant).program, args)
+    args = scenario_args(scenario, duration, rate, workdir, log_period, params=params, disturbance=disturbance)
+    result = run_host_program(host_program(workdir, variant, scenario=scenario).program, args, scenario=scenario)
     return result.columns, result.rows

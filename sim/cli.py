@@ -67,10 +67,7 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, scenario: Sc
         return simulate(scenario, config, quiet=args.quiet)
     if config.mode != "sampled":
         raise UserError(f"--backend {args.backend} runs the sampled controller: add --mode sampled")
-    params = scenario.params
-    if args.backend == "qemu" and scenario != Scenario(params=params, disturbance_gain=scenario.disturbance_gain):
-        raise UserError(f"--backend {args.backend} runs the paper's scenario only (for now)")
-    rate = config.rate if config.rate is not None else params.sample_rate
+    rate = config.rate if config.rate is not None else scenario.params.sample_rate
     import time
 
     started = time.perf_counter()
@@ -89,14 +86,7 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, scenario: Sc
         else:
             from codegen.qemu import run_closed_loop_qemu
 
-            columns, rows = run_closed_loop_qemu(
-                config.duration,
-                rate,
-                Path(tmp),
-                config.log_period,
-                params=params,
-                disturbance=scenario.disturbance_gain != 0,
-            )
+            columns, rows = run_closed_loop_qemu(config.duration, rate, Path(tmp), config.log_period, scenario=scenario)
     backend = f"c-{args.precision}" if args.backend == "c" else "qemu-float"
     return SimulationResult.from_backend(columns, rows, config, scenario, time.perf_counter() - started, backend)
 

@@ -10,10 +10,10 @@ Output directory layout::
     DIR/size.json       flash and RAM of the controller (see :func:`measure`)
     DIR/src/, DIR/obj/  generated sources and objects (kept for inspection)
 
-The program is the closed loop of Section 5 (``closed_loop_main.c``): controller and plant,
-printing its log over semihosting (firmware) or to stdout (host); :mod:`codegen.qemu` runs
-it. Compiled artefacts are deterministic functions of their inputs; :func:`build_cached`
-keeps them under ``$ANNSYM_CACHE/embedded`` keyed by a hash of every input.
+The program is the closed loop of the scenario (``closed_loop_main.c``; the paper's Section 5
+by default): controller and plant, printing its log over semihosting (firmware) or to stdout
+(host); :mod:`codegen.qemu` runs it. Compiled artefacts are deterministic functions of their
+inputs; :func:`build_cached` keeps them under ``$ANNSYM_CACHE/embedded`` keyed by a hash of every input.
 """
 
 from __future__ import annotations

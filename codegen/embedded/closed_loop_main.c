@@ -1,7 +1,10 @@
-/* The closed loop of Section 5 as one program: the controller of libannsym.a (annsym.h)
- * against the PUMA 560 plant of annsym_fw.c, in the library's precision. The same source
- * runs on the Cortex-M4 under QEMU (firmware.elf) and on the host (closed_loop), so that
- * their torque sequences can be compared.
+/* The closed loop of a scenario as one program: the controller of libannsym.a (annsym.h)
+ * against the scenario's plant of annsym_fw.c (its robot, trajectory, disturbance and
+ * q(0) = ANNSYM_FW_Q0 of annsym_fw_config.h), in the library's precision. The plant's
+ * state (q, qd) is kept in double: every RK4 sub-step adds the increment computed in the
+ * library's precision (annsym_fw_plant_increment) to it, see codegen/embedded/plant.py.
+ * The same source runs on the Cortex-M4 under QEMU (firmware.elf) and on the host
+ * (closed_loop), so that their torque sequences can be compared.
  *
  * Usage: closed_loop N_ROWS SAMPLES_PER_LOG N_SUB TS_BITS GAIN_BITS [PARAMS_FILE]
  *   N_ROWS           log rows at t = 0, L, 2L, ... (L = SAMPLES_PER_LOG samples)
@@ -24,7 +27,8 @@
  *
  * Sampled semantics (SPEC §7): at t_k = k Ts the controller reads (q, q̇, x) and returns τ,
  * held over [t_k, t_k + Ts) while the plant advances by N_SUB RK4 steps of Ts / N_SUB. The
- * row at t_k has the state before the sample and the τ, e2 it produced.
+ * row at t_k has the state before the sample (q, q̇ rounded to annsym_real, as the
+ * controller reads them) and the τ, e2 it produced.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -154,6 +158,15 @@ static void keep_state_at_sample(void)
     memcpy(V_at_sample, annsym_V(&state), sizeof V_at_sample);
 }
 
+/* The plant's state as the controller reads it (its sensors) and the plant side computes with. */
+static void round_state(const double *q, const double *qd, real *q_s, real *qd_s)
+{
+    for (int i = 0; i < ANNSYM_N; ++i) {
+        q_s[i] = (real)q[i];
+        qd_s[i] = (real)qd[i];
+    }
+}
+
 #define CALIB_SHORT 4096u
 #define CALIB_LONG 65536u
 #define OVERHEAD_REPEATS 256u
@@ -246,7 +259,8 @@ int main(int argc, char **argv)
         return 1;
     }
 
-    real q[ANNSYM_N] = {0}, qd[ANNSYM_N] = {0};
+    double q[ANNSYM_N] = ANNSYM_FW_Q0, qd[ANNSYM_N] = {0}; /* the plant's state */
+    real q_s[ANNSYM_N], qd_s[ANNSYM_N];                    /* ... as annsym_real */
     const real h = Ts / (real)n_sub;
     uint64_t tick_sum = 0;
     uint32_t tick_min = UINT32_MAX, tick_max = 0;
@@ -256,15 +270,16 @@ int main(int argc, char **argv)
         const real t = (real)k * Ts;
         const int logged = (k % per_log) == 0u;
 
+        round_state(q, qd, q_s, qd_s);
         fw_arg[0] = &t;
-        fw_arg[1] = q;
+        fw_arg[1] = q_s;
         fw_res[0] = input.x;
         fw_res[1] = input.xd;
         fw_res[2] = input.xd_dot;
         fw_res[3] = input.xd_ddot;
         annsym_fw_measure(fw_arg, fw_res, fw_iw, fw_w, 0);
-        memcpy(input.q, q, sizeof q);
-        memcpy(input.qd, qd, sizeof qd);
+        memcpy(input.q, q_s, sizeof q_s);
+        memcpy(input.qd, qd_s, sizeof qd_s);
         if (logged) {
             keep_state_at_sample();
         }
@@ -284,23 +299,26 @@ int main(int argc, char **argv)
             return 1;
         }
         if (logged) {
-            log_row(t, q, qd);
+            log_row(t, q_s, qd_s);
         }
 
         for (unsigned long j = 0; j < n_sub; ++j) {
             const real tj = t + (real)j * h;
+            real dq[ANNSYM_N], dqd[ANNSYM_N];
+            round_state(q, qd, q_s, qd_s);
             fw_arg[0] = &tj;
-            fw_arg[1] = q;
-            fw_arg[2] = qd;
+            fw_arg[1] = q_s;
+            fw_arg[2] = qd_s;
             fw_arg[3] = tau;
             fw_arg[4] = &gain;
             fw_arg[5] = &h;
-            real q_next[ANNSYM_N], qd_next[ANNSYM_N];
-            fw_res[0] = q_next;
-            fw_res[1] = qd_next;
-            annsym_fw_plant_step(fw_arg, fw_res, fw_iw, fw_w, 0);
-            memcpy(q, q_next, sizeof q);
-            memcpy(qd, qd_next, sizeof qd);
+            fw_res[0] = dq;
+            fw_res[1] = dqd;
+            annsym_fw_plant_increment(fw_arg, fw_res, fw_iw, fw_w, 0);
+            for (int i = 0; i < ANNSYM_N; ++i) {
+                q[i] += (double)dq[i];
+                qd[i] += (double)dqd[i];
+            }
         }
     }
 

@@ -1,23 +1,37 @@
 """The simulated robot inside the firmware: the plant side of the closed loop, in C.
 
 The whole closed loop runs on the (emulated) microcontroller: the controller from
-``libannsym.a`` and, next to it, the PUMA 560 plant and the logging. The plant side is
+``libannsym.a`` and, next to it, the plant of the scenario (:class:`annsym.scenario.Scenario`:
+its robot, friction, disturbance, trajectory and q(0)) and the logging. The plant side is
 three CasADi Functions exported to C like the controller (:func:`codegen.casadi_export.export`):
 
 - ``annsym_fw_measure(t, q) -> x, xd, xd_dot, xd_ddot``: the ideal camera x = h(q, φ_J)
-  with the true kinematic parameters and the paper's line x_d(t) (SPEC §3);
-- ``annsym_fw_plant_step`` = the registry's ``plant_step``: one RK4 step of eq. (4) with τ
-  held and the paper's τ_ed(t) scaled by ``gain``;
+  with the true kinematic parameters and the scenario's trajectory x_d(t) (the registry's
+  ``reference["trajectory"]``);
+- ``annsym_fw_plant_increment(t, q, qd, tau, gain, h) -> dq, dqd``: the increment of the
+  registry's ``plant_step`` (one RK4 step of eq. (4) with τ held and the scenario's τ_ed(t)
+  scaled by ``gain``): the same stages, without the final addition of (q, q̇), which the
+  program makes in double (below);
 - ``annsym_fw_log(t, q, qd, phi_hat, W, V, gamma_w, gamma_v, tau, e2) -> row``:
   :meth:`annsym.closed_loop.ClosedLoop.log_row` itself, so a row has exactly the columns
   of :func:`annsym.closed_loop.log_columns`.
 
+``annsym_fw_config.h`` holds the sizes, the initial configuration ``ANNSYM_FW_Q0`` (q̇(0) = 0)
+and the loader of a parameter file.
+
 They are emitted in the working precision of the build; for ``float`` the C text goes
 through the same single-precision rewrite as the controller (:mod:`codegen.float32`).
-(The generator's own host plant, ``generated_c/host``, is double only.) The
-plant is not part of the controller library, but a software-double plant would make the
-emulation needlessly slow, and with the same arithmetic on both sides the host build of this
-closed loop is an exact-as-possible reference for the firmware.
+(The generator's own host plant, ``generated_c/host``, is double only.) The plant is not part
+of the controller library, but a software-double plant would make the emulation needlessly
+slow (8 times for the PUMA 560). The plant's *state* (q, q̇) alone is double, in the program:
+a float RK4 step q + h·(…) rounds the new state to float every sub-step, a bias of up to half
+an ulp of q per step that does not average out while q̇ changes slowly (for a joint near
+1.4 rad, ulp 1.2e-7 rad, it made 7e-6 m of e1 in 0.1 s at 4 kHz, seven times the whole
+float-vs-double budget of the controller; the paper's PUMA starts at q = 0, where the ulp is
+small). The increment h·(…) carries only its own relative rounding. The controller and the
+plant Functions read the state rounded to the working precision, as from a robot's sensors.
+With the same arithmetic on both sides the host build of this closed loop is an
+exact-as-possible reference for the firmware.
 """
 
 from __future__ import annotations
@@ -28,7 +42,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from annsym.closed_loop import ClosedLoop, Timing, log_columns
+from annsym.closed_loop import ClosedLoop, Timing, log_columns, rk4
 from annsym.controller import ControllerBuilder
 from annsym.layout import PARAM_INPUTS, STATE_PORTS
 from annsym.params import ControllerParams
@@ -36,7 +50,7 @@ from annsym.registry import registry
 from annsym.scenario import Scenario
 
 #: C names are ``annsym_<key>`` for these keys (see codegen.casadi_export.export).
-KEYS = ("fw_measure", "fw_plant_step", "fw_log")
+KEYS = ("fw_measure", "fw_plant_increment", "fw_log")
 
 #: Prefix of CasADi's internal symbols in the plant file (distinct from the controller's).
 INTERNAL_PREFIX = "annsym_fw"
@@ -92,7 +106,30 @@ def plant_functions(scenario: Scenario | None = None) -> dict[str, ca.Function]:
         ["row"],
     )
 
-    return {"fw_measure": measure, "fw_plant_step": reg.plant["plant_step"], "fw_log": log}
+    return {"fw_measure": measure, "fw_plant_increment": plant_increment(loop, n), "fw_log": log}
+
+
+def plant_increment(loop: ClosedLoop, n: int) -> ca.Function:
+    """``fw_plant_increment(t, q, qd, tau, gain, h) -> dq, dqd``: (q_next − q, q̇_next − q̇) of
+    :attr:`annsym.closed_loop.ClosedLoop.plant_step`, built by the same :func:`rk4` from the
+    same rate ẏ = (q̇, q̈(q, q̇, τ, gain·τ_ed(t))) about an offset that starts at zero, so that
+    the final ``y + h/6·(…)`` is ``h/6·(…)`` (CasADi drops the ``0 +``)."""
+    t, h, g = ca.SX.sym("t"), ca.SX.sym("h"), ca.SX.sym("gain")
+    q, qd, tau = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("tau", n)
+    y = ca.vertcat(q, qd)
+
+    def f(tt: ca.SX, dy: ca.SX) -> ca.SX:  # the rate of ClosedLoop.plant_step
+        yy = y + dy
+        return ca.vertcat(yy[n:], loop.robot.forward_dynamics(yy[:n], yy[n:], tau, g * loop.disturbance(tt)))
+
+    dy = rk4(f, t, ca.SX.zeros(2 * n), h)
+    return ca.Function(
+        "fw_plant_increment",
+        [t, q, qd, tau, g, h],
+        [dy[:n], dy[n:]],
+        ["t", "q", "qd", "tau", "gain", "h"],
+        ["dq", "dqd"],
+    )
 
 
 def _params_vector(loop: ClosedLoop, given: dict[str, ca.SX]) -> tuple[ca.SX, np.ndarray]:
@@ -175,14 +212,15 @@ def log_column_indices(scenario: Scenario | None = None) -> dict[str, int]:
 
 
 def generate_plant(out_dir: Path, precision: str, scenario: Scenario | None = None) -> PlantSources:
-    """Write ``annsym_fw.c/.h`` (CasADi) and ``annsym_fw_config.h`` (sizes) of ``scenario``
-    (None: the paper's) into ``out_dir``."""
+    """Write ``annsym_fw.c/.h`` (CasADi, in ``precision``) and ``annsym_fw_config.h`` (sizes,
+    q(0), the parameter loader) of ``scenario`` (None: the paper's) into ``out_dir``."""
     scenario = scenario if scenario is not None else Scenario()
     if precision not in ("float", "double"):
         raise ValueError(f"precision must be 'float' or 'double', got {precision!r}")
     out_dir.mkdir(parents=True, exist_ok=True)
     funcs = plant_functions(scenario)
     from codegen.casadi_export import export
+    from codegen.generator import c_real
 
     banner = "/* Generated by codegen/embedded/plant.py (annsym build) -- do not edit. */\n"
     c_text, h_text = export(funcs, FILE_STEM, precision, INTERNAL_PREFIX, banner)
@@ -198,6 +236,8 @@ def generate_plant(out_dir: Path, precision: str, scenario: Scenario | None = No
         f"#define ANNSYM_FW_M {robot.m}",
         f"#define ANNSYM_FW_P {robot.p}",
         f"#define ANNSYM_FW_N_COLS {len(cols)}",
+        "/* q(0) [rad] of the scenario (qd(0) = 0); the plant's state is double */",
+        f"#define ANNSYM_FW_Q0 {{{', '.join(c_real(v, 'double') for v in scenario.q0)}}}",
         f"#define ANNSYM_FW_SZ_ARG {max(f.sz_arg() for f in funcs.values())}",
         f"#define ANNSYM_FW_SZ_RES {max(f.sz_res() for f in funcs.values())}",
         f"#define ANNSYM_FW_SZ_IW {max(1, *(f.sz_iw() for f in funcs.values()))}",
