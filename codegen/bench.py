@@ -1,7 +1,10 @@
 """``annsym bench``: speed, size and memory of ``annsym_step`` on the host.
 
-For each build (default: speed_double, speed_float, size_double, size_float of
-``generated_c/``), compiled with gcc -O2:
+The scenario options (``--robot``, ``--n-hidden``, …; default the paper's) choose the
+generated tree: ``generated_c/`` for the paper's scenario, else the tree
+:func:`codegen.host.scenario_tree` generates once into the cache (``--tree`` names one
+directly). For each build (default: speed_double, speed_float, size_double, size_float),
+compiled with gcc -O2:
 
 - ``ns_per_step``: median over ``--runs`` runs of the mean time per step of ``--steps``
   consecutive ``annsym_step`` calls (CLOCK_MONOTONIC; depends on the machine and its load);
@@ -15,8 +18,9 @@ For each build (default: speed_double, speed_float, size_double, size_float of
 - ``stack_bytes``: the largest stack frame among the controller's functions
   (``-fstack-usage``), ``state_bytes``: ``sizeof(annsym_state)``.
 
-Rows are dicts (``target``, ``variant``, ``precision`` and the figures above), so other
-targets (e.g. a Cortex-M4) add rows or columns to the same table.
+Rows are dicts (``target``, ``variant``, ``precision``, ``robot``, ``N_h`` and the figures
+above), so other targets (e.g. a Cortex-M4) add rows or columns to the same table; the line
+above the table names the robot, N_h and the scenario measured.
 """
 
 from __future__ import annotations
@@ -34,9 +38,12 @@ from typing import Any
 
 import jinja2
 
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from annsym.robots import DEFAULT_ROBOT
+from annsym.scenario import Scenario
 from codegen.compile import STRICT_FLAGS, compile_object, compiler, link
-from codegen.generator import DEFAULT_OUT, TEMPLATES, TREE_BUILDS
-from codegen.host import plant_substeps
+from codegen.generator import DEFAULT_OUT, TEMPLATES, TREE_BUILDS, c_real
+from codegen.host import plant_substeps, scenario_tree, tree_key
 
 #: column key -> heading, in table order
 COLUMNS: dict[str, str] = {
@@ -59,27 +66,48 @@ TARGET_INSN_PER_STEP = 15000
 TARGET_NS_PER_STEP = 2000
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1 (a count of steps or runs)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--tree", type=Path, default=DEFAULT_OUT, help="generated tree (default: generated_c/)")
+    parser.add_argument(
+        "--tree",
+        type=Path,
+        default=None,
+        help=f"generated tree (default: the scenario's; {DEFAULT_OUT.name}/ for the paper's)",
+    )
     parser.add_argument(
         "--builds",
         default=",".join(f"{v}_{p}" for v, p in TREE_BUILDS),
         help="comma-separated build directories (default: all of the tree)",
     )
-    parser.add_argument("--steps", type=int, default=100_000, help="steps per timed run (default 100000)")
-    parser.add_argument("--runs", type=int, default=7, help="timed runs, the median is reported (default 7)")
+    parser.add_argument("--steps", type=positive_int, default=100_000, help="steps per timed run (default 100000)")
+    parser.add_argument("--runs", type=positive_int, default=7, help="timed runs, the median is reported (default 7)")
     parser.add_argument("--no-callgrind", action="store_true", help="skip the instruction count")
     parser.add_argument("--json", type=Path, help="also write the rows to this JSON file")
     parser.add_argument("--no-m4", action="store_true", help="skip the Cortex-M4 rows (QEMU)")
+    add_scenario_arguments(parser, params=False)
 
 
-#: recorded closed-loop samples replayed by the timed runs (10 s of the paper's scenario at
-#: the default rate) and by the callgrind runs
+#: recorded closed-loop samples replayed by the timed runs (10 s of the tree's scenario at
+#: its default rate) and by the callgrind runs
 RECORD_SECONDS = 10.0
 RECORD_COUNT = 1200
 
 
-def _driver_source(work: Path, rate: float) -> Path:
+def _driver_source(work: Path, manifest: dict) -> Path:
+    """The driver of the tree ``manifest`` describes: its scenario's q(0), disturbance gain
+    and default rate (its trajectory and plant are the tree's host/ code)."""
+    rate = manifest["defaults"]["sample_rate"]
+    scenario = manifest["scenario"]
     env = jinja2.Environment(undefined=jinja2.StrictUndefined, keep_trailing_newline=True, autoescape=False)  # noqa: S701
     template = env.from_string((TEMPLATES / "bench_main.c.j2").read_text())
     text = template.render(
@@ -87,14 +115,17 @@ def _driver_source(work: Path, rate: float) -> Path:
         nrec=round(RECORD_SECONDS * rate),
         nrec_count=RECORD_COUNT,
         n_sub=plant_substeps(rate),
+        q0=", ".join(c_real(v, "double") for v in scenario["q0"]),
+        gain=c_real(scenario["disturbance_gain"], "double"),
     )
     path = work / "bench_main.c"
     path.write_text(text)
     return path
 
 
-def build_bench(tree: Path, build: str, work: Path, rate: float) -> tuple[Path, list[Path], list[Path]]:
-    """The bench executable of ``build``, its controller objects and stack-usage files."""
+def build_bench(tree: Path, build: str, work: Path, manifest: dict) -> tuple[Path, list[Path], list[Path]]:
+    """The bench executable of ``build`` of ``tree`` (``manifest``: the tree's), its
+    controller objects and stack-usage files."""
     ctl, host = tree / build, tree / "host"
     out = work / build
     out.mkdir(parents=True, exist_ok=True)
@@ -104,7 +135,7 @@ def build_bench(tree: Path, build: str, work: Path, rate: float) -> tuple[Path, 
         compile_object(host / n, work / "host", [host], BENCH_FLAGS)
         for n in ("annsym_plant.c", "annsym_plant_casadi.c")
     ]
-    main_obj = compile_object(_driver_source(out, rate), out, [ctl, host], BENCH_FLAGS)
+    main_obj = compile_object(_driver_source(out, manifest), out, [ctl, host], BENCH_FLAGS)
     exe = link([main_obj, *ctl_objs, *host_objs], out / "bench", ("-O2",))
     # -fstack-usage names its file after the object being written (compile_object's temporary)
     return exe, ctl_objs, sorted(p for obj in ctl_objs for p in obj.parent.glob(f"{obj.stem}*.su"))
@@ -163,12 +194,14 @@ def host_rows(
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work is not None else Path(tmp)
         for build in builds:
-            exe, objs, sus = build_bench(tree, build, base, manifest["defaults"]["sample_rate"])
+            exe, objs, sus = build_bench(tree, build, base, manifest)
             median, _ = time_per_step(exe, steps, runs)
             row: dict[str, Any] = {
                 "target": HOST_TARGET if compiler() == "gcc" else f"host {compiler()} -O2",
                 "variant": info[build]["variant"],
                 "precision": info[build]["precision"],
+                "robot": manifest["robot"]["name"],
+                "N_h": manifest["sizes"]["N_h"],
                 "ns_per_step": round(median, 1),
                 "insn_per_step": None,
                 "insn_per_step_projecting": None,
@@ -198,24 +231,59 @@ def format_table(rows: Sequence[dict[str, Any]], columns: dict[str, str] = COLUM
     return "\n".join(lines)
 
 
+def measured_line(manifest: dict) -> str:
+    """What the table measured: robot, sizes, N_h and the scenario of the tree."""
+    sz = manifest["sizes"]
+    return (
+        f"robot {manifest['robot']['name']} (n = {sz['n']}, m = {sz['m']}, p = {sz['p']}), N_h = {sz['N_h']}; "
+        f"scenario: {manifest['scenario']['description']}; {manifest['defaults']['sample_rate']:g} Hz"
+    )
+
+
+def scenario_and_tree(args: argparse.Namespace) -> tuple[object, Path]:
+    """The scenario of the options and the tree to measure: ``--tree``, else the scenario's.
+    A ``--tree`` generated for another robot or N_h than ``--robot``/``--n-hidden`` name is
+    refused."""
+    scenario = scenario_from_args(args)
+    if args.tree is None:
+        return scenario, scenario_tree(scenario)  # type: ignore[arg-type]
+    manifest_path = Path(args.tree) / "manifest.json"
+    if not manifest_path.is_file():
+        raise UserError(f"--tree: {args.tree} holds no generated tree (manifest.json missing)")
+    manifest = json.loads(manifest_path.read_text())
+    named = scenario.robot != DEFAULT_ROBOT or args.n_hidden is not None  # type: ignore[attr-defined]
+    have = (manifest["robot"]["name"], manifest["sizes"]["N_h"])
+    want = (scenario.robot.name, scenario.n_hidden)  # type: ignore[attr-defined]
+    if named and have != want:
+        raise UserError(
+            f"--tree: {args.tree} is generated for {have[0]} with N_h = {have[1]}, not {want[0]} with N_h = {want[1]}"
+        )
+    return scenario, Path(args.tree)
+
+
 def run(args: argparse.Namespace) -> int:
     builds = [b.strip() for b in args.builds.split(",") if b.strip()]
-    rows = host_rows(args.tree, builds, args.steps, args.runs, callgrind=not args.no_callgrind)
+    scenario, tree = scenario_and_tree(args)
+    manifest = json.loads((tree / "manifest.json").read_text())
+    rows = host_rows(tree, builds, args.steps, args.runs, callgrind=not args.no_callgrind)
     columns = dict(COLUMNS)
     note = ""
     if not args.no_m4:
         from codegen import bench_embedded
 
         try:
-            rows += bench_embedded.embedded_rows()
+            rows += bench_embedded.embedded_rows(scenario=scenario)
             columns |= bench_embedded.COLUMNS
         except Exception as exc:  # missing cross tools: report and go on
             tools = "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
             note = f"\nCortex-M4 rows skipped: {exc} (apt-get install -y {tools})"
+    print(measured_line(manifest))
     print(format_table(rows, columns))
+    targets = ""
+    if tree_key(scenario) == tree_key(Scenario()):  # type: ignore[arg-type]
+        targets = f"; target for speed/double: <= {TARGET_INSN_PER_STEP} insn and <= {TARGET_NS_PER_STEP} ns per step"
     print(
-        f"\nsteps per timed run: {args.steps}, runs: {args.runs}; target for speed/double: "
-        f"<= {TARGET_INSN_PER_STEP} insn and <= {TARGET_NS_PER_STEP} ns per step; M4 rate: 1 instruction per "
+        f"\nsteps per timed run: {args.steps}, runs: {args.runs}{targets}; M4 rate: 1 instruction per "
         "cycle assumed (an estimate)" + note
     )
     if args.json:
@@ -223,4 +291,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["COLUMNS", "add_arguments", "format_table", "host_rows", "instructions_per_step", "run"]
+__all__ = [
+    "COLUMNS",
+    "add_arguments",
+    "format_table",
+    "host_rows",
+    "instructions_per_step",
+    "measured_line",
+    "positive_int",
+    "run",
+]

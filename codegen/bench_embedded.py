@@ -1,7 +1,8 @@
 """The Cortex-M4 columns of ``annsym bench``: flash, RAM and instructions per step.
 
-:func:`embedded_rows` builds the float firmware for each variant, runs a short closed loop
-on QEMU (``-icount shift=0``, see :mod:`codegen.qemu`) and returns one dict per variant:
+:func:`embedded_rows` builds the float firmware of a scenario (default the paper's) for each
+variant, runs a short closed loop on QEMU (``-icount shift=0``, see :mod:`codegen.qemu`) and
+returns one dict per variant:
 
 - ``flash_bytes``: text + data of ``libannsym.a`` (the controller alone);
 - ``ram_bytes``: static data of the library + ``sizeof(annsym_state)`` +
@@ -22,8 +23,8 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from annsym.params import ControllerParams
-from codegen.qemu import closed_loop_args, firmware, run_firmware, step_cost
+from annsym.scenario import Scenario
+from codegen.qemu import build_scenario, firmware, run_firmware, scenario_args, step_cost
 
 #: The reference microcontroller of the rate column.
 M4_CLOCK_HZ = 168e6
@@ -55,26 +56,36 @@ def embedded_rows(
     duration: float = BENCH_DURATION_S,
     rate: float = BENCH_RATE_HZ,
     workdir: Path | None = None,
+    scenario: Scenario | None = None,
 ) -> list[dict]:
-    """One row per variant with the Cortex-M4 figures (see the module docstring)."""
+    """One row per variant with the Cortex-M4 figures (see the module docstring) of the
+    closed loop of ``scenario`` (None: the paper's) with the compiled default parameters of
+    its robot and N_h (:func:`codegen.qemu.build_scenario`, as the host rows' tree has)."""
+    from codegen.bench import PROJECTING_BOUNDS
+
+    scenario = scenario if scenario is not None else Scenario()
+    compiled = build_scenario(scenario)
+    small = compiled.params.with_values(W_m=PROJECTING_BOUNDS[0], V_m=PROJECTING_BOUNDS[1])
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(workdir) if workdir is not None else Path(tmp)
         for variant in variants:
-            fw = firmware(base / variant, variant, precision)
-            args = closed_loop_args(duration, rate, log_period=duration)
+            fw = firmware(base / variant, variant, precision, scenario)
             real_bytes = 4 if precision == "float" else 8
-            cost = step_cost(fw.program, run_firmware(fw.program, args, real_bytes))
-            from codegen.bench import PROJECTING_BOUNDS
-
-            small = ControllerParams(W_m=PROJECTING_BOUNDS[0], V_m=PROJECTING_BOUNDS[1])
-            projecting = run_firmware(fw.program, args.with_params(small, base / variant, real_bytes), real_bytes)
-            cost_projecting = step_cost(fw.program, projecting)
+            runs = {}
+            for name, params in (("default", compiled.params), ("projecting", small)):
+                args = scenario_args(
+                    scenario, duration, rate, base / variant, duration, params=params, real_bytes=real_bytes
+                )
+                runs[name] = step_cost(fw.program, run_firmware(fw.program, args, real_bytes, scenario))
+            cost, cost_projecting = runs["default"], runs["projecting"]
             rows.append(
                 {
                     "target": "cortex-m4",
                     "variant": variant,
                     "precision": precision,
+                    "robot": scenario.robot.name,
+                    "N_h": scenario.n_hidden,
                     "flash_bytes": fw.size["flash_bytes"],
                     "ram_bytes": fw.size["ram_bytes"],
                     "ram": dict(fw.size["ram"]),
@@ -111,9 +122,17 @@ def format_table(rows: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
-def main() -> int:
-    """Print the table (``python -m codegen.bench_embedded``)."""
-    print(format_table(embedded_rows()))
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the table (``python -m codegen.bench_embedded [--robot …] [--n-hidden …]``)."""
+    import argparse
+
+    from annsym.cli import add_scenario_arguments, scenario_from_args
+
+    parser = argparse.ArgumentParser(prog="python -m codegen.bench_embedded", description=__doc__.splitlines()[0])
+    add_scenario_arguments(parser, params=False)
+    scenario = scenario_from_args(parser.parse_args(argv))
+    print(f"{scenario.description}, N_h = {scenario.n_hidden}")  # type: ignore[attr-defined]
+    print(format_table(embedded_rows(scenario=scenario)))  # type: ignore[arg-type]
     return 0
 
 

@@ -4,7 +4,9 @@
 
 writes ``libannsym.a`` (the controller alone), ``include/`` (its headers), the closed-loop
 program (``firmware.elf`` for QEMU's mps2-an386 board, or ``closed_loop`` on the host) and
-``size.json`` (flash and RAM of the controller); see :mod:`codegen.embedded.build`.
+``size.json`` (flash and RAM of the controller); see :mod:`codegen.embedded.build`. The
+scenario options (``--robot``, ``--n-hidden``, ``--config``, …; default the paper's) choose
+the robot, N_h and the default parameters compiled into ``annsym_params_default``.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from annsym.cli import UserError
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
 from codegen.embedded.build import PRECISIONS, VARIANTS, build
 from codegen.embedded.toolchain import TARGETS, ToolchainError
 
@@ -34,18 +36,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="output directory (default build/TARGET-PRECISION-VARIANT)",
     )
+    add_scenario_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     """Build, then print where everything went and the controller's flash and RAM."""
+    scenario = scenario_from_args(args)
     out = args.out if args.out is not None else Path("build") / f"{args.target}-{args.precision}-{args.variant}"
     try:
-        result = build(out, args.target, args.precision, args.variant)
+        result = build(out, args.target, args.precision, args.variant, scenario=scenario)
     except ToolchainError as exc:
         raise UserError(str(exc)) from exc
     size = result.size
     ram = size["ram"]
+    sizes = scenario.sizes  # type: ignore[attr-defined]
     print(f"built {args.target} {args.precision} {args.variant} in {out}/")
+    print(
+        f"  for {scenario.robot.name} (n = {sizes['n']}, m = {sizes['m']}, p = {sizes['p']}), "  # type: ignore[attr-defined]
+        f"N_h = {sizes['N_h']}"
+    )
     print(f"  {result.library.name:<14} controller library ({size['compiler']})")
     print(f"  {'include/':<14} " + ", ".join(sorted(p.name for p in result.include_dir.iterdir())))
     print(f"  {result.program.name:<14} closed-loop program")

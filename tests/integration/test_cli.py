@@ -98,3 +98,29 @@ def test_bench_prints_the_table(tmp_path, capsys):
     (row,) = json.loads(out.read_text())
     assert row["variant"] == "speed" and row["precision"] == "double" and row["ns_per_step"] > 0
     assert 0 < row["insn_per_step"] < row["insn_per_step_projecting"]
+
+
+@pytest.mark.parametrize("option", ["--steps", "--runs"])
+@pytest.mark.parametrize("value", ["0", "-5", "1.5"])
+def test_bench_refuses_non_positive_counts(option, value, capsys):
+    """``annsym bench --steps 0`` (or a negative or fractional count, or ``--runs 0``) is refused
+    by the option parser with one line naming the option, before anything is built."""
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", option, value])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert f"argument {option}: must be an integer >= 1, got '{value}'" in err[-1]
+
+
+@pytest.mark.needs_tool("valgrind")
+def test_bench_names_the_robot(tmp_path, capsys):
+    """``annsym bench --robot planar2 --n-hidden 12`` measures the tree generated for that robot
+    (n = m = p = 2, N_h = 12; replaying its own closed loop) and says so above the table."""
+    out = tmp_path / "bench.json"
+    argv = ["bench", "--robot", "planar2", "--n-hidden", "12", "--builds", "speed_float"]
+    assert main([*argv, "--steps", "2000", "--runs", "1", "--no-m4", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("robot planar2 (n = 2, m = 2, p = 2), N_h = 12;")
+    (row,) = json.loads(out.read_text())
+    assert row["robot"] == "planar2" and row["N_h"] == 12 and row["precision"] == "float"
+    assert 0 < row["insn_per_step"] < row["insn_per_step_projecting"]

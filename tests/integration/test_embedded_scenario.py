@@ -8,6 +8,8 @@ tolerances of the paper's scenario (test_embedded_qemu.py). Runs are short (0.1 
 
 from __future__ import annotations
 
+import subprocess
+
 import numpy as np
 import pytest
 
@@ -145,3 +147,22 @@ def test_cli_simulate_qemu_planar2(tmp_path):
     assert list(columns) == log_columns(2, 2, 2)
     np.testing.assert_allclose(rows[:, 0], np.arange(21) * 1e-3, rtol=0, atol=1e-6)
     assert np.all(np.isfinite(rows))
+
+
+@pytest.mark.needs_tool("gcc")
+def test_cli_build_for_another_robot(tmp_path, capsys):
+    """``annsym build --target host --robot planar2 --n-hidden 12`` compiles the controller of
+    that robot (annsym.h sizes, sizeof(annsym_state) of the manifest) and a closed-loop
+    program whose rows have the robot's columns."""
+    out = tmp_path / "host"
+    argv = ["build", "--target", "host", "--robot", "planar2", "--n-hidden", "12", "--out", str(out)]
+    assert annsym_main(argv) == 0
+    assert "for planar2 (n = 2, m = 2, p = 2), N_h = 12" in capsys.readouterr().out
+    header = (out / "include" / "annsym.h").read_text()
+    for name, value in (("N", 2), ("M", 2), ("P", 2), ("NH", 12)):
+        assert f"#define ANNSYM_{name} {value} " in header
+    proc = subprocess.run(
+        [str(out / "closed_loop"), "3", "2", "1", "39800000", "3f800000"], capture_output=True, text=True, timeout=60
+    )
+    rows = [line.split()[1:] for line in proc.stdout.splitlines() if line.startswith("R ")]
+    assert proc.returncode == 0 and len(rows) == 3 and {len(r) for r in rows} == {len(log_columns(2, 2, 2))}
