@@ -12,11 +12,19 @@ controller (~290 kB of straight-line C) with ``-O0``, where its few ``a ? b : c`
 branches that the coverage instrumentation sees and where clang's UBSan instrumentation
 takes seconds instead of minutes. Objects are cached by a hash of sources and flags.
 
+The builds are those of a scenario's generated tree (the scenario options ``--robot``,
+``--n-hidden``, …; default the paper's, whose tree is ``generated_c/``; others are generated
+once into the cache by :func:`codegen.host.scenario_tree`). The harness starts every input
+from the scenario's first sample (q(0), x(q(0)), x_d(0) and its rates), written into
+``annsym_fuzz_scenario.h`` beside the objects, and the seed corpus is written for the robot's
+sizes.
+
 Figures reported per build: executions, executions per second, libFuzzer's ``cov``
 (covered edges) and ``ft`` (features), corpus size, and any crash with its reproducer.
 
     python -m codegen.fuzz --seconds 600                      # both builds, in parallel
     python -m codegen.fuzz --builds speed_double --seconds 60
+    python -m codegen.fuzz --robot planar2 --n-hidden 12 --seconds 60
     python -m codegen.fuzz --reproduce build/fuzz/artifacts/speed_double/crash-…
 """
 
@@ -25,6 +33,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import importlib.util
+import json
 import os
 import re
 import shutil
@@ -37,7 +46,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from annsym.robots import DEFAULT_ROBOT
+from annsym.scenario import Scenario
 from codegen.generator import DEFAULT_OUT
+from codegen.host import scenario_tree, tree_key
 
 ROOT = Path(__file__).resolve().parents[1]
 HARNESS = ROOT / "tests" / "fuzz" / "annsym_fuzz.c"
@@ -84,31 +97,100 @@ def _key(paths: Sequence[Path], flags: Sequence[str]) -> str:
     return h.hexdigest()[:16]
 
 
-def _object(source: Path, include: Path, flags: Sequence[str], out_dir: Path) -> Path:
-    key = _key([source, *sorted(include.glob("*.h"))], flags)
+def _object(source: Path, includes: Sequence[Path], flags: Sequence[str], out_dir: Path) -> Path:
+    key = _key([source, *(h for d in includes for h in sorted(Path(d).glob("*.h")))], flags)
     obj = out_dir / f"{source.stem}-{key}.o"
     if not obj.is_file():
         out_dir.mkdir(parents=True, exist_ok=True)
         tmp = obj.with_name(f"{obj.name}.tmp{os.getpid()}")
-        _run_clang([*flags, f"-I{include}", "-c", str(source), "-o", str(tmp)])
+        _run_clang([*flags, *(f"-I{d}" for d in includes), "-c", str(source), "-o", str(tmp)])
         tmp.replace(obj)
     return obj
 
 
-def build_fuzzer(build: str, workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT) -> Path:
+def resolve(tree: Path | None = None, scenario: Scenario | None = None) -> tuple[Path, Scenario]:
+    """The tree and scenario of a run: ``scenario`` (None: the paper's) and ``tree`` (None:
+    the scenario's, :func:`codegen.host.scenario_tree`); a tree generated for other sizes
+    than the scenario's robot and N_h is refused."""
+    scenario = scenario if scenario is not None else Scenario()
+    tree = Path(tree) if tree is not None else scenario_tree(scenario)
+    manifest = tree / "manifest.json"
+    if not manifest.is_file():
+        raise FileNotFoundError(f"{tree} holds no generated tree (manifest.json missing)")
+    sizes = json.loads(manifest.read_text())["sizes"]
+    want = {k: scenario.sizes[k] for k in sizes}
+    if sizes != want:
+        raise FuzzBuildError(f"{tree} is generated for sizes {sizes}, the scenario ({scenario.robot.name}) has {want}")
+    return tree, scenario
+
+
+def default_workdir(scenario: Scenario | None = None) -> Path:
+    """``build/fuzz`` for the paper's scenario, ``build/fuzz/<robot>-nh<N_h>-<hash>`` for
+    another (corpus and crashing inputs of one robot are not mixed with another's)."""
+    scenario = scenario if scenario is not None else Scenario()
+    if tree_key(scenario) == tree_key(Scenario()):
+        return DEFAULT_WORKDIR
+    digest = hashlib.sha256(json.dumps(tree_key(scenario), sort_keys=True).encode()).hexdigest()[:8]
+    return DEFAULT_WORKDIR / f"{scenario.robot.name}-nh{scenario.n_hidden}-{digest}"
+
+
+def _c_list(values: Sequence[float]) -> str:
+    return "{" + ", ".join(repr(float(v)) for v in values) + "}"
+
+
+def scenario_header(scenario: Scenario, workdir: Path) -> Path:
+    """The directory holding ``annsym_fuzz_scenario.h`` of ``scenario`` (written once per
+    content under ``workdir/gen``): the robot's sizes and ``ANNSYM_FUZZ_NOMINAL_INPUT``, the
+    initializer of the first sample of its closed loop (q(0), q̇(0) = 0, x = h(q(0), φ_J true),
+    x_d(0), ẋ_d(0), ẍ_d(0))."""
+    model = scenario.model
+    q0 = list(scenario.q0)
+    x0 = model.fk(q0, model.phi_true).full().ravel()
+    xd, xd_dot, xd_ddot = (v.full().ravel() for v in scenario.trajectory_function()(0.0))
+    vectors = [q0, [0.0] * len(q0), x0, xd, xd_dot, xd_ddot]
+    text = "\n".join(
+        [
+            "/* Generated by codegen/fuzz.py -- do not edit. */",
+            f"/* {scenario.description}: its first sample */",
+            "#ifndef ANNSYM_FUZZ_SCENARIO_H",
+            "#define ANNSYM_FUZZ_SCENARIO_H",
+            f"#define ANNSYM_FUZZ_N {scenario.robot.n}",
+            f"#define ANNSYM_FUZZ_M {scenario.robot.m}",
+            "/* q, qd, x, xd, xd_dot, xd_ddot */",
+            "#define ANNSYM_FUZZ_NOMINAL_INPUT {" + ", ".join(_c_list(v) for v in vectors) + "}",
+            "#endif",
+            "",
+        ]
+    )
+    directory = Path(workdir) / "gen" / hashlib.sha256(text.encode()).hexdigest()[:16]
+    header = directory / "annsym_fuzz_scenario.h"
+    if not header.is_file():
+        directory.mkdir(parents=True, exist_ok=True)
+        tmp = header.with_name(f"{header.name}.tmp{os.getpid()}")
+        tmp.write_text(text)
+        tmp.replace(header)
+    return directory
+
+
+def build_fuzzer(
+    build: str, workdir: Path = DEFAULT_WORKDIR, tree: Path | None = None, *, scenario: Scenario | None = None
+) -> Path:
     """The libFuzzer executable of ``build`` (e.g. "speed_double") of the generated
-    ``tree``, built in ``workdir`` (objects and executable reused when nothing changed)."""
+    ``tree`` of ``scenario`` (see :func:`resolve`), built in ``workdir`` (objects and
+    executable reused when nothing changed)."""
+    tree, scenario = resolve(tree, scenario)
     ctl = Path(tree) / build
     if not (ctl / "annsym.h").is_file():
         raise FileNotFoundError(f"{ctl} holds no generated build (annsym.h missing)")
     obj_dir = Path(workdir) / "obj" / build
+    gen = scenario_header(scenario, Path(workdir))
     jobs = [
-        (ctl / "annsym_controller_casadi.c", CONTROLLER_FLAGS),  # the slowest first
-        (HARNESS, HARNESS_FLAGS),
-        (ctl / "annsym.c", WRAPPER_FLAGS),
+        (ctl / "annsym_controller_casadi.c", CONTROLLER_FLAGS, [ctl]),  # the slowest first
+        (HARNESS, HARNESS_FLAGS, [ctl, gen]),
+        (ctl / "annsym.c", WRAPPER_FLAGS, [ctl]),
     ]
     with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
-        objects = list(pool.map(lambda job: _object(job[0], ctl, job[1], obj_dir), jobs))
+        objects = list(pool.map(lambda job: _object(job[0], job[2], job[1], obj_dir), jobs))
     link_flags = ["-fsanitize=fuzzer", *COMMON_FLAGS]
     exe = Path(workdir) / f"annsym_fuzz_{build}-{_key(objects, link_flags)}"
     if not exe.is_file():
@@ -128,9 +210,11 @@ def _corpus_module() -> ModuleType:
     return module
 
 
-def write_seeds(directory: Path) -> list[Path]:
-    """The seed corpus of ``tests/fuzz/corpus.py`` written into ``directory``."""
-    return _corpus_module().write_corpus(directory)
+def write_seeds(directory: Path, scenario: Scenario | None = None) -> list[Path]:
+    """The seed corpus of ``tests/fuzz/corpus.py`` for the robot of ``scenario`` (None: the
+    paper's) written into ``directory``."""
+    robot = (scenario if scenario is not None else Scenario()).robot
+    return _corpus_module().write_corpus(directory, robot.n, robot.m, robot.p)
 
 
 @dataclass(frozen=True)
@@ -198,13 +282,15 @@ def failures(text: str) -> list[str]:
     return out
 
 
-def _replay_failures(build: str, crashes: Sequence[Path], workdir: Path, tree: Path, log: str) -> list[str]:
+def _replay_failures(
+    build: str, crashes: Sequence[Path], workdir: Path, tree: Path, log: str, scenario: Scenario
+) -> list[str]:
     """Distinct failures of a run: those in its log and those of its crashing inputs
     replayed one by one (up to :data:`MAX_REPLAYED`)."""
     found = failures(log)
     if not crashes:
         return found
-    exe = build_fuzzer(build, workdir, tree)
+    exe = build_fuzzer(build, workdir, tree, scenario=scenario)
     for crash in crashes[:MAX_REPLAYED]:
         proc = subprocess.run([str(exe), str(crash)], capture_output=True, text=True, check=False, timeout=60)
         for msg in failures(proc.stdout + proc.stderr):
@@ -214,15 +300,23 @@ def _replay_failures(build: str, crashes: Sequence[Path], workdir: Path, tree: P
 
 
 def start_fuzzer(
-    build: str, seconds: float, workdir: Path, corpus: Path, tree: Path = DEFAULT_OUT, keep_going: bool = False
+    build: str,
+    seconds: float,
+    workdir: Path,
+    corpus: Path,
+    tree: Path | None = None,
+    keep_going: bool = False,
+    *,
+    scenario: Scenario | None = None,
 ) -> tuple[subprocess.Popen[bytes], Path, Path]:
-    """Build and start one libFuzzer run of ``seconds`` over ``corpus`` (seeded when
-    empty); returns (process, log file, artifact folder). ``keep_going``: libFuzzer's fork
-    mode with ``-ignore_crashes=1``, which records every crashing input and fuzzes on."""
-    exe = build_fuzzer(build, workdir, tree)
+    """Build and start one libFuzzer run of ``seconds`` over ``corpus`` (seeded for the
+    scenario's robot when empty); returns (process, log file, artifact folder).
+    ``keep_going``: libFuzzer's fork mode with ``-ignore_crashes=1``, which records every
+    crashing input and fuzzes on."""
+    exe = build_fuzzer(build, workdir, tree, scenario=scenario)
     corpus.mkdir(parents=True, exist_ok=True)
     if not any(corpus.iterdir()):
-        write_seeds(corpus)
+        write_seeds(corpus, scenario)
     artifacts = Path(workdir) / "artifacts" / build
     artifacts.mkdir(parents=True, exist_ok=True)
     log = Path(workdir) / f"fuzz_{build}.log"
@@ -243,21 +337,27 @@ def run_fuzz(
     builds: Sequence[str] = DEFAULT_BUILDS,
     seconds: float = 60.0,
     workdir: Path = DEFAULT_WORKDIR,
-    tree: Path = DEFAULT_OUT,
+    tree: Path | None = None,
     corpus_root: Path | None = None,
     keep_going: bool = False,
+    *,
+    scenario: Scenario | None = None,
 ) -> list[FuzzResult]:
-    """Fuzz every build in ``builds`` for ``seconds`` each, the builds in parallel (one
-    process each). ``corpus_root`` (default ``workdir/corpus``) holds one corpus folder per
-    build, kept between runs so that a long run continues where the last one stopped."""
+    """Fuzz every build in ``builds`` of the tree of ``scenario`` (None: the paper's; see
+    :func:`resolve`) for ``seconds`` each, the builds in parallel (one process each).
+    ``corpus_root`` (default ``workdir/corpus``) holds one corpus folder per build, kept
+    between runs so that a long run continues where the last one stopped."""
     if not seconds > 0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
+    tree, scenario = resolve(tree, scenario)
     workdir = Path(workdir)
     corpus_root = Path(corpus_root) if corpus_root is not None else workdir / "corpus"
     before = {b: set((workdir / "artifacts" / b).glob("crash-*")) for b in builds}
     with ThreadPoolExecutor(max_workers=len(builds)) as pool:  # build everything first, in parallel
-        list(pool.map(lambda b: build_fuzzer(b, workdir, tree), builds))
-    started = [(b, *start_fuzzer(b, seconds, workdir, corpus_root / b, tree, keep_going)) for b in builds]
+        list(pool.map(lambda b: build_fuzzer(b, workdir, tree, scenario=scenario), builds))
+    started = [
+        (b, *start_fuzzer(b, seconds, workdir, corpus_root / b, tree, keep_going, scenario=scenario)) for b in builds
+    ]
     results = []
     for build, proc, log, artifacts in started:
         rc = proc.wait()
@@ -279,7 +379,7 @@ def run_fuzz(
                 ft=figures.get("ft", 0),
                 corpus=figures.get("corpus", 0),
                 crashes=crashes,
-                failures=_replay_failures(build, crashes, workdir, tree, text),
+                failures=_replay_failures(build, crashes, workdir, tree, text, scenario),
                 returncode=rc,
                 log=log,
             )
@@ -298,15 +398,24 @@ def _llvm_tool(name: str) -> str:
     raise FuzzBuildError(f"{name} not found; install with: apt-get install -y llvm")
 
 
-def coverage(build: str, corpus: Path, workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT) -> dict[str, str]:
+def coverage(
+    build: str,
+    corpus: Path,
+    workdir: Path = DEFAULT_WORKDIR,
+    tree: Path | None = None,
+    *,
+    scenario: Scenario | None = None,
+) -> dict[str, str]:
     """Source-based coverage (llvm-cov) of ``annsym.c`` and the controller code reached by
     replaying every input of ``corpus`` once (inputs that break the contract count for
     nothing: their process aborts before writing its profile); file name -> llvm-cov's summary row
     (regions, functions, lines, branches: total, missed, cover)."""
+    tree, scenario = resolve(tree, scenario)
     ctl = Path(tree) / build
     obj_dir = Path(workdir) / "cov" / build
+    includes = [ctl, scenario_header(scenario, Path(workdir))]
     sources = [HARNESS, ctl / "annsym.c", ctl / "annsym_controller_casadi.c"]
-    objects = [_object(src, ctl, (*COVERAGE_FLAGS, "-fsanitize=fuzzer-no-link"), obj_dir) for src in sources]
+    objects = [_object(src, includes, (*COVERAGE_FLAGS, "-fsanitize=fuzzer-no-link"), obj_dir) for src in sources]
     exe = obj_dir / "annsym_fuzz_cov"
     _run_clang(["-fsanitize=fuzzer", *COVERAGE_FLAGS, *map(str, objects), "-lm", "-o", str(exe)])
     raw_dir = obj_dir / "profraw"
@@ -336,10 +445,17 @@ def coverage(build: str, corpus: Path, workdir: Path = DEFAULT_WORKDIR, tree: Pa
     return rows
 
 
-def reproduce(build: str, artifact: Path, workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT) -> int:
+def reproduce(
+    build: str,
+    artifact: Path,
+    workdir: Path = DEFAULT_WORKDIR,
+    tree: Path | None = None,
+    *,
+    scenario: Scenario | None = None,
+) -> int:
     """Run the harness of ``build`` (rebuilt from the current tree) on one input and
     print its output; returns the exit status (0: the contract held)."""
-    exe = build_fuzzer(build, workdir, tree)
+    exe = build_fuzzer(build, workdir, tree, scenario=scenario)
     proc = subprocess.run([str(exe), str(artifact)], capture_output=True, text=True, check=False)
     print(proc.stdout + proc.stderr)
     return proc.returncode
@@ -360,33 +476,61 @@ def format_table(results: Sequence[FuzzResult]) -> str:
     return "\n".join(lines)
 
 
+def _scenario_options(args: argparse.Namespace) -> str:
+    """The scenario options of ``args`` that differ from their defaults, as typed."""
+    parts = []
+    for option, default in (("robot", None), ("tip", None), ("base", None), ("uncertain", "auto")):
+        value = getattr(args, option)
+        if value is not None and value != default and not (option == "robot" and value == DEFAULT_ROBOT.name):
+            parts.append(f" --{option} {value}")
+    if args.n_hidden is not None:
+        parts.append(f" --n-hidden {args.n_hidden}")
+    if args.tree is not None:
+        parts.append(f" --tree {args.tree}")
+    return "".join(parts)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m codegen.fuzz", description=__doc__.splitlines()[0].split(": ", 1)[-1]
     )
     parser.add_argument("--seconds", type=float, default=60.0, help="fuzzing time per build [s] (default 60)")
     parser.add_argument("--builds", default=",".join(DEFAULT_BUILDS), help="comma-separated builds of the tree")
-    parser.add_argument("--tree", type=Path, default=DEFAULT_OUT, help="generated tree (default: generated_c/)")
-    parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR, help="build, corpus and artifact folder")
+    parser.add_argument(
+        "--tree",
+        type=Path,
+        default=None,
+        help=f"generated tree (default: the scenario's; {DEFAULT_OUT.name}/ for the paper's)",
+    )
+    parser.add_argument(
+        "--workdir",
+        type=Path,
+        default=None,
+        help=f"build, corpus and artifact folder (default {DEFAULT_WORKDIR.relative_to(ROOT)}, a sub-folder per robot)",
+    )
     parser.add_argument("--fresh", action="store_true", help="start from the seed corpus (a temporary corpus)")
     parser.add_argument("--keep-going", action="store_true", help="fork mode: record every crashing input and fuzz on")
     parser.add_argument(
         "--coverage", action="store_true", help="after the run: llvm-cov coverage reached by the corpus"
     )
     parser.add_argument("--reproduce", type=Path, metavar="INPUT", help="run one input (first build) and exit")
+    add_scenario_arguments(parser, params=False)
     args = parser.parse_args(argv)
     builds = [b.strip() for b in args.builds.split(",") if b.strip()]
     try:
+        scenario: Scenario = scenario_from_args(args)  # type: ignore[assignment]
+        workdir = args.workdir if args.workdir is not None else default_workdir(scenario)
+        tree = args.tree
         if args.reproduce is not None:
-            return reproduce(builds[0], args.reproduce, args.workdir, args.tree)
+            return reproduce(builds[0], args.reproduce, workdir, tree, scenario=scenario)
         with tempfile.TemporaryDirectory(prefix="annsym-fuzz-corpus-") as tmp:
             corpus_root = Path(tmp) if args.fresh else None
-            results = run_fuzz(builds, args.seconds, args.workdir, args.tree, corpus_root, args.keep_going)
+            results = run_fuzz(builds, args.seconds, workdir, tree, corpus_root, args.keep_going, scenario=scenario)
             cov_rows = {}
             if args.coverage:
-                root = corpus_root if corpus_root is not None else args.workdir / "corpus"
-                cov_rows = {b: coverage(b, root / b, args.workdir, args.tree) for b in builds}
-    except (FuzzBuildError, FileNotFoundError, ValueError, subprocess.CalledProcessError) as exc:
+                root = corpus_root if corpus_root is not None else workdir / "corpus"
+                cov_rows = {b: coverage(b, root / b, workdir, tree, scenario=scenario) for b in builds}
+    except (UserError, FuzzBuildError, FileNotFoundError, ValueError, subprocess.CalledProcessError) as exc:
         print(f"codegen.fuzz: {exc}", file=sys.stderr)
         return 2
     print(format_table(results))
@@ -399,8 +543,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{r.build}: {msg}")
         for crash in r.crashes[:5]:
             print(
-                f"{r.build}: contract broken, reproduce with: python -m codegen.fuzz --builds {r.build} "
-                f"--reproduce {crash}   (log: {r.log})"
+                f"{r.build}: contract broken, reproduce with: python -m codegen.fuzz{_scenario_options(args)} "
+                f"--builds {r.build} --reproduce {crash}   (log: {r.log})"
             )
         if r.returncode != 0 and not r.crashes:
             print(f"{r.build}: libFuzzer exit status {r.returncode} (log: {r.log})")

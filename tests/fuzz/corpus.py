@@ -2,7 +2,9 @@
 
 Each seed is a byte program in the harness's input format (see the comment at the top of
 the C file); :class:`Program` writes it with named operations so that a seed says what it
-exercises. ``python tests/fuzz/corpus.py DIR`` writes the seeds into DIR.
+exercises. The programs are written for a robot's sizes (n joints, m task axes, p kinematic
+parameters; default the paper's 3, 3, 4): an edited input vector carries one value per
+entry. ``python tests/fuzz/corpus.py DIR [N M P]`` writes the seeds into DIR.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ from __future__ import annotations
 import struct
 import sys
 from dataclasses import dataclass, field
+from functools import partial
+from itertools import cycle, islice
 from pathlib import Path
 
 #: parameter fields in the order of the harness's ``fields`` table
@@ -85,21 +89,29 @@ class Value:
 
 @dataclass
 class Program:
-    """A fuzz input: header (initial weights, parameter edits) and a list of operations."""
+    """A fuzz input: header (initial weights, parameter edits) and a list of operations, for
+    a robot with ``n`` joints and ``m`` task axes."""
 
     W0: bytes | None = None
     V0: bytes | None = None
     edits: list[tuple[str, int, bytes]] = field(default_factory=list)
     ops: list[bytes] = field(default_factory=list)
+    n: int = 3
+    m: int = 3
 
-    def step(self, **vectors: tuple[bytes, bytes, bytes]) -> Program:
-        """One annsym_step; each keyword (``q``, ``qd``, …) edits that input vector."""
+    def size(self, name: str) -> int:
+        """Entries of input vector ``name``: n for q and qd, m for the task-space ones."""
+        return self.n if name in ("q", "qd") else self.m
+
+    def step(self, **vectors: tuple[bytes, ...]) -> Program:
+        """One annsym_step; each keyword (``q``, ``qd``, …) edits that input vector, its
+        values repeated or cut to the vector's size."""
         mask = 0
         payload = b""
         for i, name in enumerate(VECTORS):
             if name in vectors:
                 mask |= 1 << i
-                payload += b"".join(vectors[name])
+                payload += b"".join(islice(cycle(vectors[name]), self.size(name)))
         unknown = set(vectors) - set(VECTORS)
         if unknown:
             raise ValueError(f"unknown input vectors {sorted(unknown)}")
@@ -152,32 +164,35 @@ def _long(p: Program, samples: int) -> Program:
     return p
 
 
-def seeds() -> dict[str, bytes]:
-    """Named seed programs: nominal samples, every kind of bad value in every input, bad
-    parameters between steps, initial weights near their bounds, singular Jacobians."""
+def seeds(n: int = 3, m: int = 3, p: int = 4) -> dict[str, bytes]:
+    """Named seed programs for a robot of sizes ``n``, ``m``, ``p``: nominal samples, every
+    kind of bad value in every input, bad parameters between steps, initial weights near
+    their bounds, a singular Jacobian (``stretched_arm``: the elbow of the paper's arm
+    straight; for another robot a far-off configuration to mutate from)."""
     v = Value
+    new = partial(Program, n=n, m=m)
     out: dict[str, Program] = {}
-    out["nominal"] = _long(Program().step(), 256)
-    out["tracking_error"] = _long(Program().step(x=(v.small(50), v.small(-40), v.small(30))), 200)
+    out["nominal"] = _long(new().step(), 256)
+    out["tracking_error"] = _long(new().step(x=(v.small(50), v.small(-40), v.small(30))), 200)
     for name in VECTORS:
-        out[f"nan_{name}"] = Program().step().step(**{name: (v.NAN, v.NOMINAL, v.NOMINAL)}).step()
-        out[f"inf_{name}"] = Program().step(**{name: (v.NOMINAL, v.NEG_INF, v.POS_INF)}).step()
-        out[f"huge_{name}"] = _long(Program().step(**{name: (v.power(6), v.power(3, True), v.largest())}), 64)
-        out[f"tiny_{name}"] = _long(Program().step(**{name: (v.subnormal(3), v.smallest_normal(True), v.NEG_ZERO)}), 8)
-    out["absurd_q_x"] = _long(Program().step(q=(v.power(6),) * 3, x=(v.power(3), v.power(3, True), v.power(3))), 64)
-    out["large_e2"] = _long(Program().step(qd=(v.power(4), v.power(4, True), v.power(3))), 64)
-    out["absurd_qd"] = _long(Program().step(qd=(v.power(4), v.power(10, True), v.power(3))), 16)
-    out["stretched_arm"] = _long(Program().step(q=(v.NOMINAL, v.raw_double(0.0), v.raw_double(1.5208))), 32)
-    out["phi_zero"] = _long(Program(edits=[("phi0", k, v.ZERO) for k in range(3)]).step(), 32)
+        out[f"nan_{name}"] = new().step().step(**{name: (v.NAN, v.NOMINAL, v.NOMINAL)}).step()
+        out[f"inf_{name}"] = new().step(**{name: (v.NOMINAL, v.NEG_INF, v.POS_INF)}).step()
+        out[f"huge_{name}"] = _long(new().step(**{name: (v.power(6), v.power(3, True), v.largest())}), 64)
+        out[f"tiny_{name}"] = _long(new().step(**{name: (v.subnormal(3), v.smallest_normal(True), v.NEG_ZERO)}), 8)
+    out["absurd_q_x"] = _long(new().step(q=(v.power(6),) * 3, x=(v.power(3), v.power(3, True), v.power(3))), 64)
+    out["large_e2"] = _long(new().step(qd=(v.power(4), v.power(4, True), v.power(3))), 64)
+    out["absurd_qd"] = _long(new().step(qd=(v.power(4), v.power(10, True), v.power(3))), 16)
+    out["stretched_arm"] = _long(new().step(q=(v.NOMINAL, v.raw_double(0.0), v.raw_double(1.5208))), 32)
+    out["phi_zero"] = _long(new(edits=[("phi0", k, v.ZERO) for k in range(min(p, 3))]).step(), 32)
     out["phi_small"] = _long(
-        Program().param("phi_hi", 0, v.power(-20)).param("phi_hi", 1, v.power(-20)).step().init().step(), 32
+        new().param("phi_hi", 0, v.power(-20)).param("phi_hi", 1, v.power(-20)).step().init().step(), 32
     )
-    out["W0_V0_on_bound"] = _long(Program(W0=v.power(1) + b"\x07", V0=v.power(0) + b"\x03").step(), 64)
+    out["W0_V0_on_bound"] = _long(new(W0=v.power(1) + b"\x07", V0=v.power(0) + b"\x03").step(), 64)
     # a reciprocal that overflows: 1/gamma is Inf for a subnormal gamma
-    out["gamma_w_subnormal"] = Program(edits=[("gamma_w", 28, v.subnormal(64))]).step().repeat(4)
-    out["gamma_v_subnormal"] = Program(V0=v.power(-2) + b"\x03", edits=[("gamma_v", 3, v.subnormal())]).step()
-    out["W0_too_large"] = Program(W0=v.power(3) + b"\x05").step()
-    out["V0_nan"] = Program(V0=v.NAN + b"\x01").step()
+    out["gamma_w_subnormal"] = new(edits=[("gamma_w", 28, v.subnormal(64))]).step().repeat(4)
+    out["gamma_v_subnormal"] = new(V0=v.power(-2) + b"\x03", edits=[("gamma_v", 3, v.subnormal())]).step()
+    out["W0_too_large"] = new(W0=v.power(3) + b"\x05").step()
+    out["V0_nan"] = new(V0=v.NAN + b"\x01").step()
     for name, value in (
         ("epsilon", v.NEG_ZERO),
         ("Ts", v.NAN),
@@ -188,20 +203,21 @@ def seeds() -> dict[str, bytes]:
         ("dls_damping", v.ZERO),
         ("phi_lo", v.power(1)),
     ):
-        out[f"param_{name}"] = Program().step().param(name, 0, value).step().restore().step()
+        out[f"param_{name}"] = new().step().param(name, 0, value).step().restore().step()
     out["params_tightened"] = _long(
-        _long(Program().step(qd=(v.power(3),) * 3), 64).param("W_m", 0, v.power(-3)).param("V_m", 0, v.power(-6)), 16
+        _long(new().step(qd=(v.power(3),) * 3), 64).param("W_m", 0, v.power(-3)).param("V_m", 0, v.power(-6)), 16
     )
-    out["null_and_uninit"] = Program().null_calls().uninitialised().step().null_calls()
+    out["null_and_uninit"] = new().null_calls().uninitialised().step().null_calls()
     return {name: p.encode() for name, p in out.items()}
 
 
-def write_corpus(directory: Path) -> list[Path]:
-    """Write :func:`seeds` into ``directory`` (created), one file per seed; returns them."""
+def write_corpus(directory: Path, n: int = 3, m: int = 3, p: int = 4) -> list[Path]:
+    """Write :func:`seeds` for sizes ``n``, ``m``, ``p`` into ``directory`` (created), one
+    file per seed; returns them."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, data in seeds().items():
+    for name, data in seeds(n, m, p).items():
         path = directory / f"seed_{name}"
         path.write_bytes(data)
         paths.append(path)
@@ -209,6 +225,7 @@ def write_corpus(directory: Path) -> list[Path]:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 2:
-        sys.exit("usage: python tests/fuzz/corpus.py DIR")
-    print(f"{len(write_corpus(Path(sys.argv[1])))} seeds written to {sys.argv[1]}")
+    if len(sys.argv) not in (2, 5):
+        sys.exit("usage: python tests/fuzz/corpus.py DIR [N M P]")
+    sizes = [int(a) for a in sys.argv[2:]]
+    print(f"{len(write_corpus(Path(sys.argv[1]), *sizes))} seeds written to {sys.argv[1]}")
