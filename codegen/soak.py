@@ -1,15 +1,20 @@
 """``python -m codegen.soak``: hours of closed loop with the generated C, float and double.
 
-One C program (``codegen/soak/soak.c``) runs, in lockstep at the controller rate (default
-4 kHz): A, the double controller (``speed_double``) in closed loop with its own double plant
-(``generated_c/host``: RK4 of eq. 4, the paper's disturbance); B, the float controller
+One C program (``codegen/soak/soak.c``) runs a scenario (the scenario options ``--robot``,
+``--n-hidden``, …; default the paper's) in lockstep at the controller rate (default the
+scenario's, 4 kHz for the paper's): A, the double controller (``speed_double`` of the
+scenario's tree, :func:`codegen.host.scenario_tree`; ``generated_c/`` for the paper's) in
+closed loop with its own double plant (the tree's ``host/``: RK4 of eq. 4, the scenario's
+friction and disturbance), from the scenario's q(0); B, the float controller
 (``speed_float``) in closed loop with its own plant; C, a float controller fed A's
 measurements (a shadow whose torque is never applied). Every sample every controller's
 state is checked with ``annsym_check_state`` (φ̂ in its box (28), both traces within (29)).
 
-The desired trajectory is the paper's line driven back and forth
-(:class:`annsym.trajectory.BackAndForthLine`), exported by CasADi code generation into
-the build folder at build time: the C evaluates the same expressions as the Python.
+The desired trajectory is the scenario's, made periodic (:func:`soak_trajectory`): a line
+is driven back and forth (:class:`annsym.trajectory.BackAndForthLine`, the paper's line for
+the paper's scenario), a circle is periodic as it is. It is exported by CasADi code
+generation into the build folder at build time, with the sizes and q(0) in
+``soak_config.h``: the C evaluates the same expressions as the Python.
 
 Both builds export the same ``annsym_*`` names; the float build's objects get theirs
 renamed (``objcopy --redefine-syms``) so the two link into one program, each behind a
@@ -22,12 +27,14 @@ state, with no plant feedback to damp or amplify it).
 
     python -m codegen.soak --minutes 60        # the issue's hour: 14.4 M samples x 3
     python -m codegen.soak --seconds 20 --report-period 5
+    python -m codegen.soak --robot planar2 --n-hidden 12 --seconds 20 --report-period 5
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -41,20 +48,21 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from annsym.trajectory import PAPER_LINE, BackAndForthLine
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from annsym.scenario import Scenario
+from annsym.trajectory import BackAndForthLine, Circle, Line, Trajectory
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, compiler
 from codegen.generator import DEFAULT_OUT
-from codegen.host import plant_substeps
+from codegen.host import plant_substeps, scenario_tree
 
 ROOT = Path(__file__).resolve().parents[1]
 SOAK_SRC = Path(__file__).resolve().parent / "soak"
 DEFAULT_WORKDIR = ROOT / "build" / "soak"
 #: the controller builds run side by side (the unrolled ones, as on the robot)
 DOUBLE_BUILD, FLOAT_BUILD = "speed_double", "speed_float"
-#: period of the back-and-forth line [s]: 10 s out along the paper's line, 10 s back
+#: period of the back-and-forth line [s]: 10 s out along the scenario's line (the paper's
+#: for the paper's scenario), 10 s back
 TRAJECTORY_PERIOD = 20.0
-#: default controller rate [Hz] (annsym.h ANNSYM_DEFAULT_SAMPLE_RATE)
-DEFAULT_RATE = 4000.0
 #: CasADi options of the trajectory code (int indices as the generated tree; static helpers)
 TRAJECTORY_OPTIONS: dict[str, object] = {
     "casadi_int": "int",
@@ -118,21 +126,70 @@ def _compile(source: Path, includes: Sequence[Path], flags: Sequence[str], out_d
     return obj
 
 
-def trajectory_function(period: float = TRAJECTORY_PERIOD) -> ca.Function:
+def soak_trajectory(trajectory: Trajectory, period: float = TRAJECTORY_PERIOD) -> Trajectory:
+    """The periodic trajectory the soak drives: a :class:`Line` back and forth with ``period``
+    [s] (:class:`BackAndForthLine`), a :class:`Circle` or a back-and-forth line as it is."""
+    if isinstance(trajectory, BackAndForthLine | Circle):
+        return trajectory
+    if isinstance(trajectory, Line):
+        return BackAndForthLine(trajectory.start, trajectory.velocity, period)
+    raise ValueError(f"the soak needs a periodic trajectory; cannot make {trajectory!r} one")
+
+
+def trajectory_period(trajectory: Trajectory) -> float:
+    """The period [s] of a trajectory of :func:`soak_trajectory`."""
+    return float(trajectory.period)  # type: ignore[union-attr]
+
+
+def trajectory_function(trajectory: Trajectory | None = None, period: float = TRAJECTORY_PERIOD) -> ca.Function:
     """``soak_trajectory(t) -> xd, xd_dot, xd_ddot``: the expressions of
-    :class:`annsym.trajectory.BackAndForthLine` of the paper's line under the C name of the soak."""
-    f = BackAndForthLine(PAPER_LINE.start, PAPER_LINE.velocity, period).function()
+    :func:`soak_trajectory` of ``trajectory`` (None: the paper's scenario's line) under the C
+    name of the soak."""
+    traj = trajectory if trajectory is not None else Scenario().trajectory
+    f = soak_trajectory(traj, period).function()  # type: ignore[arg-type]
     ins = f.sx_in()
     return ca.Function("soak_trajectory", ins, f.call(ins), f.name_in(), f.name_out())
 
 
-def write_trajectory(directory: Path, period: float = TRAJECTORY_PERIOD) -> Path:
-    """``soak_trajectory.c`` / ``.h`` generated by CasADi into ``directory``; returns the .c."""
+def write_trajectory(directory: Path, scenario: Scenario | None = None, period: float = TRAJECTORY_PERIOD) -> Path:
+    """``soak_trajectory.c`` / ``.h`` generated by CasADi and ``soak_config.h`` (the robot's
+    sizes, q(0), the trajectory's work size) of ``scenario`` (None: the paper's) into
+    ``directory``; returns the .c."""
+    scenario = scenario if scenario is not None else Scenario()
     directory.mkdir(parents=True, exist_ok=True)
+    f = trajectory_function(scenario.trajectory, period)  # type: ignore[arg-type]
     cg = ca.CodeGenerator("soak_trajectory", TRAJECTORY_OPTIONS)
-    cg.add(trajectory_function(period))
+    cg.add(f)
     cg.generate(str(directory) + "/")
+    robot = scenario.robot
+    config = [
+        "/* Generated by codegen/soak.py -- do not edit. */",
+        f"/* {scenario.description} */",
+        "#ifndef SOAK_CONFIG_H",
+        "#define SOAK_CONFIG_H",
+        f"#define SOAK_N {robot.n}",
+        f"#define SOAK_M {robot.m}",
+        f"#define SOAK_P {robot.p}",
+        "#define SOAK_Q0 {" + ", ".join(repr(float(v)) for v in scenario.q0) + "}",
+        f"#define SOAK_TRAJ_SZ_W {max(1, f.sz_w())}",
+        "#endif",
+        "",
+    ]
+    (directory / "soak_config.h").write_text("\n".join(config))
     return directory / "soak_trajectory.c"
+
+
+def resolve_tree(tree: Path | None, scenario: Scenario) -> Path:
+    """``tree`` (checked: generated for the scenario's sizes) or the scenario's tree."""
+    if tree is None:
+        return scenario_tree(scenario)
+    manifest = Path(tree) / "manifest.json"
+    if not manifest.is_file():
+        raise FileNotFoundError(f"{tree} holds no generated tree (manifest.json missing)")
+    sizes = json.loads(manifest.read_text())["sizes"]
+    if sizes != {k: scenario.sizes[k] for k in sizes}:
+        raise ValueError(f"{tree} is generated for sizes {sizes}, not those of {scenario.robot.name}")
+    return Path(tree)
 
 
 def _defined_annsym_symbols(objects: Sequence[Path]) -> list[str]:
@@ -154,15 +211,31 @@ def _renamed(objects: Sequence[Path], mapping: Path, out_dir: Path) -> list[Path
     return out
 
 
-def build_soak(workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT, period: float = TRAJECTORY_PERIOD) -> Path:
-    """The soak executable, built in ``workdir`` from the generated ``tree`` (cached)."""
-    workdir, tree = Path(workdir), Path(tree)
+def build_soak(
+    workdir: Path = DEFAULT_WORKDIR,
+    tree: Path | None = None,
+    period: float = TRAJECTORY_PERIOD,
+    *,
+    scenario: Scenario | None = None,
+) -> Path:
+    """The soak executable of ``scenario`` (None: the paper's), built in ``workdir`` from the
+    generated ``tree`` (None: the scenario's; cached); ``period`` [s] of a line driven back
+    and forth."""
+    scenario = scenario if scenario is not None else Scenario()
+    workdir, tree = Path(workdir), resolve_tree(tree, scenario)
     for tool in ("nm", "objcopy"):
         if shutil.which(tool) is None:
             raise SoakBuildError(f"{tool} not found; install with: apt-get install -y binutils")
     host = tree / "host"
-    gen = workdir / "gen"
-    traj_c = write_trajectory(gen, period)
+    staging = workdir / "gen" / f".tmp{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    write_trajectory(staging, scenario, period)
+    gen = staging.parent / _digest(sorted(staging.iterdir()), [])  # one folder per content
+    try:
+        os.replace(staging, gen)
+    except OSError:  # there already (a concurrent or an earlier build)
+        shutil.rmtree(staging, ignore_errors=True)
+    traj_c = gen / "soak_trajectory.c"
     obj = workdir / "obj"
     strict = (*STRICT_FLAGS, *OPT_FLAGS)
     loose = ("-std=c99", *OPT_FLAGS)  # CasADi output (unused-parameter warnings)
@@ -179,7 +252,7 @@ def build_soak(workdir: Path = DEFAULT_WORKDIR, tree: Path = DEFAULT_OUT, period
             raise FileNotFoundError(f"{ctl} holds no generated build (annsym.h missing)")
         flags = (*strict, f"-DSOAK_PREFIX={prefix}")
         per_build[build] = [
-            _compile(SOAK_SRC / "soak_controller.c", [ctl, SOAK_SRC], flags, obj / build),
+            _compile(SOAK_SRC / "soak_controller.c", [ctl, SOAK_SRC, gen], flags, obj / build),
             _compile(ctl / "annsym.c", [ctl], strict, obj / build),
             _compile(ctl / "annsym_controller_casadi.c", [ctl], strict, obj / build),
         ]
@@ -218,20 +291,28 @@ class SoakResult:
 
 def run_soak(
     seconds: float,
-    rate: float = DEFAULT_RATE,
+    rate: float | None = None,
     report_period: float = 60.0,
     workdir: Path = DEFAULT_WORKDIR,
-    tree: Path = DEFAULT_OUT,
-    disturbance_gain: float = 1.0,
+    tree: Path | None = None,
+    disturbance_gain: float | None = None,
     on_line: Callable[[str], None] | None = None,
+    *,
+    scenario: Scenario | None = None,
 ) -> SoakResult:
-    """Build and run the soak for ``seconds`` of simulated time at ``rate`` [Hz], plant RK4
-    steps of at most 1e-4 s (:func:`codegen.host.plant_substeps`, as the Python simulation),
-    one row per ``report_period`` [s]; ``on_line`` gets every CSV line as it is printed."""
-    for name, v in (("seconds", seconds), ("rate", rate), ("report_period", report_period)):
-        if not (np.isfinite(v) and v > 0):
+    """Build and run the soak of ``scenario`` (None: the paper's) for ``seconds`` of simulated
+    time at ``rate`` [Hz] (None: the scenario's sample rate), plant RK4 steps of at most
+    1e-4 s (:func:`codegen.host.plant_substeps`, as the Python simulation), one row per
+    ``report_period`` [s], τ_ed times ``disturbance_gain`` (None: the scenario's); ``tree``:
+    a generated tree of the scenario (None: :func:`codegen.host.scenario_tree`); ``on_line``
+    gets every CSV line as it is printed."""
+    scenario = scenario if scenario is not None else Scenario()
+    rate = scenario.sample_rate if rate is None else rate
+    gain = scenario.disturbance_gain if disturbance_gain is None else disturbance_gain
+    for name, v in (("seconds", seconds), ("rate", rate), ("report_period", report_period), ("gain", gain)):
+        if not (np.isfinite(v) and (v > 0 or (name == "gain" and v == 0))):
             raise ValueError(f"{name} must be a finite number > 0, got {v}")
-    exe = build_soak(workdir, tree)
+    exe = build_soak(workdir, tree, scenario=scenario)
     cmd = [
         str(exe),
         "--seconds",
@@ -243,7 +324,7 @@ def run_soak(
         "--substeps",
         str(plant_substeps(rate)),
         "--disturbance",
-        repr(float(disturbance_gain)),
+        repr(float(gain)),
     ]
     started = time.monotonic()
     with tempfile.TemporaryFile(mode="w+") as err:
@@ -311,18 +392,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     length = parser.add_mutually_exclusive_group()
     length.add_argument("--minutes", type=float, help="simulated time [min] (default 60)")
     length.add_argument("--seconds", type=float, help="simulated time [s]")
-    parser.add_argument("--rate", type=float, default=DEFAULT_RATE, help="controller rate [Hz] (default 4000)")
+    parser.add_argument(
+        "--rate", type=float, default=None, help="controller rate [Hz] (default: the scenario's, 4000 for the paper's)"
+    )
     parser.add_argument("--report-period", type=float, default=60.0, help="seconds per table row (default 60)")
-    parser.add_argument("--tree", type=Path, default=DEFAULT_OUT, help="generated tree (default: generated_c/)")
+    parser.add_argument(
+        "--tree",
+        type=Path,
+        default=None,
+        help=f"generated tree (default: the scenario's; {DEFAULT_OUT.name}/ for the paper's)",
+    )
     parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR, help="build folder (default build/soak)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_scenario_arguments(parser, params=False)
     args = parser.parse_args(argv)
     seconds = args.seconds if args.seconds is not None else 60.0 * (args.minutes if args.minutes is not None else 60)
     try:
+        scenario: Scenario = scenario_from_args(args)  # type: ignore[assignment]
         result = run_soak(
-            seconds, args.rate, args.report_period, args.workdir, args.tree, on_line=None if args.quiet else _progress
+            seconds,
+            args.rate,
+            args.report_period,
+            args.workdir,
+            args.tree,
+            on_line=None if args.quiet else _progress,
+            scenario=scenario,
         )
-    except (SoakBuildError, FileNotFoundError, ValueError) as exc:
+    except (UserError, SoakBuildError, FileNotFoundError, ValueError) as exc:
         print(f"codegen.soak: {exc}", file=sys.stderr)
         return 2
     label = "min" if args.report_period == 60.0 else f"{args.report_period:g} s"

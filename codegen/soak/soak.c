@@ -3,14 +3,17 @@
  *   soak [--seconds S] [--rate HZ] [--substeps N] [--report-period S] [--disturbance GAIN]
  *
  * Three controllers run in lockstep on one time grid t_k = k Ts:
- *   A  double controller in closed loop with its own double plant (generated_c/host);
+ *   A  double controller in closed loop with its own double plant (the tree's host/: the
+ *      scenario's robot, friction and disturbance);
  *   B  float controller in closed loop with its own double plant;
  *   C  float controller fed A's measurements (a shadow: the same inputs as A, its torque
  *      never applied), so that tau_C - tau_A is the controller's own rounding, with no
  *      closed-loop feedback to correct or amplify it.
- * Every sample: x_d(t) from soak_trajectory (CasADi code of annsym.trajectory, generated at
- * build time), x = h(q, phi_J true), annsym_step, annsym_check_state of every controller,
- * then the plants advance by N RK4 steps with tau held and the paper's disturbance.
+ * Every sample: x_d(t) from soak_trajectory (CasADi code of annsym.trajectory: the
+ * scenario's trajectory, a line driven back and forth; generated at build time with the
+ * sizes and q(0) of soak_config.h), x = h(q, phi_J true), annsym_step, annsym_check_state of
+ * every controller, then the plants advance by N RK4 steps with tau held and the scenario's
+ * disturbance.
  *
  * Output: CSV on stdout, one row per report period (default 60 s) with the maxima over that
  * period; a controller error (< 0) or a failed annsym_check_state is counted, reported on
@@ -23,25 +26,36 @@
 #include <time.h>
 
 #include "annsym_plant.h"
+#include "soak_config.h"
 #include "soak_controller.h"
 #include "soak_trajectory.h"
 
-#define N 3
+#define N SOAK_N /* joints */
+#define M SOAK_M /* task-space axes */
+#define P SOAK_P /* kinematic parameters */
 #define NLOOPS 3 /* A, B, C */
-#define TRAJ_W 256
+#define TRAJ_W SOAK_TRAJ_SZ_W
+
+/* the plant of the tree is the soak's robot */
+typedef char soak_check_plant[(ANNSYM_PLANT_N == N && ANNSYM_PLANT_M == M) ? 1 : -1];
 
 typedef struct {
   double e1_A, e1_B, tau_A, tau_B, de1_AB, dtau_AB, dtau_AC, dphi_AC, trace_W, trace_V, phi_margin;
   long errors[NLOOPS], warnings[NLOOPS], check_failures[NLOOPS];
 } period_stats;
 
-static double norm3(const double *v) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-
-static double dist3(const double *a, const double *b) {
-  double d[3];
+static double norm(const double *v, int n) {
+  double s = 0;
   int k;
-  for (k = 0; k < 3; ++k) d[k] = a[k] - b[k];
-  return norm3(d);
+  for (k = 0; k < n; ++k) s += v[k] * v[k];
+  return sqrt(s);
+}
+
+static double dist(const double *a, const double *b, int n) {
+  double s = 0;
+  int k;
+  for (k = 0; k < n; ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return sqrt(s);
 }
 
 static double max2(double a, double b) { return a > b ? a : b; }
@@ -54,7 +68,7 @@ static int parse_double(const char *text, double *out) {
   return (end != text && *end == '\0' && isfinite(*out)) ? 0 : -1;
 }
 
-static int trajectory(double t, double xd[3], double xd_dot[3], double xd_ddot[3]) {
+static int trajectory(double t, double xd[M], double xd_dot[M], double xd_ddot[M]) {
   static double w[TRAJ_W];
   static int iw[1];
   const double *arg[1];
@@ -66,16 +80,18 @@ static int trajectory(double t, double xd[3], double xd_dot[3], double xd_ddot[3
   return soak_trajectory(arg, res, iw, w, 0);
 }
 
-static void pack(double in[SOAK_INPUTS], const double q[3], const double qd[3], const double x[3], const double xd[3],
-                 const double xd_dot[3], const double xd_ddot[3]) {
+static void pack(double in[SOAK_INPUTS], const double q[N], const double qd[N], const double x[M], const double xd[M],
+                 const double xd_dot[M], const double xd_ddot[M]) {
   int k;
-  for (k = 0; k < 3; ++k) {
+  for (k = 0; k < N; ++k) {
     in[k] = q[k];
-    in[3 + k] = qd[k];
-    in[6 + k] = x[k];
-    in[9 + k] = xd[k];
-    in[12 + k] = xd_dot[k];
-    in[15 + k] = xd_ddot[k];
+    in[N + k] = qd[k];
+  }
+  for (k = 0; k < M; ++k) {
+    in[2 * N + k] = x[k];
+    in[2 * N + M + k] = xd[k];
+    in[2 * N + 2 * M + k] = xd_dot[k];
+    in[2 * N + 3 * M + k] = xd_ddot[k];
   }
 }
 
@@ -95,13 +111,13 @@ static void note(period_stats *st, int loop, int rc, int check, double t, const 
 
 static void bounds(period_stats *st, int (*fn_bounds)(int, double *, double *, double *, double *),
                    int (*fn_phi)(int, double *, double *, double *), int k) {
-  double tw, tv, wm, vm, phi[4], lo[4], hi[4];
+  double tw, tv, wm, vm, phi[P], lo[P], hi[P];
   int i;
   fn_bounds(k, &tw, &tv, &wm, &vm);
   st->trace_W = max2(st->trace_W, tw / wm);
   st->trace_V = max2(st->trace_V, tv / vm);
   fn_phi(k, phi, lo, hi);
-  for (i = 0; i < 4; ++i) st->phi_margin = min2(st->phi_margin, min2(phi[i] - lo[i], hi[i] - phi[i]));
+  for (i = 0; i < P; ++i) st->phi_margin = min2(st->phi_margin, min2(phi[i] - lo[i], hi[i] - phi[i]));
 }
 
 static void reset(period_stats *st) {
@@ -111,9 +127,10 @@ static void reset(period_stats *st) {
 
 int main(int argc, char **argv) {
   double seconds = 3600.0, rate = 4000.0, report = 60.0, gain = 1.0, nsub_d = 3.0, value;
-  double Ts, h, t, qA[N], qdA[N], qB[N], qdB[N], xA[N], xB[N], xd[N], xd_dot[N], xd_ddot[N];
-  double inA[SOAK_INPUTS], inB[SOAK_INPUTS], tauA[N], tauB[N], tauC[N], e1A[N], e1B[N];
-  double phiA[4], phiC[4], lo[4], hi[4];
+  static const double q0[N] = SOAK_Q0;
+  double Ts, h, t, qA[N], qdA[N], qB[N], qdB[N], xA[M], xB[M], xd[M], xd_dot[M], xd_ddot[M];
+  double inA[SOAK_INPUTS], inB[SOAK_INPUTS], tauA[N], tauB[N], tauC[N], e1A[M], e1B[M];
+  double phiA[P], phiC[P], lo[P], hi[P];
   long n_steps, per_report, step, nsub, k, total_errors = 0, total_checks = 0, total_warnings = 0;
   period_stats st;
   annsym_plant_work wk;
@@ -161,7 +178,10 @@ int main(int argc, char **argv) {
     fprintf(stderr, "soak: annsym_init: %s\n", soak_double_strerror(rc));
     return 3;
   }
-  for (k = 0; k < N; ++k) qA[k] = qdA[k] = qB[k] = qdB[k] = 0; /* q(0) = qd(0) = 0 (SPEC §2) */
+  for (k = 0; k < N; ++k) {
+    qA[k] = qB[k] = q0[k]; /* the scenario's q(0), qd(0) = 0 */
+    qdA[k] = qdB[k] = 0;
+  }
 
   printf("period,t_end,e1_A_max,e1_B_max,tau_A_max,tau_B_max,de1_AB_max,dtau_AB_max,dtau_AC_max,dphi_AC_end,"
          "trace_W_ratio_max,trace_V_ratio_max,phi_margin_min,errors,warnings,check_failures,wall_s\n");
@@ -181,17 +201,17 @@ int main(int argc, char **argv) {
     rc = soak_float_step(1, inA, tauC);
     note(&st, 2, rc, soak_float_check_state(1), t, soak_float_strerror);
 
-    for (k = 0; k < N; ++k) {
+    for (k = 0; k < M; ++k) {
       e1A[k] = xA[k] - xd[k];
       e1B[k] = xB[k] - xd[k];
     }
-    st.e1_A = max2(st.e1_A, norm3(e1A));
-    st.e1_B = max2(st.e1_B, norm3(e1B));
-    st.tau_A = max2(st.tau_A, norm3(tauA));
-    st.tau_B = max2(st.tau_B, norm3(tauB));
-    st.de1_AB = max2(st.de1_AB, dist3(e1A, e1B));
-    st.dtau_AB = max2(st.dtau_AB, dist3(tauA, tauB));
-    st.dtau_AC = max2(st.dtau_AC, dist3(tauA, tauC));
+    st.e1_A = max2(st.e1_A, norm(e1A, M));
+    st.e1_B = max2(st.e1_B, norm(e1B, M));
+    st.tau_A = max2(st.tau_A, norm(tauA, N));
+    st.tau_B = max2(st.tau_B, norm(tauB, N));
+    st.de1_AB = max2(st.de1_AB, dist(e1A, e1B, M));
+    st.dtau_AB = max2(st.dtau_AB, dist(tauA, tauB, N));
+    st.dtau_AC = max2(st.dtau_AC, dist(tauA, tauC, N));
     if (!isfinite(st.e1_A + st.e1_B + st.tau_A + st.tau_B)) {
       fprintf(stderr, "soak: a non-finite signal at t = %.6f s\n", t);
       return 3;
@@ -208,7 +228,7 @@ int main(int argc, char **argv) {
       bounds(&st, soak_float_bounds, soak_float_phi, 1);
       soak_double_phi(0, phiA, lo, hi);
       soak_float_phi(1, phiC, lo, hi);
-      for (k = 0; k < 4; ++k) st.dphi_AC = max2(st.dphi_AC, fabs(phiA[k] - phiC[k]));
+      for (k = 0; k < P; ++k) st.dphi_AC = max2(st.dphi_AC, fabs(phiA[k] - phiC[k]));
       printf("%d,%.6f,%.9e,%.9e,%.9e,%.9e,%.9e,%.9e,%.9e,%.9e,%.15f,%.15f,%.9e,%ld,%ld,%ld,%.3f\n", ++row,
              (double)(step + 1) * Ts, st.e1_A, st.e1_B, st.tau_A, st.tau_B, st.de1_AB, st.dtau_AB, st.dtau_AC,
              st.dphi_AC, st.trace_W, st.trace_V, st.phi_margin, st.errors[0] + st.errors[1] + st.errors[2],

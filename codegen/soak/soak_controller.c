@@ -9,6 +9,9 @@
 #include "annsym.h"
 #include "soak_controller.h"
 
+/* the controller of this build is generated for the soak's robot */
+typedef char soak_check_sizes[(ANNSYM_N == SOAK_N && ANNSYM_M == SOAK_M && ANNSYM_P == SOAK_P) ? 1 : -1];
+
 #define SOAK_CAT2(a, b) a##b
 #define SOAK_CAT(a, b) SOAK_CAT2(a, b)
 #define SOAK_FN(name) SOAK_CAT(SOAK_PREFIX, name)
@@ -32,22 +35,24 @@ int SOAK_FN(init)(int k, double Ts) {
   return annsym_init(&c->state, &c->params);
 }
 
-int SOAK_FN(step)(int k, const double in[SOAK_INPUTS], double tau[3]) {
+int SOAK_FN(step)(int k, const double in[SOAK_INPUTS], double tau[SOAK_N]) {
   instance *c = get(k);
   annsym_input u;
   annsym_real t[ANNSYM_N];
   int i, rc;
   if (c == NULL) return ANNSYM_ERR_NULL;
-  for (i = 0; i < 3; ++i) {
+  for (i = 0; i < ANNSYM_N; ++i) {
     u.q[i] = (annsym_real)in[i];
-    u.qd[i] = (annsym_real)in[3 + i];
-    u.x[i] = (annsym_real)in[6 + i];
-    u.xd[i] = (annsym_real)in[9 + i];
-    u.xd_dot[i] = (annsym_real)in[12 + i];
-    u.xd_ddot[i] = (annsym_real)in[15 + i];
+    u.qd[i] = (annsym_real)in[ANNSYM_N + i];
+  }
+  for (i = 0; i < ANNSYM_M; ++i) {
+    u.x[i] = (annsym_real)in[2 * ANNSYM_N + i];
+    u.xd[i] = (annsym_real)in[2 * ANNSYM_N + ANNSYM_M + i];
+    u.xd_dot[i] = (annsym_real)in[2 * ANNSYM_N + 2 * ANNSYM_M + i];
+    u.xd_ddot[i] = (annsym_real)in[2 * ANNSYM_N + 3 * ANNSYM_M + i];
   }
   rc = annsym_step(&c->state, &c->params, &u, t);
-  for (i = 0; i < 3; ++i) tau[i] = (double)t[i];
+  for (i = 0; i < ANNSYM_N; ++i) tau[i] = (double)t[i];
   return rc;
 }
 
@@ -69,13 +74,13 @@ int SOAK_FN(bounds)(int k, double *trace_W, double *trace_V, double *W_m, double
   return rc;
 }
 
-int SOAK_FN(phi)(int k, double phi[4], double lo[4], double hi[4]) {
+int SOAK_FN(phi)(int k, double phi[SOAK_P], double lo[SOAK_P], double hi[SOAK_P]) {
   instance *c = get(k);
   const annsym_real *ph;
   int i;
   if (c == NULL) return ANNSYM_ERR_NULL;
   ph = annsym_phi_hat(&c->state);
-  for (i = 0; i < ANNSYM_P && i < 4; ++i) {
+  for (i = 0; i < ANNSYM_P; ++i) {
     phi[i] = (double)ph[i];
     lo[i] = (double)c->params.phi_lo[i];
     hi[i] = (double)c->params.phi_hi[i];

@@ -12,7 +12,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from codegen.soak import TRAJECTORY_PERIOD, run_soak
+from annsym.params import ControllerParams
+from annsym.robots import PLANAR2
+from annsym.scenario import Scenario
+from annsym.trajectory import BackAndForthLine, Circle
+from codegen.soak import TRAJECTORY_PERIOD, run_soak, soak_trajectory, trajectory_period
 from tests.tolerances import (
     SOAK_E1_STEADY_MAX,
     SOAK_FLOAT_E1_ABS,
@@ -67,3 +71,33 @@ def test_soak_float_close_to_double(soak):
     tau_scale = soak.column("tau_A_max").max()
     assert soak.column("dtau_AC_max").max() <= SOAK_FLOAT_TAU_REL * tau_scale
     assert soak.column("dphi_AC_end").max() <= SOAK_FLOAT_PHI_ABS
+
+
+def test_soak_trajectory_is_the_scenarios_made_periodic():
+    """A line is driven back and forth (the paper's line for the paper's scenario, period
+    TRAJECTORY_PERIOD); a circle is periodic as it is."""
+    line = Scenario().trajectory
+    periodic = soak_trajectory(line)
+    assert periodic == BackAndForthLine(line.start, line.velocity, TRAJECTORY_PERIOD)
+    circle = Circle(centre=(0.5, 0.1), radius=0.05, period=7.0)
+    assert soak_trajectory(circle) is circle and trajectory_period(circle) == 7.0
+
+
+@pytest.mark.needs_tool("gcc")
+def test_soak_smoke_on_another_robot(tmp_path):
+    """planar2 (n = m = p = 2) with N_h = 12 from its q(0) on its line driven back and forth:
+    every step and state check passes, the traces stay within (29), φ̂ within (28), and the
+    first row's largest error is the initial one, |x(q0) − x_d(0)| (the run starts where the
+    scenario does)."""
+    params = ControllerParams.for_robot(PLANAR2, N_h=12)
+    scenario = Scenario(robot=PLANAR2, params=params, q0=(0.3, 1.4), trajectory="line")
+    result = run_soak(2.0, report_period=1.0, workdir=tmp_path, scenario=scenario)
+    assert result.returncode == 0, result.stderr
+    assert len(result.rows) == 2 and result.column("errors").sum() == result.column("check_failures").sum() == 0
+    assert result.column("trace_W_ratio_max").max() <= SOAK_TRACE_RATIO_MAX
+    assert result.column("trace_V_ratio_max").max() <= SOAK_TRACE_RATIO_MAX
+    assert result.column("phi_margin_min").min() >= 0
+    model = scenario.model
+    x0 = model.fk(list(scenario.q0), model.phi_true).full().ravel()
+    e1_0 = np.linalg.norm(x0 - scenario.trajectory_function()(0)[0].full().ravel())
+    assert result.column("e1_A_max")[0] == pytest.approx(e1_0, rel=1e-9)
