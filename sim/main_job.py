@@ -1,7 +1,9 @@
 """``annsym run``: the main job, end to end.
 
-1. generate the C code (into ``OUT/generated_c``; identical to the committed tree),
-2. simulate Section 5 in Python, continuous and sampled,
+1. generate the C code (into ``OUT/generated_c``; for the paper's scenario, the default,
+   identical to the committed tree),
+2. simulate the scenario (Section 5 by default; ``--robot`` and the other scenario options
+   choose another) in Python, continuous and sampled,
 3. run the generated C closed loop (double and float) and check it against the Python
    sampled run,
 4. write figures, a ``summary.json`` and a ``report.md`` into ``OUT``.
@@ -17,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.scenario import Scenario
+from annsym.cli import add_scenario_arguments, scenario_from_args
 from sim.cli import prepare_out_dir, write_outputs
 from sim.simulate import SimulationConfig, SimulationResult, simulate
 
@@ -33,8 +35,8 @@ QEMU_TAU_REL = 3e-4
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR")
-    p.add_argument("--duration", type=float, default=10.0, metavar="S")
+    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default out/)")
+    p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
     p.add_argument(
         "--qemu-seconds",
         type=float,
@@ -42,6 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="S",
         help="simulated time of the Cortex-M4 run under QEMU (0: skip; skipped without the tools)",
     )
+    add_scenario_arguments(p)
 
 
 def max_rel_deviation(a: np.ndarray, b: np.ndarray) -> float:
@@ -60,11 +63,11 @@ def compare(c: SimulationResult, ref: SimulationResult) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
     out = prepare_out_dir(args.out)
     started = time.perf_counter()
-    scenario = Scenario()
     params = scenario.params
-    report: dict = {"steps": {}}
+    report: dict = {"steps": {}, "scenario": scenario.description, "derived_defaults": list(scenario.derived)}
 
     print("[1/4] generating C ...", flush=True)
     from codegen.generator import generate_all
@@ -72,10 +75,10 @@ def run(args: argparse.Namespace) -> int:
     gen_dir = out / "generated_c"
     if gen_dir.exists():
         shutil.rmtree(gen_dir)
-    manifest = generate_all(gen_dir)
+    manifest = generate_all(gen_dir, scenario=scenario)
     report["steps"]["generate"] = {"out": str(gen_dir), "content_hash": manifest.get("content_hash")}
 
-    print("[2/4] simulating Section 5 in Python (continuous, sampled) ...", flush=True)
+    print(f"[2/4] simulating {scenario.description} in Python (continuous, sampled) ...", flush=True)
     runs = {}
     for mode in ("continuous", "sampled"):
         runs[mode] = simulate(scenario, SimulationConfig(mode=mode, duration=args.duration))
@@ -89,7 +92,12 @@ def run(args: argparse.Namespace) -> int:
         cfg = SimulationConfig(mode="sampled", duration=args.duration)
         t0 = time.perf_counter()
         cols, rows = run_closed_loop_c(
-            args.duration, params.sample_rate, precision, out / f"c-{precision}" / "build", cfg.log_period, params
+            args.duration,
+            params.sample_rate,
+            precision,
+            out / f"c-{precision}" / "build",
+            cfg.log_period,
+            scenario=scenario,
         )
         c_runs[precision] = SimulationResult.from_backend(
             cols, rows, cfg, scenario, time.perf_counter() - t0, f"c-{precision}"
@@ -110,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
         cfg = SimulationConfig(mode="sampled", duration=args.qemu_seconds)
         t0 = time.perf_counter()
         cols, rows = run_closed_loop_qemu(
-            args.qemu_seconds, params.sample_rate, out / "qemu" / "build", cfg.log_period, params=params
+            args.qemu_seconds, params.sample_rate, out / "qemu" / "build", cfg.log_period, scenario=scenario
         )
         qemu = SimulationResult.from_backend(cols, rows, cfg, scenario, time.perf_counter() - t0, "qemu-float")
         report["steps"]["qemu_float"] = write_outputs(qemu, out / "qemu")
@@ -127,10 +135,18 @@ def run(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _mm(value: float | None) -> str:
+    """A length [m] in mm, or "–" where the run was too short to have it."""
+    return "–" if value is None else f"{1e3 * value:.3f}"
+
+
 def render_report(report: dict) -> str:
     s = report["steps"]
     lines = [
         "# annsym main job",
+        "",
+        f"Scenario: {report['scenario']}"
+        + (f" (derived from the model: {', '.join(report['derived_defaults'])})" if report["derived_defaults"] else ""),
         "",
         "| run | simulated [s] | max abs e1, t >= 1 s [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
         "|---|---|---|---|---|---|",
@@ -140,8 +156,8 @@ def render_report(report: dict) -> str:
             continue
         r = s[key]
         lines.append(
-            f"| {key} | {r['duration_s']:.1f} | {1e3 * r['max_abs_e1_after_1s']:.3f} | "
-            f"{1e3 * r['final_e1_norm']:.3f} | {r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
+            f"| {key} | {r['duration_s']:.1f} | {_mm(r['max_abs_e1_after_1s'])} | "
+            f"{_mm(r['final_e1_norm'])} | {r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
         )
     lines += ["", "| check | tau max rel | e1 max rel | e1 max abs [m] | passes |", "|---|---|---|---|---|"]
     for name, c in report["checks"].items():
