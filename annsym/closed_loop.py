@@ -166,15 +166,20 @@ class ClosedLoop:
         Xdot = ca.vertcat(1, plant, r["phi_hat_dot"], ca.vec(r["W_dot"]), ca.vec(r["V_dot"]))
         return ca.Function("closed_loop_rhs", [X, P], [Xdot, r["tau"], r["e2"]], ["X", "P"], ["Xdot", "tau", "e2"])
 
+    @property
+    def plant_sym(self) -> type:
+        """The symbol type of an RK4 step of the plant. Small dynamics are inlined four times
+        (SX); past INLINE_DYNAMICS_MAX_OPS the step calls them (MX): one inlined RK4 step of a
+        7-joint arm is ~115k operations, 2.4 MB of C that gcc needs ~55 s to compile at -O2
+        (superlinear in a function's size), against 0.6 MB and 8 s with four calls."""
+        return ca.SX if self.robot.forward_dynamics.n_instructions() <= INLINE_DYNAMICS_MAX_OPS else ca.MX
+
     @cached_property
     def plant_step(self) -> ca.Function:
         """``plant_step(t, q, qd, tau, gain, h) -> q_next, qd_next``: one RK4 step of h [s]
         of the plant (4) with τ held and τ_ed(t) scaled by ``gain``."""
         n = self.sizes["n"]
-        # Small dynamics are inlined four times (SX); past INLINE_DYNAMICS_MAX_OPS the stage
-        # calls them (MX): one inlined RK4 step of a 7-joint arm is ~115k operations, 2.4 MB
-        # of C that gcc needs ~55 s to compile at -O2 (superlinear in the function's size).
-        sym = ca.SX if self.robot.forward_dynamics.n_instructions() <= INLINE_DYNAMICS_MAX_OPS else ca.MX
+        sym = self.plant_sym
         t, h, g = sym.sym("t"), sym.sym("h"), sym.sym("gain")
         q, qd, tau = sym.sym("q", n), sym.sym("qd", n), sym.sym("tau", n)
         y = ca.vertcat(q, qd)

@@ -51,6 +51,9 @@ FK_DH_ABS = 1e-12
 #: J against central finite differences of h (step FD_STEP): truncation O(step²) ~ 1e-12
 #: plus rounding O(eps |h| / step) ~ 1e-10, relative to the largest |J| entry.
 JACOBIAN_FD_REL = 1e-8
+#: the staged sampled step against its one-graph form: the same operations, grouped into
+#: stages; only the order of a few sums differs (relative to each output's largest entry).
+STAGED_STEP_REL = 1e-12
 #: Property 1 residual |J v − Y_J φ| [m/s]: the same polynomial evaluated two ways.
 REGRESSOR_ABS = 1e-12
 #: |M − Mᵀ| relative to |M|: both triangles are sums of the same rounded products.
@@ -649,8 +652,44 @@ def workspace_samples(robot: RobotModel, samples: int, seed: int) -> np.ndarray:
     return robot.sample_joints(np.random.default_rng([seed, 0]), samples)
 
 
-def run_checks(robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED) -> list[CheckResult]:
-    """Every check for ``robot``, random parts with ``samples`` points from ``seed``.
+def check_staged_step(robot: RobotModel, n_hidden: int, rng: np.random.Generator, count: int) -> CheckResult:
+    """The exported sampled step (``controller_step``: the staged form the C runs, SPEC §7)
+    against the same step as one expression graph (``controller_step_reference``) for this
+    robot with ``n_hidden`` neurons, at random measurements, states and bounds on either side
+    of the traces (so the projection of (26)–(29) acts on about half): largest difference of
+    any output relative to its largest entry."""
+    from annsym.controller import ControllerBuilder
+    from annsym.params import ControllerParams, weighted_trace
+
+    b = ControllerBuilder(robot, n_hidden)
+    staged, ref = b.controller_step, b.controller_step_reference
+    params = ControllerParams.for_robot(robot.description, N_h=n_hidden).runtime_vectors(robot.description)
+    sz = b.sizes
+    worst = 0.0
+    for _ in range(count):
+        p = dict(params)
+        p |= {name: rng.normal(size=sz["m"]) * 0.05 for name in ("x", "xd", "xd_dot", "xd_ddot")}
+        p |= {"q": robot.sample_joints(rng, 1)[0], "qd": rng.normal(size=sz["n"]), "Ts": 2.5e-4}
+        p["phi_hat"] = robot.phi_lo + (robot.phi_hi - robot.phi_lo) * rng.random(sz["p"])
+        p["W"] = rng.normal(size=(sz["n"], sz["N_h"] + 1)) * 0.3
+        p["V"] = rng.normal(size=(sz["N_h"], sz["N_z"])) * 0.3
+        p["W_m"] = np.array([weighted_trace(p["W"], p["gamma_w"]) * rng.choice([0.9, 2.0])])
+        p["V_m"] = np.array([weighted_trace(p["V"], p["gamma_v"]) * rng.choice([0.9, 2.0])])
+        a = staged.call({k: p[k] for k in staged.name_in()})
+        r = ref.call({k: p[k] for k in ref.name_in()})
+        for name in ref.name_out():
+            x, y = np.array(a[name]), np.array(r[name])
+            worst = max(worst, float(np.max(np.abs(x - y))) / max(float(np.max(np.abs(y))), 1e-300))
+    return _result(
+        f"staged step vs one graph, N_h = {n_hidden} [-]", "sampled (25)–(29), SPEC §7", worst, STAGED_STEP_REL, count
+    )
+
+
+def run_checks(
+    robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED, n_hidden: int | None = None
+) -> list[CheckResult]:
+    """Every check for ``robot``, random parts with ``samples`` points from ``seed``; with
+    ``n_hidden``, also the exported controller step for that N_h (:func:`check_staged_step`).
 
     Each random check draws from its own generator ``default_rng([seed, k])``, so adding a
     check does not change the samples of the others.
@@ -679,6 +718,7 @@ def run_checks(robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DE
         check_literature_gravity(robot),
         check_energy_conservation(robot, rng(7)),
         check_energy_dissipation(robot, rng(8)),
+        *([check_staged_step(robot, n_hidden, rng(10), max(1, min(samples, 10)))] if n_hidden else []),
     ]
 
 
@@ -731,6 +771,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="URDF: uncertain parameters, comma-separated '<joint>.origin.<x|y|z>', or auto, all (default: auto)",
     )
     parser.add_argument(
+        "--n-hidden",
+        type=int,
+        default=None,
+        metavar="N",
+        help="also check the exported controller step with N hidden neurons against its one-graph form",
+    )
+    parser.add_argument(
         "--samples", type=int, default=DEFAULT_SAMPLES, help=f"random samples per check (default: {DEFAULT_SAMPLES})"
     )
     parser.add_argument(
@@ -755,11 +802,13 @@ def run(args: argparse.Namespace) -> int:
     """Run every check for the chosen robot(s), print the tables; 1 if any check failed."""
     if args.samples < 1:
         raise ValueError(f"--samples must be >= 1, got {args.samples}")
+    if args.n_hidden is not None and args.n_hidden < 1:
+        raise ValueError(f"--n-hidden must be >= 1, got {args.n_hidden}")
     failed = 0
     for label, build in _robots(args):
         start = time.perf_counter()
         robot = build()
-        results = run_checks(robot, args.samples, args.seed)
+        results = run_checks(robot, args.samples, args.seed, args.n_hidden)
         m1, m2 = inertia_bounds(robot, workspace_samples(robot, args.samples, args.seed))
         bad = [r for r in results if r.status == "FAIL"]
         failed += len(bad)

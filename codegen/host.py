@@ -77,7 +77,9 @@ def scenario_tree(scenario: Scenario) -> Path:
         with tempfile.TemporaryDirectory(dir=root) as tmp:
             partial = Path(tmp) / "generated_c"
             params = ControllerParams.for_robot(scenario.robot, N_h=scenario.n_hidden)
-            generate_tree(partial, scenario=scenario.with_values(params=params))
+            # default gains and disturbance gain 1: the runtime values reach the example on its
+            # command line, so one tree serves every value of them
+            generate_tree(partial, scenario=scenario.with_values(params=params, disturbance_gain=1.0))
             shutil.rmtree(tree, ignore_errors=True)
             os.replace(partial, tree)  # atomic: a concurrent run never sees half a tree
     return tree

@@ -114,15 +114,16 @@ def plant_increment(loop: ClosedLoop, n: int) -> ca.Function:
     :attr:`annsym.closed_loop.ClosedLoop.plant_step`, built by the same :func:`rk4` from the
     same rate ẏ = (q̇, q̈(q, q̇, τ, gain·τ_ed(t))) about an offset that starts at zero, so that
     the final ``y + h/6·(…)`` is ``h/6·(…)`` (CasADi drops the ``0 +``)."""
-    t, h, g = ca.SX.sym("t"), ca.SX.sym("h"), ca.SX.sym("gain")
-    q, qd, tau = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("tau", n)
+    sym = loop.plant_sym  # inlined or called dynamics, as in plant_step
+    t, h, g = sym.sym("t"), sym.sym("h"), sym.sym("gain")
+    q, qd, tau = sym.sym("q", n), sym.sym("qd", n), sym.sym("tau", n)
     y = ca.vertcat(q, qd)
 
     def f(tt: ca.SX, dy: ca.SX) -> ca.SX:  # the rate of ClosedLoop.plant_step
         yy = y + dy
         return ca.vertcat(yy[n:], loop.robot.forward_dynamics(yy[:n], yy[n:], tau, g * loop.disturbance(tt)))
 
-    dy = rk4(f, t, ca.SX.zeros(2 * n), h)
+    dy = rk4(f, t, sym.zeros(2 * n), h)
     return ca.Function(
         "fw_plant_increment",
         [t, q, qd, tau, g, h],

@@ -10,7 +10,7 @@ Targets:
 Optimisation follows the target and the variant: on the host ``-O2`` for "speed" (loops
 written out and blocked), ``-Os`` for "size" (compact loops); on the Cortex-M4 ``-Os`` for
 both, which for the speed variant is also the faster level there (``python -m
-codegen.bench_embedded``: 17,194 guest instructions per step against 17,552 at -O2, and
+codegen.bench_embedded``: 17,192 guest instructions per step against 17,552 at -O2, and
 1.7 KB less flash). Both build with ``-std=c99``, which in GCC also means
 ``-ffp-contract=off``: no fused multiply-adds, so the Cortex-M4 and the host round every
 float operation identically and their closed loops can be compared (see ``codegen.qemu``).

@@ -196,3 +196,16 @@ def test_evaluate_returns_one_matrix_per_point() -> None:
     assert M.shape == (3, 2, 2)
     for k in range(3):
         np.testing.assert_array_equal(M[k], np.array(robot.mass_matrix(q[k])))
+
+
+@pytest.mark.parametrize(("robot", "n_hidden"), [("puma560", 60), ("planar3", 5)])
+def test_verify_checks_the_exported_step_for_n_hidden(
+    robot: str, n_hidden: int, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``annsym verify --n-hidden N`` adds a row: the staged controller_step (what the C runs)
+    equals its one-graph form (SPEC §7) for that N_h, here also for a redundant arm."""
+    assert cli.main(["verify", "--robot", robot, "--n-hidden", str(n_hidden), "--samples", "20"]) == 0
+    out = capsys.readouterr().out
+    line = next(line for line in rows(out) if line.startswith("staged step vs one graph"))
+    assert f"N_h = {n_hidden}" in line and line.rstrip().endswith("pass")
+    assert cli.main(["verify", "--robot", robot, "--n-hidden", "0"]) == 2
