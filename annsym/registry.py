@@ -60,9 +60,16 @@ class Registry:
     model: dict[str, ca.Function]
     sizes: dict[str, int]
     robot: RobotModel
+    #: the scalar (SX) builder of the controller Functions of the closed loops
+    builder: ControllerBuilder
 
     def all(self) -> dict[str, ca.Function]:
         return self.controller | self.plant | self.model
+
+    def closed_loop(self, timing: Timing) -> ClosedLoop:
+        """The closed loop of these Functions (plant, controller, trajectory, disturbance) with
+        ``timing``: what the simulation rolls out and the firmware's plant side is cut from."""
+        return ClosedLoop(self.robot, self.builder, self.reference["trajectory"], self.plant["disturbance"], timing)
 
 
 def registry(scenario: Scenario | None = None, variant: str = "speed") -> Registry:
@@ -106,4 +113,5 @@ def _registry(
         },
         sizes=dict(builder.sizes),
         robot=robot,
+        builder=scalar,
     )

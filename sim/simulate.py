@@ -15,8 +15,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from annsym.closed_loop import PLANT_STEP, ClosedLoop, Timing, log_columns, plant_substeps
-from annsym.controller import ControllerBuilder
 from annsym.params import ControllerParams
+from annsym.registry import registry
 from annsym.scenario import Scenario
 from sim.compiled import compiled
 
@@ -118,10 +118,8 @@ class SimulationDivergedError(RuntimeError):
 
 
 def build_loop(scenario: Scenario, timing: Timing) -> ClosedLoop:
-    """The closed loop of ``scenario`` with ``timing`` (its Functions from the registry's pieces)."""
-    robot = scenario.model
-    builder = ControllerBuilder(robot, scenario.n_hidden)
-    return ClosedLoop(robot, builder, scenario.trajectory_function(), scenario.disturbance_function(), timing)
+    """The closed loop of ``scenario`` with ``timing``, from the registry's Functions."""
+    return registry(scenario).closed_loop(timing)
 
 
 def _progress(done: float, total: float, started: float) -> None:

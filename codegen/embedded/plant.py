@@ -43,7 +43,6 @@ import casadi as ca
 import numpy as np
 
 from annsym.closed_loop import ClosedLoop, Timing, log_columns, rk4
-from annsym.controller import ControllerBuilder
 from annsym.layout import PARAM_INPUTS, STATE_PORTS, param_inputs
 from annsym.params import ControllerParams
 from annsym.registry import registry
@@ -77,7 +76,6 @@ def plant_functions(scenario: Scenario | None = None) -> dict[str, ca.Function]:
     scenario = scenario if scenario is not None else Scenario()
     reg = registry(scenario)
     robot = reg.robot
-    n_hidden = scenario.n_hidden
     trajectory = reg.reference["trajectory"]
     n, p = robot.n, robot.p
     t, q, qd = ca.SX.sym("t"), ca.SX.sym("q", n), ca.SX.sym("qd", n)
@@ -85,8 +83,7 @@ def plant_functions(scenario: Scenario | None = None) -> dict[str, ca.Function]:
     x = robot.fk(q, robot.phi_true)
     measure = ca.Function("fw_measure", [t, q], [x, xd, xd_dot, xd_ddot], ["t", "q"], ["x", "xd", "xd_dot", "xd_ddot"])
 
-    builder = ControllerBuilder(robot, n_hidden)
-    loop = ClosedLoop(robot, builder, trajectory, reg.plant["disturbance"], Timing("sampled", 1.0))
+    loop = reg.closed_loop(Timing("sampled", 1.0))
     shapes = loop.state_shapes
     phi = ca.SX.sym("phi_hat", p)
     W, V = ca.SX.sym("W", *shapes["W"]), ca.SX.sym("V", *shapes["V"])

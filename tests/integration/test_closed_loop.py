@@ -93,3 +93,23 @@ def test_zero_initial_weights_keep_neurons_identical():
     )
     V = rand.final_state["V"]
     assert np.min(np.ptp(V, axis=0)) > 1e-3
+
+
+#: the pinned figures against a rerun: the same expressions; only the compiled rollout's
+#: rounding may differ on another processor (gcc -O3 -march=native contracts multiply-adds
+#: where the CPU has FMA: ~1e-13 relative), far below any change of the model or controller.
+PINNED_REL = 1e-9
+
+
+@pytest.mark.parametrize("run", ["continuous", "sampled"])
+def test_paper_results_are_pinned(run, request):
+    """The paper's Section 5 results (tests/data/paper_section5.json, written by the code before
+    the Scenario refactor) are unchanged: max and RMS |e1| after 1 s, final e1, τ, φ̂(10 s) and
+    the traces, ≤ PINNED_REL relative."""
+    import json
+    from pathlib import Path
+
+    pinned = json.loads((Path(__file__).parents[1] / "data" / "paper_section5.json").read_text())["runs"][run]
+    now = summary(request.getfixturevalue(run))
+    for key, want in pinned.items():
+        np.testing.assert_allclose(np.array(now[key]), np.array(want), rtol=PINNED_REL, atol=0, err_msg=key)
