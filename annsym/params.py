@@ -261,18 +261,43 @@ class ControllerParams:
 
     @classmethod
     def from_toml(cls, path: str | Path, base: ControllerParams | None = None) -> ControllerParams:
-        """Parameters from a TOML file whose top-level keys are paper key names (or whose
-        ``[controller]`` table holds them)."""
+        """Parameters from a TOML file whose top-level keys are paper key names, or whose
+        ``[controller]`` table holds them (then nothing else may stand beside it). Every
+        error names the file and the key."""
         try:
             with open(path, "rb") as fh:
-                data = tomllib.load(fh)
+                raw = fh.read()
         except OSError as exc:
-            raise ParameterError(f"config: cannot read {path}: {exc.strerror}") from exc
+            raise ParameterError(f"config: cannot read {path}: {exc.strerror or exc}") from exc
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = raw[: exc.start].count(b"\n") + 1
+            raise ParameterError(f"config: {path} is not UTF-8 text (byte {exc.start + 1}, line {line})") from exc
+        try:
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"config: {path} is not valid TOML: {exc}") from exc
-        if "controller" in data and isinstance(data["controller"], dict):
+        if "controller" in data:
+            others = sorted(k for k in data if k != "controller")
+            if not isinstance(data["controller"], dict):
+                raise ParameterError(f"config {path}: controller: must be a table [controller] of parameters")
+            if others:
+                raise ParameterError(
+                    f"config {path}: {', '.join(others)}: not allowed beside the [controller] table "
+                    "(put every parameter inside [controller], or drop the table and write them at the top level)"
+                )
             data = data["controller"]
-        return cls.from_mapping(data, base)
+        tables = sorted(k for k, v in data.items() if isinstance(v, dict) and k not in parameter_keys())
+        if tables:
+            raise ParameterError(
+                f"config {path}: [{tables[0]}]: unknown table; a config holds controller parameters only "
+                "(top-level keys or one [controller] table); simulation settings are command-line options"
+            )
+        try:
+            return cls.from_mapping(data, base)
+        except ParameterError as exc:
+            raise ParameterError(f"config {path}: {exc}") from exc
 
 
 def parameter_keys() -> list[str]:

@@ -800,6 +800,8 @@ def _robots(args: argparse.Namespace) -> list[tuple[str, Callable[[], RobotModel
 
 def run(args: argparse.Namespace) -> int:
     """Run every check for the chosen robot(s), print the tables; 1 if any check failed."""
+    if args.seed < 0:
+        raise ValueError(f"--seed must be an integer >= 0, got {args.seed}")
     if args.samples < 1:
         raise ValueError(f"--samples must be >= 1, got {args.samples}")
     if args.n_hidden is not None and args.n_hidden < 1:
