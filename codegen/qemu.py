@@ -61,6 +61,23 @@ class FirmwareError(RuntimeError):
     """The firmware (or the host program) failed or printed something unexpected."""
 
 
+class FirmwareStoppedError(FirmwareError):
+    """The program stopped on an error record (``X code message``): ``code`` the signed
+    status (a negative ``ANNSYM_ERR_*`` of ``annsym_step``, or 1/2 for a start-up error),
+    ``message`` its text, ``columns`` and ``rows`` what was logged before (parsed)."""
+
+    def __init__(self, code: int, message: str, columns: list[str], rows: np.ndarray) -> None:
+        self.code, self.message, self.columns, self.rows = code, message, columns, rows
+        where = f" after the row at t = {rows[-1, 0]:.9g} s" if len(rows) else " before the first row"
+        super().__init__(f"stopped{where} with status {code}: {message}")
+
+
+def _signed(text: str) -> int:
+    """The status printed as an unsigned 64-bit integer, as the signed int it was."""
+    value = int(text)
+    return value - (1 << 64) if value >= 1 << 63 else value
+
+
 @dataclass(frozen=True)
 class ClosedLoopRun:
     """What one run of the closed-loop program reported.
@@ -184,7 +201,8 @@ def parse_output(text: str, columns: list[str]) -> ClosedLoopRun:
         elif kind == "S":
             steps = tuple(int(f) for f in fields)
         elif kind == "X":
-            raise FirmwareError(f"the program stopped with status {fields[0]}: {' '.join(fields[1:])}")
+            data = np.array(rows, dtype=np.float64) if rows else np.empty((0, len(columns)))
+            raise FirmwareStoppedError(_signed(fields[0]) if fields else 1, " ".join(fields[1:]), columns, data)
         elif kind == "END":
             done = True
             break
@@ -226,13 +244,16 @@ def _timeout(args: ClosedLoopArgs) -> float:
 
 
 def _run(cmd: list[str], timeout: float, what: str) -> str:
+    """The program's stdout; a non-zero exit raises :class:`FirmwareError`, except when the
+    program printed an error record (``X ...``): then its output is returned for
+    :func:`parse_output` to report the record and the rows before it."""
     try:
         proc = subprocess.run(
             cmd, capture_output=True, text=True, timeout=timeout, check=False, stdin=subprocess.DEVNULL
         )
     except subprocess.TimeoutExpired as exc:
         raise FirmwareError(f"{what} did not finish within {timeout:.0f} s") from exc
-    if proc.returncode != 0:
+    if proc.returncode != 0 and not any(line.startswith("X") for line in proc.stdout.splitlines()):
         stderr = "\n".join(
             line
             for line in proc.stderr.splitlines()
