@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -346,22 +347,54 @@ def run_soak(
     return SoakResult(rows, round(seconds * rate), rate, wall, returncode, stderr)
 
 
+#: header cells of :func:`format_table` (``|`` inside a cell is escaped by :func:`md_row`)
+TABLE_HEADER = (
+    "max ‖e1‖ A double [mm]",
+    "max ‖e1‖ B float [mm]",
+    "max ‖τ‖ A [N m]",
+    "max ‖e1_B − e1_A‖ [m]",
+    "max ‖τ_B − τ_A‖ [N m]",
+    "max ‖τ_C − τ_A‖ [N m]",
+    "max |φ̂_C − φ̂_A| [m]",
+    "max Tr W / W_m",
+    "max Tr V / V_m",
+    "min φ̂ margin [m]",
+    "errors",
+    "warnings",
+    "check fails",
+)
+
+
+def md_row(cells: Sequence[str]) -> str:
+    """One Markdown table row; a ``|`` inside a cell is escaped so it does not split the cell."""
+    return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
+
+
 def format_table(result: SoakResult, period_label: str = "min") -> str:
-    """The per-period table (Markdown) and a summary line."""
-    head = (
-        f"| {period_label} | max ‖e1‖ A double [mm] | max ‖e1‖ B float [mm] | max ‖τ‖ A [N m] "
-        "| max ‖e1_B − e1_A‖ [m] | max ‖τ_B − τ_A‖ [N m] | max ‖τ_C − τ_A‖ [N m] | max |φ̂_C − φ̂_A| [m] "
-        "| max Tr W / W_m | max Tr V / V_m | min φ̂ margin [m] | errors | warnings | check fails |"
-    )
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    """The per-period table (Markdown: as many cells in every row as in the header) and a
+    summary line."""
+    header = (period_label, *TABLE_HEADER)
+    lines = [md_row(header), "|" + "---|" * len(header)]
     for r in result.rows:
         c = dict(zip(COLUMNS, r, strict=True))
-        lines.append(
-            f"| {int(c['period'])} | {1e3 * c['e1_A_max']:.3f} | {1e3 * c['e1_B_max']:.3f} | {c['tau_A_max']:.1f} "
-            f"| {c['de1_AB_max']:.2e} | {c['dtau_AB_max']:.2e} | {c['dtau_AC_max']:.2e} | {c['dphi_AC_end']:.2e} "
-            f"| {c['trace_W_ratio_max']:.6f} | {c['trace_V_ratio_max']:.6f} | {c['phi_margin_min']:.4f} "
-            f"| {int(c['errors'])} | {int(c['warnings'])} | {int(c['check_failures'])} |"
+        cells = (
+            f"{int(c['period'])}",
+            f"{1e3 * c['e1_A_max']:.3f}",
+            f"{1e3 * c['e1_B_max']:.3f}",
+            f"{c['tau_A_max']:.1f}",
+            f"{c['de1_AB_max']:.2e}",
+            f"{c['dtau_AB_max']:.2e}",
+            f"{c['dtau_AC_max']:.2e}",
+            f"{c['dphi_AC_end']:.2e}",
+            f"{c['trace_W_ratio_max']:.6f}",
+            f"{c['trace_V_ratio_max']:.6f}",
+            f"{c['phi_margin_min']:.4f}",
+            f"{int(c['errors'])}",
+            f"{int(c['warnings'])}",
+            f"{int(c['check_failures'])}",
         )
+        assert len(cells) == len(header)
+        lines.append(md_row(cells))
     col = result.column
     lines.append("")
     lines.append(
@@ -406,6 +439,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_scenario_arguments(parser, params=False)
     args = parser.parse_args(argv)
+    for option, value in (
+        ("--minutes", args.minutes),
+        ("--seconds", args.seconds),
+        ("--rate", args.rate),
+        ("--report-period", args.report_period),
+    ):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            print(f"codegen.soak: error: {option}: must be a finite number > 0, got {value:g}", file=sys.stderr)
+            return 2
     seconds = args.seconds if args.seconds is not None else 60.0 * (args.minutes if args.minutes is not None else 60)
     try:
         scenario: Scenario = scenario_from_args(args)  # type: ignore[assignment]
@@ -419,7 +461,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             scenario=scenario,
         )
     except (UserError, SoakBuildError, FileNotFoundError, ValueError) as exc:
-        print(f"codegen.soak: {exc}", file=sys.stderr)
+        print(f"codegen.soak: error: {exc}", file=sys.stderr)
         return 2
     label = "min" if args.report_period == 60.0 else f"{args.report_period:g} s"
     print(format_table(result, label))

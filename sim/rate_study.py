@@ -9,6 +9,7 @@ joint, and whether the rate passes: ratio ≤ 2 and no chatter (< 0.1 N m on eve
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from sim.outputs import summary
@@ -75,10 +76,33 @@ def format_table(rows: list[dict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--rates", type=float, nargs="+", default=list(DEFAULT_RATES), metavar="HZ")
-    p.add_argument("--duration", type=float, default=10.0)
+    p = argparse.ArgumentParser(prog="python -m sim.rate_study", description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--rates",
+        type=float,
+        nargs="+",
+        default=list(DEFAULT_RATES),
+        metavar="HZ",
+        help="controller rates of the sampled runs [Hz], each > 0 "
+        f"(default: {' '.join(f'{r:g}' for r in DEFAULT_RATES)})",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="simulated time of every run [s], > 1 s (the metrics start at 1 s; default 10)",
+    )
     args = p.parse_args(argv)
+    bad = [r for r in args.rates if not (math.isfinite(r) and r > 0)]
+    error = None
+    if bad:
+        error = f"--rates: every rate must be a finite number > 0 Hz, got {bad[0]:g}"
+    elif not (math.isfinite(args.duration) and args.duration > 1.0):
+        error = f"--duration: must be a finite number > 1 s (the metrics start at t = 1 s), got {args.duration:g}"
+    if error:
+        print(f"{p.prog}: error: {error}", file=sys.stderr)
+        return 2
     rows = study(tuple(args.rates), args.duration)
     print(format_table(rows))
     slowest = next(
