@@ -9,9 +9,15 @@ line (``annsym: error: ...``) with exit status 2; ``--debug`` shows the tracebac
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import importlib
+import os
+import shutil
 import sys
-from collections.abc import Sequence
+import tempfile
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
 
 #: subcommand -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -64,7 +70,13 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         g.add_argument(
             "--init", choices=("zero", "random"), default=None, help="initial weights: zero (paper) or random V1(0)"
         )
-        g.add_argument("--seed", type=int, default=None, help="seed of --init random (default 0)")
+        g.add_argument(
+            "--seed",
+            type=int,
+            default=None,
+            metavar="N",
+            help="seed (>= 0) of --init random's V1(0); only with --init random (default 0)",
+        )
 
 
 def scenario_from_args(args: argparse.Namespace, **fields: object) -> object:
@@ -83,19 +95,88 @@ def scenario_from_args(args: argparse.Namespace, **fields: object) -> object:
         config = getattr(args, "config", None)
         default = Scenario(robot=desc, **fields)  # the robot's own (preset or derived) parameters
         params = ControllerParams.from_toml(config, default.params) if config else default.params
-        changes: dict[str, object] = {}
-        if args.n_hidden is not None:
-            changes["N_h"] = args.n_hidden
-        for key in ("init", "seed"):
-            if getattr(args, key, None) is not None:
-                changes[key] = getattr(args, key)
-        if changes:
-            params = params.with_values(**changes)
+        for option, key, value in (
+            ("--n-hidden", "N_h", args.n_hidden),
+            ("--init", "init", getattr(args, "init", None)),
+            ("--seed", "seed", getattr(args, "seed", None)),
+        ):
+            if value is not None:
+                try:
+                    params = params.with_values(**{key: value})
+                except ParameterError as exc:
+                    raise UserError(f"{option}: {str(exc).removeprefix(key + ': ')}") from exc
+        if getattr(args, "seed", None) is not None and params.init != "random":
+            raise UserError('--seed: only used with --init random (or init = "random" in --config)')
         if params == default.params:
             return default
         return Scenario(robot=desc, params=params, **fields)
     except (ParameterError, ScenarioError) as exc:
         raise UserError(str(exc)) from exc
+
+
+@contextmanager
+def staged_dir(
+    path: Path,
+    allowed: Iterable[str] = (),
+    *,
+    option: str = "--out",
+    keep: Iterable[str] = (),
+) -> Iterator[Path]:
+    """A fresh temporary sibling of ``path`` to write one run's outputs into; when the block
+    ends (normally, or by a handled divergence inside it) the sibling replaces ``path``, so the
+    folder always holds one run's complete set: no empty folder after a failed run, no old
+    figures beside a new CSV. On an exception the sibling is removed and ``path`` is untouched.
+
+    ``path`` must be a new folder, an empty one, or one holding only names matching
+    ``allowed`` (glob patterns: an earlier run's outputs), so that a mistyped ``--out`` never
+    replaces a folder of other files; entries of ``keep`` present in the old folder and not
+    written by this run are carried over. Errors are :class:`UserError` naming ``option``."""
+    path = Path(path)
+    allowed = tuple(allowed)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{option}: {path} is not a directory")
+    if path.is_dir():
+        try:
+            names = sorted(p.name for p in path.iterdir())
+        except OSError as exc:
+            raise UserError(f"{option}: cannot read {path}: {exc.strerror or exc}") from exc
+        foreign = [n for n in names if not any(fnmatch.fnmatchcase(n, pat) for pat in allowed)]
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+            raise UserError(
+                f"{option}: {path} holds files this command does not write ({shown}); "
+                "choose a new or empty folder, or one of an earlier run"
+            )
+    parent = path.absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=parent))
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)
+    except OSError as exc:
+        raise UserError(f"{option}: cannot write to {path}: {exc.strerror or exc}") from exc
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    try:
+        if path.is_dir():
+            for name in keep:
+                if (path / name).exists() and not (tmp / name).exists():
+                    os.rename(path / name, tmp / name)
+            old = tmp.with_suffix(".old")
+            os.rename(path, old)
+        os.rename(tmp, path)
+    except OSError as exc:
+        if old is not None and not path.exists():
+            os.rename(old, path)
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise UserError(f"{option}: cannot replace {path}: {exc.strerror or exc}") from exc
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
@@ -128,8 +209,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UserError, ValueError, OSError) as exc:
         if args.debug:
             raise
-        print(f"annsym: error: {exc}", file=sys.stderr)
+        message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
+        print(f"annsym: error: {message}", file=sys.stderr)
         return 2
+
+
+def describe_os_error(exc: OSError) -> str:
+    """An OSError as one line naming its file, and ``ANNSYM_CACHE`` when the file is in the
+    cache (rather than a bare "[Errno 2] No such file or directory")."""
+    if exc.filename is None or exc.strerror is None:
+        return one_line(exc)
+    path = Path(exc.filename)
+    from codegen.cache import cache_root
+
+    root = cache_root()
+    if path == root or root in path.parents:
+        return f"ANNSYM_CACHE: cannot use {path}: {exc.strerror}"
+    return f"{path}: {exc.strerror}"
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` as one line: its first line, with a pointer to ``--debug``
+    when there is more (a compiler's output, a program's last lines)."""
+    lines = [ln.rstrip() for ln in str(exc).strip().splitlines() if ln.strip()] or [type(exc).__name__]
+    more = " (more with --debug)" if len(lines) > 1 else ""
+    return lines[0].rstrip(":") + more
 
 
 if __name__ == "__main__":

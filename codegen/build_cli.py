@@ -16,7 +16,7 @@ from pathlib import Path
 
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
 from codegen.embedded.build import PRECISIONS, VARIANTS, build
-from codegen.embedded.toolchain import TARGETS, ToolchainError
+from codegen.embedded.toolchain import M4_OPT_FLAGS, OPT_FLAGS, TARGETS, ToolchainError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -27,7 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--variant",
         choices=VARIANTS,
         default="speed",
-        help="speed: unrolled code, -O2 (default); size: code with loops, -Os",
+        help="speed: unrolled code (default); size: code with loops. Cortex-M4: speed "
+        f"{M4_OPT_FLAGS['speed']}, size {M4_OPT_FLAGS['size']}; host: speed {OPT_FLAGS['speed']}, "
+        f"size {OPT_FLAGS['size']}",
     )
     parser.add_argument(
         "--out",
@@ -43,10 +45,15 @@ def run(args: argparse.Namespace) -> int:
     """Build, then print where everything went and the controller's flash and RAM."""
     scenario = scenario_from_args(args)
     out = args.out if args.out is not None else Path("build") / f"{args.target}-{args.precision}-{args.variant}"
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out: {out} is not a directory")
     try:
         result = build(out, args.target, args.precision, args.variant, scenario=scenario)
     except ToolchainError as exc:
         raise UserError(str(exc)) from exc
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        raise UserError(f"--out: cannot write{where}: {exc.strerror or exc}") from exc
     size = result.size
     ram = size["ram"]
     sizes = scenario.sizes  # type: ignore[attr-defined]

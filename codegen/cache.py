@@ -14,10 +14,14 @@ class CacheError(OSError):
     """The cache directory cannot be created or written."""
 
 
+def cache_root() -> Path:
+    """``$ANNSYM_CACHE`` (default ``~/.cache/annsym``); not created."""
+    return Path(os.environ.get("ANNSYM_CACHE", Path.home() / ".cache" / "annsym"))
+
+
 def cache_dir(*parts: str) -> Path:
     """``$ANNSYM_CACHE/<parts...>``, created if missing (raises :class:`CacheError` naming it)."""
-    root = Path(os.environ.get("ANNSYM_CACHE", Path.home() / ".cache" / "annsym"))
-    path = root.joinpath(*parts)
+    path = cache_root().joinpath(*parts)
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -26,7 +26,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--precision", choices=PRECISIONS, help="only the builds of this precision (default: all)")
     parser.add_argument("--variant", choices=VARIANTS, help="only the builds of this variant (default: all)")
     parser.add_argument(
-        "--out", type=Path, default=None, help=f"output directory (default for the paper's scenario: {DEFAULT_OUT})"
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"output directory, replaced as a whole (a new, empty or earlier generated folder; default for the "
+        f"paper's scenario: {DEFAULT_OUT}, updated in place)",
     )
     parser.add_argument("--check", action="store_true", help="compare with --out instead of writing it")
     add_scenario_arguments(parser)
@@ -81,6 +86,19 @@ def scenario_options(args: argparse.Namespace) -> list[str]:
     return out
 
 
+def generate_fresh(out: Path, builds: list[tuple[str, str]], command: str, scenario: Scenario) -> dict:
+    """Generate into a temporary sibling of ``out`` and put it in place of ``out`` when
+    complete, so ``out`` holds exactly this generation (no files of an earlier one). ``out``
+    must be new, empty or a generated tree (it holds a ``manifest.json``)."""
+    from annsym.cli import staged_dir
+
+    allowed: tuple[str, ...] = ()
+    if (out / "manifest.json").is_file():
+        allowed = ("*",)  # an earlier generated tree: replaced as a whole
+    with staged_dir(out, allowed) as tmp:
+        return generate_tree(tmp, builds, command, scenario=scenario)
+
+
 def run(args: argparse.Namespace) -> int:
     builds = selected_builds(args.precision, args.variant)
     scenario = scenario_from_args(args)
@@ -99,7 +117,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"differs: {rel}")
         print("generated C is up to date" if not diff else f"{len(diff)} file(s) differ; run: {command}")
         return 1 if diff else 0
-    manifest = generate_tree(out, builds, command, scenario=scenario)
+    if args.out is None:
+        # the committed tree: updated in place, its earlier manifest names the files to remove
+        manifest = generate_tree(out, builds, command, scenario=scenario)
+    else:
+        manifest = generate_fresh(out, builds, command, scenario)
     print(f"wrote {len(manifest['files'])} files to {out} (content hash {manifest['content_hash'][:16]})")
     derived = ", ".join(scenario.derived)
     if derived:

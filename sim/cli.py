@@ -8,10 +8,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+import numpy as np
+
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
 from annsym.scenario import Scenario
-from sim.outputs import summary, write_csv, write_summary
-from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
+from sim.outputs import SIMULATE_OUTPUTS, summary, write_csv, write_summary
+from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationError, SimulationResult, simulate
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -26,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         metavar="HZ",
-        help="controller rate in sampled mode (default: the parameters' sample_rate)",
+        help="controller rate in sampled mode (default: the parameters' sample_rate, 4000 Hz for the paper)",
     )
     p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
     add_scenario_arguments(p)
@@ -46,24 +48,61 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default="python",
         help="python: compiled CasADi Functions; c: the generated C on the host; qemu: Cortex-M4 firmware",
     )
-    p.add_argument("--precision", choices=("double", "float"), default="double", help="C backend precision")
-    p.add_argument("--out", type=Path, default=Path("out/simulate"), metavar="DIR")
+    p.add_argument(
+        "--precision",
+        choices=("double", "float"),
+        default=None,
+        help="precision of the C controller: --backend c only (default double; QEMU runs the float build)",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/simulate"),
+        metavar="DIR",
+        help="output folder: trajectory.csv, summary.json, figures; replaced as a whole by each run "
+        "(default out/simulate)",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress or messages")
 
 
-def prepare_out_dir(path: Path) -> Path:
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise UserError(f"--out: cannot write to {path}: {exc.strerror or exc}") from exc
-    return path
+def check_options(args: argparse.Namespace) -> None:
+    """Refuse options that the chosen mode or backend would silently ignore."""
+    if args.mode == "continuous" and args.rate is not None:
+        raise UserError("--rate: only used with --mode sampled (the continuous form has no controller rate)")
+    if args.precision is not None and args.backend != "c":
+        if args.backend == "python":
+            raise UserError("--precision: only used with --backend c (the python backend computes in double)")
+        if args.precision != "float":
+            raise UserError("--precision double: --backend qemu runs the float build of the Cortex-M4F only")
+
+
+def _stopped(
+    message: str,
+    columns: list[str],
+    rows: np.ndarray,
+    config: SimulationConfig,
+    scenario: Scenario,
+    started: float,
+    backend: str,
+) -> SimulationDivergedError:
+    """A :class:`SimulationDivergedError` carrying the rows another backend logged before it stopped."""
+    import time
+
+    from annsym.closed_loop import log_columns
+
+    desc = scenario.robot
+    columns = list(columns) or log_columns(desc.n, desc.m, desc.p)
+    rows = rows if len(rows) else np.empty((0, len(columns)))
+    result = SimulationResult.from_backend(columns, rows, config, scenario, time.perf_counter() - started, backend)
+    result.diverged = message
+    return SimulationDivergedError(message, result)
 
 
 def run_backend(args: argparse.Namespace, config: SimulationConfig, scenario: Scenario) -> SimulationResult:
+    """The run on ``args.backend``; a run that stops on a controller error or a non-finite
+    signal raises :class:`SimulationDivergedError` with the rows logged before, whatever the
+    backend; other failures of the C tools are :class:`UserError`."""
     if args.backend == "python":
         return simulate(scenario, config, quiet=args.quiet)
     if config.mode != "sampled":
@@ -71,46 +110,81 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, scenario: Sc
     rate = config.rate if config.rate is not None else scenario.params.sample_rate
     import time
 
+    from codegen.embedded.toolchain import ToolchainError
+
+    precision = args.precision or ("double" if args.backend == "c" else "float")
+    backend = f"c-{precision}" if args.backend == "c" else "qemu-float"
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         if args.backend == "c":
-            from codegen.host import run_closed_loop_c
+            from codegen.host import ClosedLoopCError, run_closed_loop_c
 
-            columns, rows = run_closed_loop_c(
-                config.duration,
-                rate,
-                args.precision,
-                Path(tmp),
-                config.log_period,
-                scenario=scenario,
-            )
+            try:
+                columns, rows = run_closed_loop_c(
+                    config.duration, rate, precision, Path(tmp), config.log_period, scenario=scenario
+                )
+            except ClosedLoopCError as exc:
+                message = exc.stderr.strip().splitlines()[-1] if exc.stderr.strip() else str(exc)
+                message = message.removeprefix("annsym_example: ")
+                if exc.returncode == 3 and "annsym_step" in message:
+                    raise _stopped(
+                        f"C closed loop stopped: {message}", exc.columns, exc.rows, config, scenario, started, backend
+                    ) from exc
+                raise UserError(
+                    f"--backend c: the C closed loop failed (exit status {exc.returncode}): {message}"
+                ) from exc
+            except ToolchainError as exc:
+                raise UserError(f"--backend c: {exc}") from exc
         else:
-            from codegen.qemu import run_closed_loop_qemu
+            from codegen.qemu import FirmwareError, FirmwareStoppedError, run_closed_loop_qemu
 
-            columns, rows = run_closed_loop_qemu(config.duration, rate, Path(tmp), config.log_period, scenario=scenario)
-    backend = f"c-{args.precision}" if args.backend == "c" else "qemu-float"
-    return SimulationResult.from_backend(columns, rows, config, scenario, time.perf_counter() - started, backend)
+            try:
+                columns, rows = run_closed_loop_qemu(
+                    config.duration, rate, Path(tmp), config.log_period, scenario=scenario
+                )
+            except FirmwareStoppedError as exc:
+                if exc.code < 0:
+                    raise _stopped(
+                        f"Cortex-M4 closed loop (QEMU) {exc}", exc.columns, exc.rows, config, scenario, started, backend
+                    ) from exc
+                raise UserError(f"--backend qemu: the firmware {exc}") from exc
+            except (FirmwareError, ToolchainError) as exc:
+                raise UserError(f"--backend qemu: {exc}") from exc
+    result = SimulationResult.from_backend(columns, rows, config, scenario, time.perf_counter() - started, backend)
+    bad = ~np.all(np.isfinite(result.rows), axis=1)
+    if bad.any():  # the backend printed non-finite values rather than stopping
+        first = int(np.argmax(bad))
+        message = f"{backend} closed loop diverged at t = {result.rows[first, 0]:.4f} s: a logged value is not finite"
+        raise _stopped(message, columns, result.rows[:first], config, scenario, started, backend)
+    return result
 
 
 def run(args: argparse.Namespace) -> int:
     from annsym.dynamics import FrictionModel
 
-    config = SimulationConfig(mode=args.mode, duration=args.duration, rate=args.rate)
+    check_options(args)
+    try:
+        config = SimulationConfig(mode=args.mode, duration=args.duration, rate=args.rate)
+    except SimulationError as exc:
+        raise UserError(f"--{exc}") from exc
     friction = FrictionModel(viscous=not args.no_friction, coulomb=not args.no_friction)
     gain = 0.0 if args.no_disturbance else 1.0
     scenario = scenario_from_args(args, trajectory=args.trajectory, disturbance_gain=gain, friction=friction)
     warn_rate(scenario, config, quiet=args.quiet)
-    out = prepare_out_dir(args.out)
     status = 0
-    try:
-        result = run_backend(args, config, scenario)
-    except SimulationDivergedError as exc:
-        result, status = exc.result, 1
-        print(f"annsym: {exc}; wrote the {len(result.rows)} rows computed before", file=sys.stderr)
-    write_outputs(result, out, figures=not args.no_figures)
+    with staged_dir(args.out, SIMULATE_OUTPUTS) as tmp:
+        try:
+            result = run_backend(args, config, scenario)
+        except SimulationDivergedError as exc:
+            result, status = exc.result, 1
+            t_last = f" (last row t = {result.rows[-1, 0]:.4f} s)" if len(result.rows) else ""
+            print(f"annsym: {exc}; wrote the {len(result.rows)} rows computed before{t_last}", file=sys.stderr)
+        write_outputs(result, tmp, figures=not args.no_figures)
+    out = args.out
     if not args.quiet:
         s = summary(result)
-        print(f"wrote {out}/trajectory.csv, summary.json" + ("" if args.no_figures else " and 3 figures"))
+        figures = not args.no_figures and len(result.rows) > 1
+        print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if figures else ""))
         if s["max_abs_e1_after_1s"] is not None:
             print(
                 f"max |e1| for t >= 1 s: {1e3 * s['max_abs_e1_after_1s']:.3f} mm; "

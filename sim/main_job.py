@@ -13,15 +13,31 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import add_scenario_arguments, scenario_from_args
-from sim.cli import prepare_out_dir, write_outputs
-from sim.simulate import SimulationConfig, SimulationResult, simulate
+from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
+from sim.cli import write_outputs
+from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
+
+#: What ``annsym run`` writes into its folder (an earlier run's set is replaced as a whole;
+#: ``simulate/``, the default folder of ``annsym simulate``, is kept).
+RUN_OUTPUTS = (
+    "generated_c",
+    "python-continuous",
+    "python-sampled",
+    "c-double",
+    "c-float",
+    "qemu",
+    "summary.json",
+    "report.md",
+    "simulate",
+)
 
 #: The bounds below are the test suite's (tests/tolerances.py), applied to the full run.
 #: C (double) against Python, sampled mode: τ and e1 relative to their largest magnitude.
@@ -35,7 +51,13 @@ QEMU_TAU_REL = 3e-4
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR", help="output folder (default out/)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out"),
+        metavar="DIR",
+        help="output folder, replaced as a whole by each run (default out/; its simulate/ is kept)",
+    )
     p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
     p.add_argument(
         "--qemu-seconds",
@@ -63,8 +85,34 @@ def compare(c: SimulationResult, ref: SimulationResult) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise UserError(f"--duration: must be a finite number > 0, got {args.duration!r}")
+    if not (math.isfinite(args.qemu_seconds) and args.qemu_seconds >= 0):
+        raise UserError(f"--qemu-seconds: must be a finite number >= 0 (0: skip), got {args.qemu_seconds!r}")
     scenario = scenario_from_args(args)
-    out = prepare_out_dir(args.out)
+    with staged_dir(args.out, RUN_OUTPUTS, keep=("simulate",)) as out:
+        try:
+            return _run(args, scenario, out)
+        except SimulationDivergedError as exc:
+            print(
+                f"annsym: {exc}; the run stops here (its rows so far are in {args.out}/{exc.result.backend})",
+                file=sys.stderr,
+            )
+            return 1
+
+
+def _write_stopped(result: SimulationResult, out: Path) -> None:
+    """The partial outputs of a diverged run, into its own folder."""
+    folder = out / result.backend
+    folder.mkdir(parents=True, exist_ok=True)
+    write_outputs(result, folder)
+
+
+def _run(args: argparse.Namespace, scenario: object, out: Path) -> int:
+    """The main job's steps, written into the staging folder ``out``."""
+    from annsym.scenario import Scenario
+
+    assert isinstance(scenario, Scenario)
     started = time.perf_counter()
     params = scenario.params
     report: dict = {"steps": {}, "scenario": scenario.description, "derived_defaults": list(scenario.derived)}
@@ -76,29 +124,46 @@ def run(args: argparse.Namespace) -> int:
     if gen_dir.exists():
         shutil.rmtree(gen_dir)
     manifest = generate_all(gen_dir, scenario=scenario)
-    report["steps"]["generate"] = {"out": str(gen_dir), "content_hash": manifest.get("content_hash")}
+    report["steps"]["generate"] = {"out": str(args.out / "generated_c"), "content_hash": manifest.get("content_hash")}
 
     print(f"[2/4] simulating {scenario.description} in Python (continuous, sampled) ...", flush=True)
     runs = {}
     for mode in ("continuous", "sampled"):
-        runs[mode] = simulate(scenario, SimulationConfig(mode=mode, duration=args.duration))
-        report["steps"][f"python_{mode}"] = write_outputs(runs[mode], prepare_out_dir(out / f"python-{mode}"))
+        try:
+            runs[mode] = simulate(scenario, SimulationConfig(mode=mode, duration=args.duration))
+        except SimulationDivergedError as exc:
+            exc.result.backend = f"python-{mode}"
+            _write_stopped(exc.result, out)
+            raise
+        (out / f"python-{mode}").mkdir()
+        report["steps"][f"python_{mode}"] = write_outputs(runs[mode], out / f"python-{mode}")
 
     print("[3/4] running the generated C closed loop (double, float) ...", flush=True)
-    from codegen.host import run_closed_loop_c
+    from codegen.host import ClosedLoopCError, run_closed_loop_c
 
     c_runs = {}
     for precision in ("double", "float"):
         cfg = SimulationConfig(mode="sampled", duration=args.duration)
         t0 = time.perf_counter()
-        cols, rows = run_closed_loop_c(
-            args.duration,
-            params.sample_rate,
-            precision,
-            out / f"c-{precision}" / "build",
-            cfg.log_period,
-            scenario=scenario,
-        )
+        try:
+            cols, rows = run_closed_loop_c(
+                args.duration,
+                params.sample_rate,
+                precision,
+                out / f"c-{precision}" / "build",
+                cfg.log_period,
+                scenario=scenario,
+            )
+        except ClosedLoopCError as exc:
+            message = (exc.stderr.strip().splitlines() or [str(exc)])[-1].removeprefix("annsym_example: ")
+            if exc.returncode != 3 or not len(exc.columns):
+                raise UserError(f"the C closed loop failed (exit status {exc.returncode}): {message}") from exc
+            partial = SimulationResult.from_backend(
+                exc.columns, exc.rows, cfg, scenario, time.perf_counter() - t0, f"c-{precision}"
+            )
+            partial.diverged = message
+            _write_stopped(partial, out)
+            raise SimulationDivergedError(f"C closed loop ({precision}) stopped: {message}", partial) from exc
         c_runs[precision] = SimulationResult.from_backend(
             cols, rows, cfg, scenario, time.perf_counter() - t0, f"c-{precision}"
         )
@@ -113,13 +178,25 @@ def run(args: argparse.Namespace) -> int:
     checks["c_float_vs_c_double"]["passes"] = checks["c_float_vs_c_double"]["e1_max_abs_m"] <= C_FLOAT_E1_ABS
     if args.qemu_seconds > 0 and shutil.which("qemu-system-arm") and shutil.which("arm-none-eabi-gcc"):
         print(f"[3b] the same controller on an emulated Cortex-M4 (QEMU, {args.qemu_seconds:g} s) ...", flush=True)
-        from codegen.qemu import run_closed_loop_qemu
+        from codegen.qemu import FirmwareError, FirmwareStoppedError, run_closed_loop_qemu
 
         cfg = SimulationConfig(mode="sampled", duration=args.qemu_seconds)
         t0 = time.perf_counter()
-        cols, rows = run_closed_loop_qemu(
-            args.qemu_seconds, params.sample_rate, out / "qemu" / "build", cfg.log_period, scenario=scenario
-        )
+        try:
+            cols, rows = run_closed_loop_qemu(
+                args.qemu_seconds, params.sample_rate, out / "qemu" / "build", cfg.log_period, scenario=scenario
+            )
+        except FirmwareStoppedError as exc:
+            if exc.code >= 0:
+                raise UserError(f"the Cortex-M4 firmware {exc}") from exc
+            partial = SimulationResult.from_backend(
+                exc.columns, exc.rows, cfg, scenario, time.perf_counter() - t0, "qemu"
+            )
+            partial.diverged = str(exc)
+            _write_stopped(partial, out)
+            raise SimulationDivergedError(f"Cortex-M4 closed loop (QEMU) {exc}", partial) from exc
+        except FirmwareError as exc:
+            raise UserError(f"the Cortex-M4 closed loop (QEMU): {exc}") from exc
         qemu = SimulationResult.from_backend(cols, rows, cfg, scenario, time.perf_counter() - t0, "qemu-float")
         report["steps"]["qemu_float"] = write_outputs(qemu, out / "qemu")
         checks["qemu_float_vs_c_float"] = compare(qemu, c_runs["float"])
