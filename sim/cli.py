@@ -11,7 +11,14 @@ from pathlib import Path
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
 from annsym.scenario import Scenario
 from sim.outputs import summary, write_csv, write_summary
-from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
+from sim.simulate import (
+    SimulationConfig,
+    SimulationDivergedError,
+    SimulationResult,
+    check_log_size,
+    simulate,
+    warn_workspace,
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -100,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
     gain = 0.0 if args.no_disturbance else 1.0
     scenario = scenario_from_args(args, trajectory=args.trajectory, disturbance_gain=gain, friction=friction)
     warn_rate(scenario, config, quiet=args.quiet)
+    check_log_size(scenario, config)  # refuse a log that would not fit in memory, before any work
+    warn_workspace(scenario, config, quiet=args.quiet)
     out = prepare_out_dir(args.out)
     status = 0
     try:

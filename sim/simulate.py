@@ -8,9 +8,11 @@ entered only once per chunk — which is also where progress is shown and diverg
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
+from functools import cache
 
 import numpy as np
 
@@ -18,6 +20,7 @@ from annsym.closed_loop import PLANT_STEP, ClosedLoop, Timing, log_columns, plan
 from annsym.params import ControllerParams
 from annsym.registry import registry
 from annsym.scenario import Scenario
+from codegen.progress import progress
 from sim.compiled import compiled
 
 
@@ -66,7 +69,11 @@ class SimulationConfig:
 
 @dataclass
 class SimulationResult:
-    """Logged signals (``rows``: one row per log time, ``columns`` names) and run facts."""
+    """Logged signals (``rows``: one row per log time t = 0, Δ, …, T, ``columns`` names: see
+    :func:`annsym.closed_loop.log_columns`; SI units) and run facts: ``wall_time_s`` [s],
+    ``compile_cached`` (the compiled rollout came from the cache), ``diverged`` (None, or where
+    it stopped), ``final_state`` (the closed-loop state at the end of the last computed chunk,
+    its time in ``final_state["t"]``; empty after a divergence)."""
 
     columns: list[str]
     rows: np.ndarray
@@ -122,15 +129,6 @@ def build_loop(scenario: Scenario, timing: Timing) -> ClosedLoop:
     return registry(scenario).closed_loop(timing)
 
 
-def _progress(done: float, total: float, started: float) -> None:
-    if not sys.stderr.isatty() or time.perf_counter() - started < 1.0:
-        return
-    width = 30
-    filled = int(width * done / total)
-    sys.stderr.write(f"\rsimulating [{'#' * filled}{'.' * (width - filled)}] {done:5.1f}/{total:.1f} s")
-    sys.stderr.flush()
-
-
 def simulate(
     scenario: Scenario | None = None, config: SimulationConfig | None = None, *, quiet: bool = False
 ) -> SimulationResult:
@@ -143,7 +141,10 @@ def simulate(
     started = time.perf_counter()
     timing = config.timing(params)
     n_total = max(1, round(config.duration / timing.log_period)) + 1  # rows at 0, Δ, ..., T
-    n_chunk = max(1, min(n_total, round(config.chunk / timing.log_period)))
+    check_log_size(scenario, config)
+    # the chunk does not depend on the duration: one compiled unit serves every duration (a
+    # short run computes one chunk and keeps its first rows)
+    n_chunk = max(1, round(config.chunk / timing.log_period))
     spec = {
         "config": asdict(config) | {"duration": None},
         "timing": asdict(timing),
@@ -166,24 +167,22 @@ def simulate(
     chunks: list[np.ndarray] = []
     n_done = 0
     diverged = None
-    while n_done < n_total:
-        X_end, rows = rollout(X, P)
-        rows = np.array(rows).T[: n_total - n_done]
-        bad = ~np.all(np.isfinite(rows), axis=1)
-        if bad.any():
-            first = int(np.argmax(bad))
-            col = columns[int(np.argmax(~np.isfinite(rows[first])))]
-            chunks.append(rows[:first])
-            t_bad = timing.log_period * (n_done + first)
-            diverged = f"simulation diverged at t = {t_bad:.4f} s: {col} is not finite"
-            break
-        chunks.append(rows)
-        n_done += rows.shape[0]
-        X = np.array(X_end).ravel()
-        if not quiet:
-            _progress(min(n_done * timing.log_period, config.duration), config.duration, started)
-    if not quiet and sys.stderr.isatty() and time.perf_counter() - started >= 1.0:
-        sys.stderr.write("\n")
+    with progress(config.duration, "simulating", "s", quiet=quiet) as bar:
+        while n_done < n_total:
+            X_end, rows = rollout(X, P)
+            rows = np.array(rows).T[: n_total - n_done]
+            bad = ~np.all(np.isfinite(rows), axis=1)
+            if bad.any():
+                first = int(np.argmax(bad))
+                col = columns[int(np.argmax(~np.isfinite(rows[first])))]
+                chunks.append(rows[:first])
+                t_bad = timing.log_period * (n_done + first)
+                diverged = f"simulation diverged at t = {t_bad:.4f} s: {col} is not finite"
+                break
+            chunks.append(rows)
+            bar.update(min(rows.shape[0] * timing.log_period, config.duration - bar.n))
+            n_done += rows.shape[0]
+            X = np.array(X_end).ravel()
     result = SimulationResult(
         columns,
         np.vstack(chunks) if chunks else np.empty((0, len(columns))),
@@ -211,3 +210,119 @@ def pack_params(scenario: Scenario) -> np.ndarray:
     """P: the runtime parameter vectors and the disturbance gain."""
     layout = ClosedLoop.layout_only(scenario.robot, scenario.n_hidden)
     return layout.pack_params(scenario.runtime_vectors(), scenario.disturbance_gain)
+
+
+#: Largest in-memory log of one run [MB] (rows × columns × 8 bytes), unless ``ANNSYM_MAX_LOG_MB``
+#: says otherwise: the log, its CSV and the C backend's output must fit in memory.
+MAX_LOG_MB = 512
+
+
+def max_log_bytes() -> int:
+    """The log budget in bytes: ``$ANNSYM_MAX_LOG_MB`` (a number > 0) or :data:`MAX_LOG_MB`."""
+    raw = os.environ.get("ANNSYM_MAX_LOG_MB")
+    if raw is None:
+        return MAX_LOG_MB * 2**20
+    try:
+        mb = float(raw)
+    except ValueError:
+        mb = math.nan
+    if not (math.isfinite(mb) and mb > 0):
+        raise SimulationError(f"ANNSYM_MAX_LOG_MB: must be a number > 0 (megabytes), got {raw!r}")
+    return int(mb * 2**20)
+
+
+def check_log_size(scenario: Scenario, config: SimulationConfig) -> None:
+    """Refuse (:class:`SimulationError`, one line) a run whose log would not fit in
+    :func:`max_log_bytes`, saying how long a run may be."""
+    desc = scenario.robot
+    n_cols = len(log_columns(desc.n, desc.m, desc.p))
+    log_period = config.timing(scenario.params).log_period
+    rows = config.duration / log_period + 1
+    budget = max_log_bytes()
+    if rows * n_cols * 8 > budget:
+        longest = (budget / (n_cols * 8) - 1) * log_period
+        raise SimulationError(
+            f"duration: {config.duration:g} s would log {rows:.3g} rows of {n_cols} values "
+            f"({rows * n_cols * 8 / 2**30:.3g} GiB); at most {longest:.0f} s fit in the log limit of "
+            f"{budget / 2**20:.0f} MB (set ANNSYM_MAX_LOG_MB to change it; codegen.soak runs for hours)"
+        )
+
+
+#: Samples of the joint ranges from which the reach is estimated, and gradient-ascent refinements.
+REACH_SAMPLES, REACH_REFINE, REACH_ITERATIONS = 256, 8, 60
+
+#: Reference samples per second checked against the reach (at most :data:`WORKSPACE_MAX_SAMPLES`).
+WORKSPACE_SAMPLES_PER_S, WORKSPACE_MAX_SAMPLES = 100, 100_000
+
+
+@cache
+def workspace_reach(scenario: Scenario) -> float:
+    """The reach of the scenario's arm [m]: max ‖x(q)‖ within its joint ranges (x: the tip on the
+    task axes, relative to the base origin, at the true φ). Estimated from
+    :data:`REACH_SAMPLES` seeded samples (as :func:`annsym.defaults.reach`), the best
+    :data:`REACH_REFINE` refined by projected gradient ascent of ‖x(q)‖² within the ranges: an
+    estimate from below, within a fraction of a millimetre of the PUMA's analytic reach."""
+    import casadi as ca
+
+    robot = scenario.model
+    desc = scenario.robot
+    q = ca.SX.sym("q", robot.n)
+    x = robot.fk(q, np.array(desc.phi_true))
+    r2 = ca.sumsqr(x)
+    f = ca.Function("reach2", [q], [r2, ca.gradient(r2, q)])
+    ranges = np.array(desc.joint_ranges or ((-np.pi, np.pi),) * robot.n, dtype=float)
+    lo, hi = ranges[:, 0], ranges[:, 1]
+    samples = robot.sample_joints(np.random.default_rng(0), REACH_SAMPLES)
+    fm = f.map(len(samples))
+    values = np.array(fm(samples.T)[0]).ravel()
+    best = float(values.max())
+    for q_i in samples[np.argsort(values)[-REACH_REFINE:]]:
+        step = 0.5
+        v, g = (np.array(a).ravel() for a in f(q_i))
+        for _ in range(REACH_ITERATIONS):
+            cand = np.clip(q_i + step * g / max(np.linalg.norm(g), 1e-12), lo, hi)
+            v_c, g_c = (np.array(a).ravel() for a in f(cand))
+            if v_c[0] > v[0]:
+                q_i, v, g = cand, v_c, g_c
+            else:
+                step *= 0.5
+                if step < 1e-6:
+                    break
+        best = max(best, float(v[0]))
+    return math.sqrt(best)
+
+
+def workspace_exit(scenario: Scenario, duration: float) -> tuple[float, float, float] | None:
+    """Where the reference leaves the reachable workspace within ``duration`` [s]: (t [s],
+    ‖x_d(t)‖ [m], reach [m]) at the first sampled time with ‖x_d(t)‖ > :func:`workspace_reach`
+    (x_d relative to the base origin, on the task axes), or None if it stays inside. The
+    criterion is necessary, not sufficient: a reference inside the reach may still cross a
+    hole of the workspace, but one outside it cannot be reached by the arm within its joint
+    ranges. (The simulated plant has no joint stops: it may follow a little further, out to the
+    arm's full stretch, before the error grows.)"""
+    n = int(min(WORKSPACE_MAX_SAMPLES, max(2, math.ceil(duration * WORKSPACE_SAMPLES_PER_S) + 1)))
+    t = np.linspace(0.0, duration, n)
+    xd = np.array(scenario.trajectory_function().map(n)(t.reshape(1, -1))[0])
+    dist = np.linalg.norm(xd, axis=0)
+    reach = workspace_reach(scenario)
+    if dist.max() <= reach:
+        return None
+    k = int(np.argmax(dist > reach))
+    return float(t[k]), float(dist[k]), reach
+
+
+def warn_workspace(scenario: Scenario, config: SimulationConfig, *, quiet: bool = False) -> str | None:
+    """Warn (stderr, one line; not when ``quiet``) when the reference leaves the reachable
+    workspace during the run (:func:`workspace_exit`); returns the message or None."""
+    found = workspace_exit(scenario, config.duration)
+    if found is None:
+        return None
+    t, dist, reach = found
+    msg = (
+        f"annsym: warning: the reference leaves the reachable workspace at t = {t:.2f} s "
+        f"(|x_d - base| = {dist:.4f} m > reach {reach:.4f} m of {scenario.robot.name} within its joint "
+        "ranges); from there the run does not describe the real arm"
+    )
+    if not quiet:
+        print(msg, file=sys.stderr)
+    return msg
