@@ -21,6 +21,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "build": ("codegen.build_cli", "compile the generated C for the host or a Cortex-M4"),
     "bench": ("codegen.bench", "measure speed, size and memory of the generated C"),
     "run": ("sim.main_job", "the main job: generate, simulate, compare C with Python, report"),
+    "cache": ("codegen.cache_cli", "show (--info) or empty (--clear) the cache of compiled artefacts"),
 }
 
 

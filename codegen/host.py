@@ -20,7 +20,7 @@ import numpy as np
 from annsym import closed_loop
 from annsym.params import ControllerParams
 from annsym.scenario import Scenario
-from codegen.cache import cache_dir, source_digest
+from codegen.cache import cache_dir, source_digest, touch, trim
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
 from codegen.generator import DEFAULT_OUT, generate_tree
 
@@ -82,6 +82,9 @@ def scenario_tree(scenario: Scenario) -> Path:
             generate_tree(partial, scenario=scenario.with_values(params=params, disturbance_gain=1.0))
             shutil.rmtree(tree, ignore_errors=True)
             os.replace(partial, tree)  # atomic: a concurrent run never sees half a tree
+        trim(keep=root)
+    else:
+        touch(root)
     return tree
 
 
@@ -130,6 +133,7 @@ def run_closed_loop_c(
     tree = Path(source) if source is not None else scenario_tree(scenario)
     build_dir = cache_dir("c-build") if source is None else workdir / "c-build"
     exe = build_example(tree, f"{variant}_{precision}", build_dir, STRICT_FLAGS + OPT_FLAGS)
+    touch(exe)
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))
     params_path = workdir / "params.txt"

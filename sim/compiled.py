@@ -4,7 +4,8 @@ The cache key is computed *without* building the Function: it hashes the CasADi 
 the compiler command, the source of the ``annsym`` package (which determines every
 expression) and a description of the structural choices (mode, step, sizes, trajectory,
 ...). A cached library is loaded directly, so a second run neither rebuilds the symbolic
-graph nor recompiles. Libraries live in ``$ANNSYM_CACHE`` (default ``~/.cache/annsym``).
+graph nor recompiles. Libraries live in ``$ANNSYM_CACHE`` (default ``~/.cache/annsym``), which
+is bounded (:func:`codegen.cache.trim`, least recently used first).
 Without a C compiler the Function is evaluated interpreted (slow), with a warning.
 """
 
@@ -24,6 +25,7 @@ import casadi as ca
 
 from codegen.cache import cache_dir as shared_cache_dir
 from codegen.cache import source_digest as shared_source_digest
+from codegen.cache import touch, trim
 
 #: The simulation library is only ever loaded on the machine that built it.
 CFLAGS = ("-O3", "-march=native", "-fPIC", "-shared")
@@ -72,6 +74,7 @@ def compiled(
         return build(), False
     lib = cache_dir() / f"{name}_{cache_key(name, spec)}.so"
     if lib.exists():
+        touch(lib)  # least recently used goes first when the cache is full
         return ca.external(name, str(lib)), True
     fn = build()
     if fn.name() != name:
@@ -85,4 +88,5 @@ def compiled(
         partial = lib.with_suffix(f".{os.getpid()}.tmp")
         subprocess.run([cc, *CFLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(partial), "-lm"], check=True)
         partial.replace(lib)  # atomic: a concurrent run never loads a half-written file
+    trim(keep=lib)
     return ca.external(name, str(lib)), False

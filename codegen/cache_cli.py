@@ -1,0 +1,39 @@
+"""``annsym cache``: where the compiled artefacts are, how much they take, and emptying it.
+
+The cache (``$ANNSYM_CACHE``, default ``~/.cache/annsym``) holds the compiled rollouts of the
+Python simulation, generated trees of non-default scenarios and the C example builds. It is
+bounded by ``$ANNSYM_CACHE_MAX_MB`` (default 2048 MB; 0: no limit): least recently used
+entries are evicted when a new one is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from codegen import cache
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--info", action="store_true", help="location, entries, total size and limit (the default)")
+    g.add_argument("--clear", action="store_true", help="remove every cached artefact")
+
+
+def _mb(n: int) -> str:
+    return f"{n / 2**20:.1f} MB"
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.clear:
+        root = cache.cache_root()
+        n = len(cache.entries(root))
+        freed = cache.clear(root)
+        print(f"cleared {root}: {n} entries, {_mb(freed)}")
+        return 0
+    data = cache.info()
+    limit = "none (ANNSYM_CACHE_MAX_MB=0)" if data["limit"] is None else _mb(data["limit"])
+    print(f"location: {data['location']}")
+    print(f"entries:  {data['entries']}")
+    print(f"size:     {_mb(data['bytes'])}")
+    print(f"limit:    {limit} (ANNSYM_CACHE_MAX_MB; least recently used entries are evicted)")
+    return 0
