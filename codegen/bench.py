@@ -190,10 +190,13 @@ def host_rows(
     """One row per build with the host figures (see the module docstring)."""
     manifest = json.loads((tree / "manifest.json").read_text())
     info = {b["name"]: b for b in manifest["builds"]}
+    from codegen.progress import progress
+
     rows = []
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, progress(len(builds), "bench", "build") as bar:
         base = Path(work) if work is not None else Path(tmp)
         for build in builds:
+            bar.set_postfix_str(build)
             exe, objs, sus = build_bench(tree, build, base, manifest)
             median, _ = time_per_step(exe, steps, runs)
             row: dict[str, Any] = {
@@ -214,6 +217,7 @@ def host_rows(
                 bounds = [repr(b) for b in PROJECTING_BOUNDS]
                 row["insn_per_step_projecting"] = round(instructions_per_step(exe, extra=bounds))
             rows.append(row)
+            bar.update(1)
     return rows
 
 

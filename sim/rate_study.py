@@ -19,9 +19,18 @@ CHATTER_LIMIT_NM = 0.1
 ERROR_RATIO_LIMIT = 2.0
 
 
-def study(rates: tuple[float, ...], duration: float) -> list[dict]:
-    """One row per rate (plus the continuous reference first)."""
+def study(rates: tuple[float, ...], duration: float, *, quiet: bool = False) -> list[dict]:
+    """One row per rate (plus the continuous reference first); a progress bar on a terminal
+    unless ``quiet``."""
+    from codegen.progress import progress
+
+    with progress(len(rates) + 1, "rate study", "run", quiet=quiet) as bar:
+        return _study(rates, duration, bar)
+
+
+def _study(rates: tuple[float, ...], duration: float, bar: object) -> list[dict]:
     ref = summary(simulate(None, SimulationConfig(duration=duration), quiet=True))
+    bar.update(1)  # type: ignore[attr-defined]
     rows = [
         {
             "rate": "continuous",
@@ -32,6 +41,7 @@ def study(rates: tuple[float, ...], duration: float) -> list[dict]:
         }
     ]
     for rate in rates:
+        bar.update(1)  # type: ignore[attr-defined]
         try:
             s = summary(simulate(None, SimulationConfig(mode="sampled", rate=rate, duration=duration), quiet=True))
         except SimulationDivergedError as exc:

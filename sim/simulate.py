@@ -132,9 +132,16 @@ def build_loop(scenario: Scenario, timing: Timing) -> ClosedLoop:
 def simulate(
     scenario: Scenario | None = None, config: SimulationConfig | None = None, *, quiet: bool = False
 ) -> SimulationResult:
-    """Run the closed loop of ``scenario`` (None: the paper's) as ``config`` says; raises
+    """Run the closed loop of ``scenario`` (:class:`annsym.scenario.Scenario`; None: the paper's
+    Section 5) as ``config`` says (:class:`SimulationConfig`; None: continuous, 10 s).
+
+    Returns a :class:`SimulationResult`: one row per log time t = 0, Δ, …, T (Δ =
+    ``config.log_period`` [s], T = ``config.duration`` [s]), SI units (m, rad, N m). The rollout
+    is compiled once per structure and cached (the first run takes 10–15 s); ``quiet``
+    silences the compile message and the progress bar (shown on a terminal only). Raises
     :class:`SimulationDivergedError` (with the partial result) if any logged signal becomes
-    non-finite."""
+    non-finite, :class:`SimulationError` (a ``ValueError``) for a log that would not fit
+    (:func:`check_log_size`)."""
     scenario = scenario if scenario is not None else Scenario()
     config = config or SimulationConfig()
     params = scenario.params

@@ -1,0 +1,88 @@
+"""Progress on long work: a tqdm bar on stderr when it is a terminal, nothing when piped or
+with --quiet (codegen.progress, used by the simulation, bench and rate study)."""
+
+from __future__ import annotations
+
+import io
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from codegen import progress as progress_mod
+
+ROOT = Path(__file__).resolve().parents[2]
+CMD = [sys.executable, "-m", "annsym.cli", "simulate", "--mode", "sampled", "--duration", "1"]
+
+
+class FakeTTY(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.fixture(autouse=True)
+def no_forcing(monkeypatch):
+    monkeypatch.delenv("ANNSYM_PROGRESS", raising=False)
+
+
+def test_bar_reports_on_a_terminal():
+    """On a (fake) terminal the helper draws a tqdm bar with the description and the count."""
+    stream = FakeTTY()
+    with progress_mod.progress(10.0, "simulating", "s", stream=stream, mininterval=0) as bar:
+        for _ in range(4):
+            bar.update(2.5)
+    text = stream.getvalue()
+    assert "simulating" in text and "10.0/10.0 s" in text
+
+
+def test_no_bar_when_piped_or_quiet():
+    """Not a terminal, or quiet: the do-nothing bar, nothing written."""
+    stream = io.StringIO()
+    for bar in (
+        progress_mod.progress(3, "x", stream=stream),
+        progress_mod.progress(3, "x", stream=FakeTTY(), quiet=True),
+    ):
+        assert isinstance(bar, progress_mod.NullBar)
+        with bar:
+            bar.update(3)
+    assert stream.getvalue() == ""
+
+
+def test_environment_forces_the_bar(monkeypatch):
+    """ANNSYM_PROGRESS=1 shows it on a pipe, =0 hides it on a terminal; quiet always wins."""
+    monkeypatch.setenv("ANNSYM_PROGRESS", "1")
+    assert progress_mod.enabled(stream=io.StringIO()) and not progress_mod.enabled(quiet=True)
+    monkeypatch.setenv("ANNSYM_PROGRESS", "0")
+    assert not progress_mod.enabled(stream=FakeTTY())
+
+
+def test_piped_simulation_prints_no_progress(tmp_path):
+    """``annsym simulate`` with stderr piped writes no bar (no carriage returns, no '%|')."""
+    env = {k: v for k, v in os.environ.items() if k != "ANNSYM_PROGRESS"}
+    proc = subprocess.run(
+        [*CMD, "--no-figures", "--out", str(tmp_path / "out")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    assert "\r" not in proc.stderr and "%|" not in proc.stderr
+    assert "simulating" not in proc.stderr
+
+
+def test_simulation_bar_on_a_forced_terminal(tmp_path):
+    """With the bar forced on (as on a terminal), the simulation reports its progress, and
+    --quiet silences it."""
+    env = dict(os.environ, ANNSYM_PROGRESS="1")
+    cmd = [sys.executable, "-m", "annsym.cli", "simulate", "--mode", "sampled", "--duration", "1", "--no-figures"]
+    proc = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "a")], cwd=ROOT, capture_output=True, text=True, env=env, check=True
+    )
+    assert "simulating" in proc.stderr
+    quiet = subprocess.run(
+        [*cmd, "--quiet", "--out", str(tmp_path / "b")], cwd=ROOT, capture_output=True, text=True, env=env, check=True
+    )
+    assert quiet.stderr == ""
