@@ -110,6 +110,10 @@ def run(args: argparse.Namespace) -> int:
     check_log_size(scenario, config)  # refuse a log that would not fit in memory, before any work
     warn_workspace(scenario, config, quiet=args.quiet)
     out = prepare_out_dir(args.out)
+    if not args.no_figures:
+        from sim.plots import prestart
+
+        prestart()  # matplotlib is imported by a worker while the simulation runs
     status = 0
     try:
         result = run_backend(args, config, scenario)

@@ -1,36 +1,128 @@
 """The paper's three figures from one run: Fig. 2 (the path: 3-D for m = 3 task axes, planar for
-m = 2, against time for m = 1), Fig. 3 (e1, one panel per task axis), Fig. 4 (τ, one per joint)."""
+m = 2, against time for m = 1), Fig. 3 (e1, one panel per task axis), Fig. 4 (τ, one per joint).
+
+Importing matplotlib and drawing cost about as much as the 10 s rollout itself, so the command
+line starts figure workers (:func:`prestart`: Python processes that imports matplotlib while
+the simulation runs; two, each drawing part of the figures); :func:`write_figures` then hands
+them the (down-sampled) curves and waits until the PNGs are written. Without workers (or if one
+failed) the figures are drawn here.
+"""
 
 from __future__ import annotations
 
+import os
+import pickle
+import subprocess
+import sys
 from pathlib import Path
+from typing import Any
 
 from annsym.trajectory import Line
 from sim.simulate import SimulationResult
 
 FIGURES = {"fig2": "fig2_path.png", "fig3": "fig3_tracking_error.png", "fig4": "fig4_torques.png"}
 
+#: At most this many points per curve: the 1 ms log is finer than a figure can show.
+MAX_POINTS = 2000
+
+#: The figures each worker draws: one worker (two compete with the simulation for the cores).
+WORKER_FIGURES = (("fig2", "fig3", "fig4"),)
+
+_workers: list[subprocess.Popen] = []
+
+
+def prestart() -> None:
+    """Start the figure workers now (they import matplotlib while the caller simulates); the
+    next :func:`write_figures` uses them. Harmless if the figures are never written: a worker
+    exits when its input closes, at the latest when this process ends."""
+    if _workers:
+        return
+    root = str(Path(__file__).resolve().parents[1])
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))
+    try:
+        for _ in WORKER_FIGURES:
+            _workers.append(
+                subprocess.Popen(
+                    [sys.executable, "-m", "sim.plots"], stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=env
+                )
+            )
+    except OSError:
+        _stop_workers()
+
+
+def _stop_workers() -> None:
+    while _workers:
+        w = _workers.pop()
+        try:
+            w.communicate(b"")
+        except OSError:
+            w.kill()
+
+
+def figure_data(result: SimulationResult) -> dict[str, Any]:
+    """What the figures show, down-sampled to :data:`MAX_POINTS` per curve (plain arrays and
+    strings, so that the worker process receives them by pickle)."""
+    k = max(1, len(result.rows) // MAX_POINTS)
+    label = f"{result.backend}, {result.timing.mode}"
+    if result.timing.mode == "sampled":
+        label += f" {1 / result.timing.dt:.0f} Hz"
+    scenario = result.scenario
+    x = result.block("x")[::k]
+    kind = "straight-line" if isinstance(scenario.trajectory, Line) else scenario.trajectory_name
+    return {
+        "t": result.column("t")[::k],
+        "x": x,
+        "xd": result.block("xd")[::k],
+        "e1": result.block("e1")[::k],
+        "tau": result.block("tau")[::k],
+        "label": label,
+        "kind": kind,
+        "axis_names": ["xyz"[a] for a in getattr(scenario.robot, "task_axes", range(x.shape[1]))],
+    }
+
 
 def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
-    """Write the three PNGs into ``out_dir``; returns their paths."""
+    """Write the three PNGs into ``out_dir`` (by the worker of :func:`prestart` if running);
+    returns their paths once they are written."""
+    data = figure_data(result)
+    out_dir = Path(out_dir)
+    if len(_workers) == len(WORKER_FIGURES):
+        workers = list(_workers)
+        _workers.clear()
+        try:
+            for w, which in zip(workers, WORKER_FIGURES, strict=True):
+                w.stdin.write(pickle.dumps((data, str(out_dir), which)))  # type: ignore[union-attr]
+                w.stdin.close()  # type: ignore[union-attr]
+            ok = all(w.wait() == 0 for w in workers)
+        except OSError:
+            ok = False
+        if ok:
+            return [out_dir / name for name in FIGURES.values()]
+    _stop_workers()
+    return draw(data, out_dir)
+
+
+def draw(data: dict[str, Any], out_dir: Path, which: tuple[str, ...] = tuple(FIGURES)) -> list[Path]:
+    """Draw the figures ``which`` (keys of :data:`FIGURES`) of :func:`figure_data` into ``out_dir``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    # At most ~2000 points per curve: the 1 ms log is finer than a figure can show.
-    k = max(1, len(result.rows) // 2000)
-    t, x, xd = result.column("t")[::k], result.block("x")[::k], result.block("xd")[::k]
-    e1, tau = result.block("e1")[::k], result.block("tau")[::k]
-    label = f"{result.backend}, {result.timing.mode}"
-    if result.timing.mode == "sampled":
-        label += f" {1 / result.timing.dt:.0f} Hz"
     paths = []
+    if "fig2" in which:
+        paths.append(_fig2(plt, data, out_dir))
+    if "fig3" in which:
+        paths.append(_fig3(plt, data, out_dir))
+    if "fig4" in which:
+        paths.append(_fig4(plt, data, out_dir))
+    return paths
 
-    scenario = result.scenario
-    axis_names = ["xyz"[a] for a in getattr(scenario.robot, "task_axes", range(x.shape[1]))]
-    m, n = x.shape[1], tau.shape[1]
-    kind = "straight-line" if isinstance(scenario.trajectory, Line) else scenario.trajectory_name
+
+def _fig2(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
+    t, x, xd = data["t"], data["x"], data["xd"]
+    label, kind, axis_names = data["label"], data["kind"], data["axis_names"]
+    m = x.shape[1]
     fig = plt.figure(figsize=(6.4, 5.2))
     if m == 3:
         ax = fig.add_subplot(projection="3d")
@@ -51,8 +143,12 @@ def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
         ax.set_ylabel(f"{axis_names[1]} [m]")
     ax.set_title(f"Fig. 2 — {kind} tracking ({label})")
     ax.legend(loc="upper left", fontsize=8)
-    paths.append(_save(fig, out_dir / FIGURES["fig2"]))
+    return _save(fig, out_dir / FIGURES["fig2"])
 
+
+def _fig3(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
+    t, e1, label, axis_names = data["t"], data["e1"], data["label"], data["axis_names"]
+    m = e1.shape[1]
     fig, axes = plt.subplots(m, 1, sharex=True, figsize=(6.4, 2.0 * m), squeeze=False)
     for i, ax in enumerate(axes[:, 0]):
         ax.plot(t, 1e3 * e1[:, i], f"C{i}")
@@ -61,8 +157,12 @@ def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")
     axes[0, 0].set_title(f"Fig. 3 — tracking errors ({label})")
-    paths.append(_save(fig, out_dir / FIGURES["fig3"]))
+    return _save(fig, out_dir / FIGURES["fig3"])
 
+
+def _fig4(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
+    t, tau, label = data["t"], data["tau"], data["label"]
+    n = tau.shape[1]
     fig, axes = plt.subplots(n, 1, sharex=True, figsize=(6.4, max(6.0, 1.5 * n)), squeeze=False)
     for i, ax in enumerate(axes[:, 0]):
         ax.plot(t, tau[:, i], f"C{i % 10}", lw=0.8)
@@ -70,8 +170,7 @@ def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")
     axes[0, 0].set_title(f"Fig. 4 — joint torques ({label})")
-    paths.append(_save(fig, out_dir / FIGURES["fig4"]))
-    return paths
+    return _save(fig, out_dir / FIGURES["fig4"])
 
 
 def _save(fig, path: Path) -> Path:  # noqa: ANN001 (matplotlib figure)
@@ -79,6 +178,26 @@ def _save(fig, path: Path) -> Path:  # noqa: ANN001 (matplotlib figure)
 
     # Fixed margins: tight_layout would cost as much as drawing the figure.
     fig.subplots_adjust(left=0.13, right=0.97, top=0.94, bottom=0.08, hspace=0.12)
-    fig.savefig(path, dpi=100)
+    # zlib level 1: a third faster than the default, the same pixels
+    fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
     plt.close(fig)
     return path
+
+
+def _serve() -> int:
+    """The worker: import matplotlib at once, then draw what arrives on stdin (nothing: exit)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # the import is the point: done while the parent simulates
+
+    blob = sys.stdin.buffer.read()
+    if not blob:
+        return 0
+    data, out_dir, which = pickle.loads(blob)  # noqa: S301 (from the parent process only)
+    draw(data, Path(out_dir), tuple(which))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_serve())
