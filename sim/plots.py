@@ -104,26 +104,24 @@ def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
 
 def draw(data: dict[str, Any], out_dir: Path, which: tuple[str, ...] = tuple(FIGURES)) -> list[Path]:
     """Draw the figures ``which`` (keys of :data:`FIGURES`) of :func:`figure_data` into ``out_dir``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # Figure and the Agg canvas without pyplot: a third less to import, no global figure state
+    from matplotlib.figure import Figure
 
     paths = []
     if "fig2" in which:
-        paths.append(_fig2(plt, data, out_dir))
+        paths.append(_fig2(Figure, data, out_dir))
     if "fig3" in which:
-        paths.append(_fig3(plt, data, out_dir))
+        paths.append(_fig3(Figure, data, out_dir))
     if "fig4" in which:
-        paths.append(_fig4(plt, data, out_dir))
+        paths.append(_fig4(Figure, data, out_dir))
     return paths
 
 
-def _fig2(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
+def _fig2(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     t, x, xd = data["t"], data["x"], data["xd"]
     label, kind, axis_names = data["label"], data["kind"], data["axis_names"]
     m = x.shape[1]
-    fig = plt.figure(figsize=(6.4, 5.2))
+    fig = Figure(figsize=(6.4, 5.2))
     if m == 3:
         ax = fig.add_subplot(projection="3d")
         ax.set_zlabel(f"{axis_names[2]} [m]")
@@ -146,10 +144,11 @@ def _fig2(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
     return _save(fig, out_dir / FIGURES["fig2"])
 
 
-def _fig3(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
+def _fig3(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     t, e1, label, axis_names = data["t"], data["e1"], data["label"], data["axis_names"]
     m = e1.shape[1]
-    fig, axes = plt.subplots(m, 1, sharex=True, figsize=(6.4, 2.0 * m), squeeze=False)
+    fig = Figure(figsize=(6.4, 2.0 * m))
+    axes = fig.subplots(m, 1, sharex=True, squeeze=False)
     for i, ax in enumerate(axes[:, 0]):
         ax.plot(t, 1e3 * e1[:, i], f"C{i}")
         ax.axhline(0, color="0.6", lw=0.6)
@@ -160,10 +159,11 @@ def _fig3(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
     return _save(fig, out_dir / FIGURES["fig3"])
 
 
-def _fig4(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
+def _fig4(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     t, tau, label = data["t"], data["tau"], data["label"]
     n = tau.shape[1]
-    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(6.4, max(6.0, 1.5 * n)), squeeze=False)
+    fig = Figure(figsize=(6.4, max(6.0, 1.5 * n)))
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     for i, ax in enumerate(axes[:, 0]):
         ax.plot(t, tau[:, i], f"C{i % 10}", lw=0.8)
         ax.set_ylabel(f"$\\tau_{i + 1}$ [N m]")
@@ -174,22 +174,17 @@ def _fig4(plt: Any, data: dict[str, Any], out_dir: Path) -> Path:
 
 
 def _save(fig, path: Path) -> Path:  # noqa: ANN001 (matplotlib figure)
-    import matplotlib.pyplot as plt
-
     # Fixed margins: tight_layout would cost as much as drawing the figure.
     fig.subplots_adjust(left=0.13, right=0.97, top=0.94, bottom=0.08, hspace=0.12)
     # zlib level 1: a third faster than the default, the same pixels
     fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
-    plt.close(fig)
     return path
 
 
 def _serve() -> int:
     """The worker: import matplotlib at once, then draw what arrives on stdin (nothing: exit)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot  # the import is the point: done while the parent simulates
+    import matplotlib.backends.backend_agg
+    import matplotlib.figure  # noqa: F401 (the imports are the point: done while the parent simulates)
 
     blob = sys.stdin.buffer.read()
     if not blob:
