@@ -41,7 +41,6 @@ def _study(rates: tuple[float, ...], duration: float, bar: object) -> list[dict]
         }
     ]
     for rate in rates:
-        bar.update(1)  # type: ignore[attr-defined]
         try:
             s = summary(simulate(None, SimulationConfig(mode="sampled", rate=rate, duration=duration), quiet=True))
         except SimulationDivergedError as exc:
@@ -55,6 +54,7 @@ def _study(rates: tuple[float, ...], duration: float, bar: object) -> list[dict]
                     "note": str(exc),
                 }
             )
+            bar.update(1)  # type: ignore[attr-defined]
             continue
         ratio = s["max_abs_e1_after_1s"] / ref["max_abs_e1_after_1s"]
         passes = ratio <= ERROR_RATIO_LIMIT and max(s["tau_chatter_after_1s_per_joint"]) < CHATTER_LIMIT_NM
@@ -67,6 +67,7 @@ def _study(rates: tuple[float, ...], duration: float, bar: object) -> list[dict]
                 "passes": passes,
             }
         )
+        bar.update(1)  # type: ignore[attr-defined]
     return rows
 
 
