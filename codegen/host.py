@@ -101,9 +101,10 @@ def run_closed_loop_c(
     disturbance_gain: float | None = None,
     source: Path | None = None,
     scenario: Scenario | None = None,
+    quiet: bool = False,
 ) -> tuple[list[str], np.ndarray]:
     """Run the closed loop of ``scenario`` (None: the paper's Section 5) with the generated C
-    controller.
+    controller (a progress bar on a terminal unless ``quiet``).
 
     ``duration`` [s], ``rate`` [Hz] (Ts = 1/rate), ``precision`` "double" | "float" of the
     controller (the plant is always double), ``workdir``: where the build lives (reused by
@@ -153,12 +154,30 @@ def run_closed_loop_c(
         "--params",
         str(params_path),
     ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    proc = _run_with_progress(cmd, round(duration / (per_log * Ts)) + 1, workdir, quiet)
     columns, rows = parse_csv(proc.stdout)
     if proc.returncode != 0:
         msg = proc.stderr.strip() or f"exit status {proc.returncode}"
         raise ClosedLoopCError(f"C closed loop failed: {msg}", columns, rows, proc.returncode, proc.stderr)
     return columns, rows
+
+
+def _run_with_progress(cmd: list[str], n_rows: int, workdir: Path, quiet: bool) -> subprocess.CompletedProcess[str]:
+    """``subprocess.run(cmd)`` capturing its output; on a terminal (:mod:`codegen.progress`)
+    the rows it prints are counted into a progress bar of ``n_rows``."""
+    from codegen.progress import enabled, progress
+
+    if not enabled(quiet):
+        return subprocess.run(cmd, capture_output=True, text=True, check=False)
+    lines: list[str] = []
+    with open(workdir / "stderr.txt", "w+") as err, progress(n_rows, "C closed loop", "row") as bar:
+        with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True) as proc:
+            for line in proc.stdout:  # type: ignore[union-attr]
+                lines.append(line)
+                if len(lines) % 500 == 0:
+                    bar.update(500)
+        err.seek(0)
+        return subprocess.CompletedProcess(cmd, proc.returncode, "".join(lines), err.read())
 
 
 def parse_csv(text: str) -> tuple[list[str], np.ndarray]:

@@ -7,8 +7,9 @@ redirected, or with ``quiet`` (``--quiet``).
         bar.update(0.5)
 
 Without a terminal (or without ``tqdm`` installed) :func:`progress` returns a bar whose methods
-do nothing, so callers never test for it. ``ANNSYM_PROGRESS=1`` forces the bar on (a log
-file that wants it), ``ANNSYM_PROGRESS=0`` off.
+do nothing, so callers never test for it. A bar appears only once the job has run for
+:data:`DELAY` seconds, so quick jobs print nothing. ``ANNSYM_PROGRESS=1`` forces the bar on at
+once (a log file that wants it), ``ANNSYM_PROGRESS=0`` off.
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ from __future__ import annotations
 import os
 import sys
 from typing import Any, TextIO
+
+#: Seconds before a bar appears on a terminal (quick jobs show none).
+DELAY = 0.5
 
 
 class NullBar:
@@ -79,6 +83,7 @@ def progress(
         from tqdm import tqdm
     except ImportError:  # pragma: no cover - tqdm is a dependency
         return NullBar()
+    kwargs.setdefault("delay", 0.0 if os.environ.get("ANNSYM_PROGRESS") == "1" else DELAY)
     fmt = kwargs.pop("bar_format", None)
     if fmt is None and unit == "s" and total is not None:
         fmt = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]"

@@ -90,6 +90,7 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, scenario: Sc
                 Path(tmp),
                 config.log_period,
                 scenario=scenario,
+                quiet=args.quiet,
             )
         else:
             from codegen.qemu import run_closed_loop_qemu

@@ -30,7 +30,7 @@ def no_forcing(monkeypatch):
 def test_bar_reports_on_a_terminal():
     """On a (fake) terminal the helper draws a tqdm bar with the description and the count."""
     stream = FakeTTY()
-    with progress_mod.progress(10.0, "simulating", "s", stream=stream, mininterval=0) as bar:
+    with progress_mod.progress(10.0, "simulating", "s", stream=stream, mininterval=0, delay=0) as bar:
         for _ in range(4):
             bar.update(2.5)
     text = stream.getvalue()
@@ -48,6 +48,14 @@ def test_no_bar_when_piped_or_quiet():
         with bar:
             bar.update(3)
     assert stream.getvalue() == ""
+
+
+def test_quick_jobs_show_no_bar():
+    """A job shorter than progress.DELAY prints nothing, even on a terminal."""
+    stream = FakeTTY()
+    with progress_mod.progress(3, "quick", stream=stream) as bar:
+        bar.update(3)
+    assert "quick" not in stream.getvalue()
 
 
 def test_environment_forces_the_bar(monkeypatch):
@@ -86,3 +94,20 @@ def test_simulation_bar_on_a_forced_terminal(tmp_path):
         [*cmd, "--quiet", "--out", str(tmp_path / "b")], cwd=ROOT, capture_output=True, text=True, env=env, check=True
     )
     assert quiet.stderr == ""
+
+
+def test_c_backend_bar_on_a_forced_terminal(tmp_path):
+    """The C backend counts the rows the example prints into a bar; its CSV is the same as
+    without the bar."""
+    env = dict(os.environ, ANNSYM_PROGRESS="1")
+    cmd = [*CMD, "--backend", "c", "--no-figures"]
+    shown = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "a")], cwd=ROOT, capture_output=True, text=True, env=env, check=True
+    )
+    assert "C closed loop" in shown.stderr
+    env["ANNSYM_PROGRESS"] = "0"
+    plain = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "b")], cwd=ROOT, capture_output=True, text=True, env=env, check=True
+    )
+    assert "C closed loop" not in plain.stderr
+    assert (tmp_path / "a" / "trajectory.csv").read_bytes() == (tmp_path / "b" / "trajectory.csv").read_bytes()
