@@ -48,8 +48,10 @@ def source_digest(*packages: str) -> str:
 #: Default size limit of the cache [MB]; ``$ANNSYM_CACHE_MAX_MB`` overrides it (0: no limit).
 DEFAULT_LIMIT_MB = 2048
 
-#: Folders of the cache whose children are whole entries (a generated tree is used as one).
-UNIT_DIRS = ("generated",)
+#: Folders of the cache whose files are entries of their own (the C example's objects and
+#: executables, each named by its content hash); the children of every other folder are whole
+#: entries (a generated tree, a Cortex-M4 build: used, and evicted, as one).
+FILE_DIRS = ("c-build",)
 
 
 def cache_root() -> Path:
@@ -97,16 +99,18 @@ def entries(root: Path | None = None) -> list[Entry]:
     for dirpath, dirnames, filenames in os.walk(root):
         here = Path(dirpath)
         rel = here.relative_to(root)
-        if rel.parts and rel.parts[0] in UNIT_DIRS and len(rel.parts) == 1:
+        if len(rel.parts) == 1 and rel.parts[0] not in FILE_DIRS:
             for d in dirnames:
+                if d.startswith("tmp"):
+                    continue
                 unit = here / d
-                files = [p for p in unit.rglob("*") if p.is_file() and not p.is_symlink()]
-                size = sum(p.stat().st_size for p in files)
-                used = max(
-                    [_stat_time(unit.stat())] + [_stat_time(p.stat()) for p in files if p.name == "manifest.json"]
-                )
-                out.append(Entry(unit, size, used))
+                stats = [unit.stat()] + [p.lstat() for p in unit.rglob("*") if p.is_file() and not p.is_symlink()]
+                # a unit was last used when any of its files was (or when it was touched)
+                out.append(Entry(unit, sum(st.st_size for st in stats[1:]), max(_stat_time(st) for st in stats)))
             dirnames[:] = []
+            for name in filenames:  # loose files beside the units are entries of their own
+                st = (here / name).lstat()
+                out.append(Entry(here / name, st.st_size, _stat_time(st)))
             continue
         dirnames[:] = [d for d in dirnames if not d.startswith("tmp")]
         for name in filenames:

@@ -45,6 +45,22 @@ def test_trim_evicts_least_recently_used_first(tmp_cache, monkeypatch):
     assert new.is_file() and not tree.exists()
 
 
+def test_a_build_folder_is_one_entry(tmp_cache, monkeypatch):
+    """A Cortex-M4 build (any folder's child but c-build's) is evicted whole, never file by
+    file; the C example's objects in c-build are entries of their own."""
+    build = tmp_cache / "embedded" / "cortex-m4-float-speed-abc"
+    _entry(build / "firmware.elf", 1000, 1000)
+    _entry(build / "obj" / "a.o", 1000, 1000)
+    os.utime(build, (1000, 1000))
+    obj = _entry(tmp_cache / "c-build" / "obj" / "host" / "x.o", 500, 500)
+    listed = {e.path: e.size for e in cache.entries()}
+    assert listed == {build: 2000, obj: 500}
+    monkeypatch.setenv("ANNSYM_CACHE_MAX_MB", str(2100 / 2**20))
+    assert [e.path for e in cache.trim()] == [obj]
+    monkeypatch.setenv("ANNSYM_CACHE_MAX_MB", str(100 / 2**20))
+    assert [e.path for e in cache.trim()] == [build] and not build.exists()
+
+
 def test_touch_protects_a_used_entry(tmp_cache, monkeypatch):
     """Loading an entry (``touch``) makes it the most recently used."""
     a = _entry(tmp_cache / "a.so", 1000, 1000)
