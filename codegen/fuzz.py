@@ -333,6 +333,19 @@ def start_fuzzer(
     return proc, log, artifacts
 
 
+def _wait_with_progress(procs: list, seconds: float) -> None:
+    """Wait for the fuzzers, with a bar of the ``seconds`` they were given on a terminal."""
+    import time
+
+    from codegen.progress import progress
+
+    started = time.monotonic()
+    with progress(seconds, "fuzzing", "s") as bar:
+        while any(p.poll() is None for p in procs):
+            time.sleep(0.25)
+            bar.update(min(seconds, time.monotonic() - started) - bar.n)
+
+
 def run_fuzz(
     builds: Sequence[str] = DEFAULT_BUILDS,
     seconds: float = 60.0,
@@ -358,6 +371,7 @@ def run_fuzz(
     started = [
         (b, *start_fuzzer(b, seconds, workdir, corpus_root / b, tree, keep_going, scenario=scenario)) for b in builds
     ]
+    _wait_with_progress([proc for _, proc, _, _ in started], seconds)
     results = []
     for build, proc, log, artifacts in started:
         rc = proc.wait()
