@@ -386,6 +386,8 @@ def _progress(line: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from codegen.progress import enabled as progress_enabled
+
     parser = argparse.ArgumentParser(
         prog="python -m codegen.soak", description=__doc__.splitlines()[0].split(": ", 1)[-1]
     )
@@ -403,7 +405,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         help=f"generated tree (default: the scenario's; {DEFAULT_OUT.name}/ for the paper's)",
     )
     parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR, help="build folder (default build/soak)")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument(
+        "--quiet", action="store_true", help="no progress lines on stderr (none either when stderr is not a terminal)"
+    )
     add_scenario_arguments(parser, params=False)
     args = parser.parse_args(argv)
     seconds = args.seconds if args.seconds is not None else 60.0 * (args.minutes if args.minutes is not None else 60)
@@ -415,7 +419,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.report_period,
             args.workdir,
             args.tree,
-            on_line=None if args.quiet else _progress,
+            on_line=_progress if progress_enabled(args.quiet) else None,  # a terminal only
             scenario=scenario,
         )
     except (UserError, SoakBuildError, FileNotFoundError, ValueError) as exc:
