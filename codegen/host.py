@@ -20,7 +20,7 @@ import numpy as np
 from annsym import closed_loop
 from annsym.params import ControllerParams
 from annsym.scenario import Scenario
-from codegen.cache import cache_dir, source_digest
+from codegen.cache import cache_dir, source_digest, touch, trim
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
 from codegen.generator import DEFAULT_OUT, generate_tree
 
@@ -82,6 +82,9 @@ def scenario_tree(scenario: Scenario) -> Path:
             generate_tree(partial, scenario=scenario.with_values(params=params, disturbance_gain=1.0))
             shutil.rmtree(tree, ignore_errors=True)
             os.replace(partial, tree)  # atomic: a concurrent run never sees half a tree
+        trim(keep=root)
+    else:
+        touch(root)
     return tree
 
 
@@ -98,9 +101,10 @@ def run_closed_loop_c(
     disturbance_gain: float | None = None,
     source: Path | None = None,
     scenario: Scenario | None = None,
+    quiet: bool = False,
 ) -> tuple[list[str], np.ndarray]:
     """Run the closed loop of ``scenario`` (None: the paper's Section 5) with the generated C
-    controller.
+    controller (a progress bar on a terminal unless ``quiet``).
 
     ``duration`` [s], ``rate`` [Hz] (Ts = 1/rate), ``precision`` "double" | "float" of the
     controller (the plant is always double), ``workdir``: where the build lives (reused by
@@ -130,6 +134,7 @@ def run_closed_loop_c(
     tree = Path(source) if source is not None else scenario_tree(scenario)
     build_dir = cache_dir("c-build") if source is None else workdir / "c-build"
     exe = build_example(tree, f"{variant}_{precision}", build_dir, STRICT_FLAGS + OPT_FLAGS)
+    touch(exe)
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))
     params_path = workdir / "params.txt"
@@ -149,12 +154,30 @@ def run_closed_loop_c(
         "--params",
         str(params_path),
     ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    proc = _run_with_progress(cmd, round(duration / (per_log * Ts)) + 1, workdir, quiet)
     columns, rows = parse_csv(proc.stdout)
     if proc.returncode != 0:
         msg = proc.stderr.strip() or f"exit status {proc.returncode}"
         raise ClosedLoopCError(f"C closed loop failed: {msg}", columns, rows, proc.returncode, proc.stderr)
     return columns, rows
+
+
+def _run_with_progress(cmd: list[str], n_rows: int, workdir: Path, quiet: bool) -> subprocess.CompletedProcess[str]:
+    """``subprocess.run(cmd)`` capturing its output; on a terminal (:mod:`codegen.progress`)
+    the rows it prints are counted into a progress bar of ``n_rows``."""
+    from codegen.progress import enabled, progress
+
+    if not enabled(quiet):
+        return subprocess.run(cmd, capture_output=True, text=True, check=False)
+    lines: list[str] = []
+    with open(workdir / "stderr.txt", "w+") as err, progress(n_rows, "C closed loop", "row") as bar:
+        with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True) as proc:
+            for line in proc.stdout:  # type: ignore[union-attr]
+                lines.append(line)
+                if len(lines) % 500 == 0:
+                    bar.update(500)
+        err.seek(0)
+        return subprocess.CompletedProcess(cmd, proc.returncode, "".join(lines), err.read())
 
 
 def parse_csv(text: str) -> tuple[list[str], np.ndarray]:

@@ -419,6 +419,8 @@ def _progress(line: str) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from codegen.progress import enabled as progress_enabled
+
     parser = argparse.ArgumentParser(
         prog="python -m codegen.soak", description=__doc__.splitlines()[0].split(": ", 1)[-1]
     )
@@ -436,7 +438,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         help=f"generated tree (default: the scenario's; {DEFAULT_OUT.name}/ for the paper's)",
     )
     parser.add_argument("--workdir", type=Path, default=DEFAULT_WORKDIR, help="build folder (default build/soak)")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument(
+        "--quiet", action="store_true", help="no progress lines on stderr (none either when stderr is not a terminal)"
+    )
     add_scenario_arguments(parser, params=False)
     args = parser.parse_args(argv)
     for option, value in (
@@ -457,7 +461,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.report_period,
             args.workdir,
             args.tree,
-            on_line=None if args.quiet else _progress,
+            on_line=_progress if progress_enabled(args.quiet) else None,  # a terminal only
             scenario=scenario,
         )
     except (UserError, SoakBuildError, FileNotFoundError, ValueError) as exc:

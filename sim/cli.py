@@ -13,7 +13,15 @@ import numpy as np
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
 from annsym.scenario import Scenario
 from sim.outputs import SIMULATE_OUTPUTS, summary, write_csv, write_summary
-from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationError, SimulationResult, simulate
+from sim.simulate import (
+    SimulationConfig,
+    SimulationDivergedError,
+    SimulationError,
+    SimulationResult,
+    check_log_size,
+    simulate,
+    warn_workspace,
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -121,7 +129,7 @@ def run_backend(args: argparse.Namespace, config: SimulationConfig, scenario: Sc
 
             try:
                 columns, rows = run_closed_loop_c(
-                    config.duration, rate, precision, Path(tmp), config.log_period, scenario=scenario
+                    config.duration, rate, precision, Path(tmp), config.log_period, scenario=scenario, quiet=args.quiet
                 )
             except ClosedLoopCError as exc:
                 message = exc.stderr.strip().splitlines()[-1] if exc.stderr.strip() else str(exc)
@@ -171,6 +179,12 @@ def run(args: argparse.Namespace) -> int:
     gain = 0.0 if args.no_disturbance else 1.0
     scenario = scenario_from_args(args, trajectory=args.trajectory, disturbance_gain=gain, friction=friction)
     warn_rate(scenario, config, quiet=args.quiet)
+    check_log_size(scenario, config)  # refuse a log that would not fit in memory, before any work
+    warn_workspace(scenario, config, quiet=args.quiet)
+    if not args.no_figures:
+        from sim.plots import prestart
+
+        prestart()  # matplotlib is imported by a worker while the simulation runs
     status = 0
     with staged_dir(args.out, SIMULATE_OUTPUTS) as tmp:
         try:

@@ -20,9 +20,18 @@ CHATTER_LIMIT_NM = 0.1
 ERROR_RATIO_LIMIT = 2.0
 
 
-def study(rates: tuple[float, ...], duration: float) -> list[dict]:
-    """One row per rate (plus the continuous reference first)."""
+def study(rates: tuple[float, ...], duration: float, *, quiet: bool = False) -> list[dict]:
+    """One row per rate (plus the continuous reference first); a progress bar on a terminal
+    unless ``quiet``."""
+    from codegen.progress import progress
+
+    with progress(len(rates) + 1, "rate study", "run", quiet=quiet) as bar:
+        return _study(rates, duration, bar)
+
+
+def _study(rates: tuple[float, ...], duration: float, bar: object) -> list[dict]:
     ref = summary(simulate(None, SimulationConfig(duration=duration), quiet=True))
+    bar.update(1)  # type: ignore[attr-defined]
     rows = [
         {
             "rate": "continuous",
@@ -46,6 +55,7 @@ def study(rates: tuple[float, ...], duration: float) -> list[dict]:
                     "note": str(exc),
                 }
             )
+            bar.update(1)  # type: ignore[attr-defined]
             continue
         ratio = s["max_abs_e1_after_1s"] / ref["max_abs_e1_after_1s"]
         passes = ratio <= ERROR_RATIO_LIMIT and max(s["tau_chatter_after_1s_per_joint"]) < CHATTER_LIMIT_NM
@@ -58,6 +68,7 @@ def study(rates: tuple[float, ...], duration: float) -> list[dict]:
                 "passes": passes,
             }
         )
+        bar.update(1)  # type: ignore[attr-defined]
     return rows
 
 

@@ -299,10 +299,10 @@ def build(
 
 
 def cache_root() -> Path:
-    """``$ANNSYM_CACHE/embedded`` (default ``~/.cache/annsym/embedded``)."""
-    root = Path(os.environ.get("ANNSYM_CACHE", Path.home() / ".cache" / "annsym")) / "embedded"
-    root.mkdir(parents=True, exist_ok=True)
-    return root
+    """``$ANNSYM_CACHE/embedded`` (default ``~/.cache/annsym/embedded``), created on demand."""
+    from codegen.cache import cache_dir
+
+    return cache_dir("embedded")
 
 
 def _inputs_digest(target: str, precision: str, variant: str, controller: ControllerSources, plant_dir: Path) -> str:
