@@ -29,7 +29,7 @@ from annsym.params import ControllerParams, ParameterError
 from annsym.robot import RobotModel
 from annsym.robots import DEFAULT_ROBOT
 from annsym.robots.presets import PRESETS
-from annsym.trajectory import Trajectory, disturbance_function, read_trajectory_csv
+from annsym.trajectory import Trajectory, read_trajectory_csv
 
 
 class ScenarioError(ValueError):
@@ -166,10 +166,6 @@ class Scenario:
         if preset is not None:
             return preset.disturbance_scale
         return _derived_disturbance_scale(self.robot, self.friction)
-
-    def disturbance_function(self) -> ca.Function:
-        """``disturbance(t) -> tau_ed[n]`` [N m] (before the gain)."""
-        return disturbance_function(self.robot.n, self.disturbance_scale)
 
     # --- values -----------------------------------------------------------------------------
     def initial_state(self) -> dict[str, np.ndarray]:

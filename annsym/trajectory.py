@@ -257,16 +257,6 @@ Trajectory = Line | BackAndForthLine | Circle | SampledTrajectory
 PAPER_LINE = Line(start=(0.4021, -0.2001, 0.3818), velocity=(0.01, 0.03, 0.02))
 
 
-def straight_line() -> ca.Function:
-    """The paper's line as a Function (:data:`PAPER_LINE`)."""
-    return PAPER_LINE.function()
-
-
-def paper_disturbance() -> ca.Function:
-    """``disturbance(t) -> tau_ed[3]`` [N m] of Section 5."""
-    return disturbance_function(3)
-
-
 def disturbance_function(n: int, scale: tuple[float, ...] | None = None) -> ca.Function:
     """``disturbance(t) -> tau_ed[n]`` [N m]: the paper's waveforms of Section 5, joint i taking
     component i mod 3, times ``scale[i]`` (None: 1 for every joint, the paper's τ_ed for n = 3).

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 from annsym.registry import registry
-from annsym.trajectory import straight_line
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, compile_object, link
 from codegen.generator import DEFAULT_OUT
 from tests.tolerances import CODEGEN_EXTERNAL_REL
@@ -98,11 +97,11 @@ def _cases():
 @pytest.mark.needs_tool("gcc")
 @pytest.mark.parametrize(("variant", "name"), _cases())
 def test_external_equals_python(libraries, variant, name, rng_seed):
-    """registry(None, variant).all()[name] (and the example's trajectory) evaluated by the
+    """registry(None, variant).all()[name] (and the scenario's trajectory) evaluated by the
     generated C equals the Python Function, every output, ≤ CODEGEN_EXTERNAL_REL relative to
     the output's largest entry."""
     reg = registry(None, variant)
-    f = straight_line() if name == "trajectory" else (reg.all() | reg.stages)[name]
+    f = (reg.all() | reg.stages | reg.reference)[name]
     ext = ca.external(f"annsym_{name}", str(libraries[variant]))
     assert ext.name_in() == f.name_in() and ext.name_out() == f.name_out()
     rng = np.random.default_rng(rng_seed + sum(map(ord, name)))
