@@ -73,6 +73,52 @@ def reach(robot: RobotModel) -> float:
     return float(np.max(np.linalg.norm(xs, axis=1)))
 
 
+def _length(value: float | str, desc: object) -> float:
+    """A length [m] of a description: a number, or the true value of the uncertain parameter
+    it names (φ_J)."""
+    if isinstance(value, str):
+        return float(desc.phi_true[desc.phi_names.index(value)])
+    return float(value)
+
+
+def _travel(desc: object, k: int) -> float:
+    """The travel hi − lo [m] of actuated joint ``k`` from its range (0 without a range)."""
+    ranges = desc.joint_ranges
+    return float(ranges[k][1] - ranges[k][0]) if ranges else 0.0
+
+
+def chain_reach(robot: RobotModel) -> float:
+    """The reach of the tracking goal [m]: the tip's offset plus every joint-to-joint distance
+    along the chain after the first moving joint, plus the travel of every prismatic joint
+    (hi − lo of its range). Uncertain lengths take their true values φ_J.
+
+    - a chain (URDF): Σ ‖t_k‖ over the origins t_k of the joints after the first actuated one
+      (fixed ones included; the last is the tip's offset), + Σ travel;
+    - a DH table: Σ √(d_i² + a_i²) over every row (frame i−1's origin lies on joint i's axis,
+      so row 1 already starts at the first moving joint; locked rows included), the constant
+      part d of a prismatic row counted with it, + Σ travel.
+
+    An upper bound of max_q ‖x(q) − x(joint 1)‖ (triangle inequality), reached by an arm that
+    can stretch out straight: planar2 1.8 m (l1 + l2), the PUMA a2 + √(a3² + d3²) + d4 =
+    1.015 m.
+    """
+    desc = robot.description
+    total = 0.0
+    if hasattr(desc, "dh"):
+        for i, row in enumerate(desc.dh):
+            total += float(np.hypot(_length(row.d, desc), _length(row.a, desc)))
+            if row.prismatic and i < desc.n:
+                total += _travel(desc, i)
+        return total
+    actuated = [k for k, joint in enumerate(desc.joints) if joint.actuated]
+    for k in range(actuated[0] + 1, len(desc.joints)):
+        total += float(np.linalg.norm([_length(v, desc) for v in desc.joints[k].xyz]))
+    for index, k in enumerate(actuated):
+        if desc.joints[k].type == "prismatic":
+            total += _travel(desc, index)
+    return total
+
+
 def derived_trajectories(robot: RobotModel, q0: tuple[float, ...]) -> tuple[tuple[str, Trajectory], ...]:
     """("circle", ...) then ("line", ...): see the module docstring."""
     x0 = robot.fk(np.array(q0), robot.phi_true).full().ravel()
@@ -91,18 +137,24 @@ def derived_trajectories(robot: RobotModel, q0: tuple[float, ...]) -> tuple[tupl
 
 #: the paper's disturbance amplitude (largest waveform, joint 1) [N m] and the PUMA's largest
 #: gravity torque over its ranges (≈ 37.5 N m at q = 0 on joint 2): a derived disturbance keeps
-#: their ratio
+#: their ratio, joint by joint
 PAPER_DISTURBANCE_AMPLITUDE = 5.0
 DISTURBANCE_PER_GRAVITY = 5.0 / 37.5
 
 
 def disturbance_scale(robot: RobotModel) -> tuple[float, ...]:
-    """Per-joint scale of the paper's waveforms so that their amplitude relative to the largest
-    gravity torque over the joint ranges is the paper's on the PUMA (one scale for all joints;
-    1 N m of gravity is assumed for an arm that gravity does not load)."""
-    g_max = max(float(np.max(np.abs(robot.gravity(q).full()))) for q in _samples(robot, 256))
-    s = DISTURBANCE_PER_GRAVITY * max(g_max, 1.0) / PAPER_DISTURBANCE_AMPLITUDE
-    return (s,) * robot.n
+    """Per-joint scale s_i [-] of the paper's waveforms: the paper's 5 N m are to the PUMA what
+    τ_ed,i is to joint i's own load, its largest gravity torque max_q |G_i| or its largest
+    inertia max_q M_ii, whichever is the larger relative to the PUMA's (37.5 N m, m2 = 5.296 kg m²):
+    s_i = max(max_q |G_i| / 37.5 N m, max_q M_ii / 5.296 kg m²).
+
+    One scale for every joint (from the largest gravity torque of the arm) put the shoulder's
+    disturbance on the wrist: 16 N m on a UR10 wrist of 0.0005 kg m², which no feedback at a
+    few kHz can reject (SPEC §8: its gain is bounded by 2 M_ii / T_s)."""
+    g_max = np.max(np.abs(evaluate(robot.gravity, _samples(robot, 256))[0]), axis=0).ravel()
+    m_max = largest_diagonal_inertia(robot)
+    scale = np.maximum(g_max / REFERENCE_GRAVITY, m_max / REFERENCE_M2)
+    return tuple(float(v) for v in scale)
 
 
 # --- controller parameters --------------------------------------------------------------------
@@ -114,11 +166,17 @@ REFERENCE_M2 = 5.296
 REFERENCE_GRAVITY = 37.5
 #: posture gain k_λ of redundant arms [1/s] **(choice)**
 POSTURE_GAIN = 1.0
-#: the derived sample rate is at least this [Hz] and at least RATE_MARGIN times the
-#: sampled-stability limit; rounded up to RATE_STEP
+#: the derived sample rate [Hz] (the paper-like rate of SPEC §6); the gains are sized so that
+#: it is RATE_MARGIN times the sampled-stability limit of SPEC §8 (with GAIN_RESERVE to spare)
 MIN_RATE = 4000.0
 RATE_MARGIN = 3.0
 RATE_STEP = 500.0
+#: the derived per-joint gains use this fraction of what RATE_MARGIN allows [-]
+GAIN_RESERVE = 0.9
+#: the share of the lightest joint's gain budget given to the robust term's slope [-]
+ROBUST_SHARE = 0.5
+#: smallest inertia a joint is sized for [kg m²] (a massless joint would get no gain)
+MIN_INERTIA = 1e-9
 
 
 def _mass_matrices(robot: RobotModel, count: int = 256) -> np.ndarray:
@@ -147,39 +205,130 @@ def gravity_load(robot: RobotModel) -> float:
 def stability_rate(robot: RobotModel, K2: np.ndarray, delta_M: float, epsilon: float, k_u: float) -> float:
     """The lowest controller rate [Hz] at which the held torque is stable in the small, per SPEC
     §8: T_s ≲ 2 M_ii / (K2_i + 2 k_u δ_M1² / ε1) on every joint, M_ii at its smallest over the
-    ranges (the PUMA's joint 3: 2·0.94/2278 s, about 1.2 kHz)."""
+    ranges (the PUMA's joint 3: 2·0.94/2278 s, about 1.2 kHz). Optimistic for a coupled M (see
+    :func:`coupled_stability_rate`)."""
     _, _, m_ii = inertia_bounds(robot)
     slope = 2 * k_u * delta_M**2 / epsilon
     return float(np.max((np.asarray(K2, dtype=float) + slope) / (2 * np.maximum(m_ii, 1e-12))))
 
 
+def _largest_rate_per_gain(robot: RobotModel, gains: np.ndarray) -> float:
+    """max_q λ_max(M(q)⁻¹ diag(gains)) [1/s] over the seeded sample (``gains``: n, N m s/rad)."""
+    Ms = _mass_matrices(robot)
+    root = np.sqrt(np.asarray(gains, dtype=float))
+    # λ(M⁻¹ G) = λ(G^½ M⁻¹ G^½), symmetric: eigvalsh of the batch
+    sym = root[None, :, None] * np.linalg.inv(Ms) * root[None, None, :]
+    return float(np.max(np.linalg.eigvalsh(sym)))
+
+
+def coupled_stability_rate(robot: RobotModel, K2: np.ndarray, delta_M: float, epsilon: float, k_u: float) -> float:
+    """The lowest controller rate [Hz] at which the held torque is stable in the small, with the
+    coupling of M: the velocity error obeys ė2 ≈ −M(q)⁻¹ (K2 + s I) e2 in the small (s = 2 k_u
+    δ_M1²/ε1, the slope of (23) at e2 = 0), and a torque held for T_s keeps it stable when
+    T_s λ_max(M⁻¹(K2 + s I)) < 2: f_min = max_q λ_max / 2 over the seeded sample. Equal to
+    :func:`stability_rate` for a diagonal M, larger otherwise (the Panda's derived gains of a
+    per-joint rule: 8×)."""
+    slope = 2 * k_u * delta_M**2 / epsilon
+    return _largest_rate_per_gain(robot, np.asarray(K2, dtype=float) + slope) / 2
+
+
+def gain_per_inertia(rate: float) -> float:
+    """κ [1/s]: the small-signal gain per unit of inertia (K2_i + 2 k_u δ_M1²/ε1) / M_ii that a
+    sampled loop at ``rate`` [Hz] holds with RATE_MARGIN to the limit of SPEC §8,
+    T_s ≲ 2 M_ii / (K2_i + 2 k_u δ_M1²/ε1), and GAIN_RESERVE to spare: κ = GAIN_RESERVE · 2 f / RATE_MARGIN
+    (4 kHz: 2400 /s; the paper's PUMA has (50 + 2228)/0.94 ≈ 2420 /s on joint 3)."""
+    return GAIN_RESERVE * 2.0 * rate / RATE_MARGIN
+
+
+def effective_inertia(robot: RobotModel) -> np.ndarray:
+    """Per joint d_i = min_q 1 / (M(q)⁻¹)_ii [kg m² or kg] over the seeded sample: the inertia
+    joint i shows when the other joints are free (M_ii minus what they take, a Schur
+    complement; ≤ M_ii), at its smallest."""
+    inverse = np.linalg.inv(_mass_matrices(robot))
+    return np.maximum(1.0 / np.max(np.diagonal(inverse, axis1=1, axis2=2), axis=0), MIN_INERTIA)
+
+
+def coupling(robot: RobotModel) -> float:
+    """ρ ≥ 1 [-]: max_q λ_max(M(q)⁻¹ diag(d)) over the seeded sample (d:
+    :func:`effective_inertia`), how much the coupling of M raises the per-unit-inertia gain of a
+    loop whose gains are proportional to d (1 for a diagonal M; 1.4–2.6 for the zoo's arms)."""
+    return max(1.0, _largest_rate_per_gain(robot, effective_inertia(robot)))
+
+
 def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]]:
     """Controller parameters for an arm nobody tuned, from the paper's values in ``base`` (the
-    keys of :class:`annsym.params.ControllerParams`), and the names of those derived:
+    keys of :class:`annsym.params.ControllerParams`), and the names of those derived. The rule
+    gives every joint the PUMA's high small-signal gain per unit of inertia that the sampled
+    loop allows (SPEC §8), through K2 rather than through the one robust term shared by a heavy
+    shoulder and a light wrist:
 
-    - K2_i = K2_paper · max_q M_ii / m2_PUMA (the same damping per unit inertia, joint by
-      joint: a light wrist joint gets a small gain, so the held torque stays stable at a rate
-      set by the robust term);
+    - sample_rate f = MIN_RATE; κ = :func:`gain_per_inertia` (f) / ρ (2400 /s at 4 kHz over the
+      coupling ρ of M, :func:`coupling`), so that λ_max(M⁻¹(K2 + s I)) ≤ κ ρ over the ranges
+      (:func:`coupled_stability_rate`);
     - δ_M1 = δ_paper · max(g / g_PUMA, m2 / m2_PUMA) (the same bound relative to the gravity
       load, or to the inertia for an arm that gravity does not load);
-    - ε1 = ε_paper · (δ_M1/δ_paper)² · m1_PUMA / m1 (the slope 2 k_u δ_M1²/ε1 of (23) per unit
-      of the smallest inertia stays the PUMA's, so the sampled-stability limit does too);
-    - sample_rate: the larger of MIN_RATE and RATE_MARGIN × :func:`stability_rate`;
+    - ε1 such that the robust term's slope s = 2 k_u δ_M1²/ε1 of (23) is ROBUST_SHARE of the
+      lightest joint's budget: s = ROBUST_SHARE · κ · min_i d_i (d: :func:`effective_inertia`);
+    - K2_i = κ · d_i − s (every joint at the same margin to the sampled-stability limit);
+    - K1 keeps the paper's value (e1's ultimate bound falls as 1/K1, README deviation 11; a
+      larger K1 is what ``annsym tune`` buys with the torque and rate constraints);
+    - tau_max = "effort" where the description gives effort limits (a URDF's);
     - k_lambda = POSTURE_GAIN for a redundant arm (n > m).
     """
-    m1, m2, _ = inertia_bounds(robot)
-    m_ii = largest_diagonal_inertia(robot)
+    _, m2, _ = inertia_bounds(robot)
     g = gravity_load(robot)
+    rate = MIN_RATE
+    m_ii = effective_inertia(robot)
+    kappa = gain_per_inertia(rate) / coupling(robot)
     out = dict(base)
-    inertia = m2 / REFERENCE_M2
-    out["K2"] = tuple(k * mi / REFERENCE_M2 for k, mi in zip(base["K2"], m_ii, strict=True))
-    delta = base["delta_M"] * max(g / REFERENCE_GRAVITY, inertia)
+    delta = base["delta_M"] * max(g / REFERENCE_GRAVITY, m2 / REFERENCE_M2)
+    slope = ROBUST_SHARE * kappa * float(np.min(m_ii))
     out["delta_M"] = delta
-    out["epsilon"] = base["epsilon"] * (delta / base["delta_M"]) ** 2 * REFERENCE_M1 / max(m1, 1e-12)
-    f_min = stability_rate(robot, np.array(out["K2"]), delta, out["epsilon"], base["k_u"])
-    out["sample_rate"] = max(MIN_RATE, RATE_STEP * np.ceil(RATE_MARGIN * f_min / RATE_STEP))
+    out["epsilon"] = 2 * base["k_u"] * delta**2 / slope
+    out["K2"] = tuple(float(v) for v in kappa * m_ii - slope)
+    out["sample_rate"] = rate
     derived = ["K2", "delta_M", "epsilon", "sample_rate"]
+    if len(robot.description.effort_limits) == robot.n:
+        out["tau_max"] = "effort"
+        derived.append("tau_max")
     if robot.n > robot.m:
         out["k_lambda"] = POSTURE_GAIN
         derived.append("k_lambda")
     return out, tuple(derived)
+
+
+def rule_numbers(robot: RobotModel, params: dict) -> dict:
+    """The derived-defaults rule and its numbers for ``robot`` (JSON-able, SI units), as
+    ``summary.json["derived_defaults"]`` reports them beside the names of what was derived."""
+    m_ii = effective_inertia(robot)
+    rate = float(params["sample_rate"])
+    rho = coupling(robot)
+    slope = 2 * params["k_u"] * params["delta_M"] ** 2 / params["epsilon"]
+    K2 = np.broadcast_to(np.asarray(params["K2"], dtype=float), (robot.n,))
+    limit = coupled_stability_rate(robot, K2, params["delta_M"], params["epsilon"], params["k_u"])
+    return {
+        "rule": (
+            "K2_i = kappa * d_i - s, d_i = min_q 1 / (M^-1)_ii, s = 2 k_u delta_M^2 / epsilon = ROBUST_SHARE * kappa "
+            "* min_i d_i, kappa = GAIN_RESERVE * 2 f / RATE_MARGIN / rho, rho = max_q lambda_max(M^-1 diag(d)); "
+            "delta_M = 20 N m * max(gravity load / 37.5 N m, "
+            "m2 / 5.296 kg m^2); K1 the paper's; tau_max the effort limits where given; "
+            "disturbance_i = max(max_q |G_i| / 37.5 N m, max_q M_ii / 5.296 kg m^2)"
+        ),
+        "reach_m": chain_reach(robot),
+        "sample_rate_hz": rate,
+        "rate_margin": RATE_MARGIN,
+        "gain_reserve": GAIN_RESERVE,
+        "robust_share": ROBUST_SHARE,
+        "coupling_rho": rho,
+        "kappa_per_s": gain_per_inertia(rate) / rho,
+        "effective_inertia_d": [float(v) for v in m_ii],
+        "robust_slope": float(slope),
+        "K1": [float(v) for v in np.atleast_1d(params["K1"])],
+        "K2": [float(v) for v in K2],
+        "delta_M": float(params["delta_M"]),
+        "epsilon": float(params["epsilon"]),
+        "stability_rate_hz": limit,
+        "stability_rate_per_joint_hz": stability_rate(robot, K2, params["delta_M"], params["epsilon"], params["k_u"]),
+        "rate_over_limit": rate / limit,
+        "disturbance_scale": list(disturbance_scale(robot)),
+    }

@@ -58,7 +58,10 @@ class Scenario:
     - ``disturbance_gain`` [-]: multiplies τ_ed(t) (1 = the paper's; 0 = none);
     - ``friction``: the plant's friction model (:class:`annsym.dynamics.FrictionModel`);
     - ``sensing``: what the sensors report (:class:`annsym.sensing.SensingModel`; default ideal
-      sensors, the paper's; the sampled form only).
+      sensors, the paper's; the sampled form only);
+    - ``disturbance``: per-joint scale [-] of the paper's waveforms τ_ed(t) (None: the robot's
+      preset, else derived from its model, :func:`annsym.defaults.disturbance_scale`), e.g. to
+      keep a base scenario's disturbance on a changed robot (a study's payload).
     """
 
     robot: Any = DEFAULT_ROBOT
@@ -68,6 +71,7 @@ class Scenario:
     disturbance_gain: float = 1.0
     friction: FrictionModel = field(default_factory=FrictionModel)
     sensing: SensingModel = field(default_factory=SensingModel)
+    disturbance: tuple[float, ...] | None = None
     #: names of the fields that were derived from the model (filled in by __post_init__)
     derived: tuple[str, ...] = field(default=(), compare=False, init=False)
     trajectory_name: str = field(default="", compare=False, init=False)
@@ -135,7 +139,12 @@ class Scenario:
         if getattr(traj, "m", desc.m) != desc.m:
             raise ScenarioError(f"trajectory: has {traj.m} axes, {desc.name} has m = {desc.m} task axes")
         object.__setattr__(self, "trajectory", traj)
-        if preset is None:
+        if self.disturbance is not None:
+            scale = tuple(float(v) for v in np.ravel(np.asarray(self.disturbance, dtype=float)))
+            if len(scale) != desc.n or not all(math.isfinite(v) and v >= 0 for v in scale):
+                raise ScenarioError(f"disturbance: needs {desc.n} finite scales >= 0, got {self.disturbance!r}")
+            object.__setattr__(self, "disturbance", scale)
+        elif preset is None:
             derived.append("disturbance")
         object.__setattr__(self, "derived", tuple(derived))
 
@@ -172,6 +181,8 @@ class Scenario:
     @property
     def disturbance_scale(self) -> tuple[float, ...] | None:
         """Per-joint scale of the paper's waveforms (None: the paper's τ_ed as is)."""
+        if self.disturbance is not None:
+            return self.disturbance
         preset = PRESETS.get(self.robot.name)
         if preset is not None:
             return preset.disturbance_scale

@@ -59,25 +59,22 @@ class Changes:
         return np.concatenate([self.phi_true, [self.payload], self.friction_scale])
 
     def scenario(self, *, keep_disturbance: bool = True) -> Scenario:
-        """The sample's scenario: the reference, and the disturbance waveform stay the base's
-        (a robot without a preset would otherwise derive them again from the changed model);
-        ``keep_disturbance`` False skips the gain correction that keeps the waveform, which the
-        engine (running the base's waveform) does not need."""
+        """The sample's scenario: the reference and the disturbance waveform stay the base's (a
+        robot without a preset would otherwise derive them again from the changed model).
+        ``keep_disturbance`` is kept for callers; the base's per-joint scale is always carried
+        (:attr:`annsym.scenario.Scenario.disturbance`), which is what the engine runs."""
+        del keep_disturbance
         base = self.base
         params = base.params.with_values(**self.params) if self.params else base.params
-        sample = Scenario(
+        return Scenario(
             robot=self.robot,
             params=params,
             trajectory=base.trajectory,
             q0=tuple(float(v) for v in self.q0),
             disturbance_gain=self.disturbance_gain,
             friction=base.friction,
+            disturbance=base.disturbance_scale,
         )
-        if keep_disturbance and sample.disturbance_scale != base.disturbance_scale:
-            # derived from the model: one scale for every joint; keep the base's through the gain
-            ratio = base.disturbance_scale[0] / sample.disturbance_scale[0]
-            sample = sample.with_values(disturbance_gain=self.disturbance_gain * ratio)
-        return sample
 
 
 @dataclass(frozen=True)
