@@ -33,6 +33,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "run": ("sim.main_job", "the main job: generate, simulate, compare C with Python, report"),
     "cache": ("codegen.cache_cli", "show (--info) or empty (--clear) the cache of compiled artefacts"),
     "study": ("study.cli", "Monte-Carlo samples or a grid sweep over an uncertainty set (local or Dask)"),
+    "tune": ("study.tune", "gains minimising the p95 tracking error over an uncertainty set (writes a --config)"),
 }
 
 

@@ -175,6 +175,9 @@ RATE_STEP = 500.0
 GAIN_RESERVE = 0.9
 #: the share of the lightest joint's gain budget given to the robust term's slope [-]
 ROBUST_SHARE = 0.5
+#: K1 per controller rate [-]: K1 = K1_PER_RATE · f (10 /s at 4 kHz: twice the paper's 5 /s, the
+#: outer loop's pole still 400× below the rate); e1's ultimate bound falls as 1/K1 (deviation 11)
+K1_PER_RATE = 1.0 / 400.0
 #: smallest inertia a joint is sized for [kg m²] (a massless joint would get no gain)
 MIN_INERTIA = 1e-9
 
@@ -270,8 +273,9 @@ def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]
     - ε1 such that the robust term's slope s = 2 k_u δ_M1²/ε1 of (23) is ROBUST_SHARE of the
       lightest joint's budget: s = ROBUST_SHARE · κ · min_i d_i (d: :func:`effective_inertia`);
     - K2_i = κ · d_i − s (every joint at the same margin to the sampled-stability limit);
-    - K1 keeps the paper's value (e1's ultimate bound falls as 1/K1, README deviation 11; a
-      larger K1 is what ``annsym tune`` buys with the torque and rate constraints);
+    - K1 = K1_PER_RATE · f on every task axis (10 /s at 4 kHz; e1's ultimate bound falls as
+      1/K1, README deviation 11; the initial offset's transient is what limits it, through the
+      torque limits: a larger K1 is what ``annsym tune`` buys under its constraints);
     - tau_max = "effort" where the description gives effort limits (a URDF's);
     - k_lambda = POSTURE_GAIN for a redundant arm (n > m).
     """
@@ -287,7 +291,8 @@ def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]
     out["epsilon"] = 2 * base["k_u"] * delta**2 / slope
     out["K2"] = tuple(float(v) for v in kappa * m_ii - slope)
     out["sample_rate"] = rate
-    derived = ["K2", "delta_M", "epsilon", "sample_rate"]
+    out["K1"] = (K1_PER_RATE * rate,) * robot.m
+    derived = ["K1", "K2", "delta_M", "epsilon", "sample_rate"]
     if len(robot.description.effort_limits) == robot.n:
         out["tau_max"] = "effort"
         derived.append("tau_max")
@@ -311,7 +316,7 @@ def rule_numbers(robot: RobotModel, params: dict) -> dict:
             "K2_i = kappa * d_i - s, d_i = min_q 1 / (M^-1)_ii, s = 2 k_u delta_M^2 / epsilon = ROBUST_SHARE * kappa "
             "* min_i d_i, kappa = GAIN_RESERVE * 2 f / RATE_MARGIN / rho, rho = max_q lambda_max(M^-1 diag(d)); "
             "delta_M = 20 N m * max(gravity load / 37.5 N m, "
-            "m2 / 5.296 kg m^2); K1 the paper's; tau_max the effort limits where given; "
+            "m2 / 5.296 kg m^2); K1 = K1_PER_RATE * f; tau_max the effort limits where given; "
             "disturbance_i = max(max_q |G_i| / 37.5 N m, max_q M_ii / 5.296 kg m^2)"
         ),
         "reach_m": chain_reach(robot),
@@ -319,6 +324,7 @@ def rule_numbers(robot: RobotModel, params: dict) -> dict:
         "rate_margin": RATE_MARGIN,
         "gain_reserve": GAIN_RESERVE,
         "robust_share": ROBUST_SHARE,
+        "K1_per_rate": K1_PER_RATE,
         "coupling_rho": rho,
         "kappa_per_s": gain_per_inertia(rate) / rho,
         "effective_inertia_d": [float(v) for v in m_ii],

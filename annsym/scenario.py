@@ -202,6 +202,15 @@ class Scenario:
             vectors["q_rest"] = np.array(self.q0)
         return vectors
 
+    def derived_report(self) -> dict[str, Any]:
+        """What was derived from the model (``fields``: the names) and, where the controller
+        parameters were, the rule and its numbers (:func:`annsym.defaults.rule_numbers`) —
+        ``summary.json["derived_defaults"]``; JSON-able, SI units."""
+        out: dict[str, Any] = {"fields": list(self.derived)}
+        if "K2" in self.derived:
+            out.update(defaults.rule_numbers(self.model, self.params.to_dict()))
+        return out
+
     def stability_rate(self) -> float:
         """The lowest controller rate [Hz] at which the held torque is stable in the small
         (SPEC §8; :func:`annsym.defaults.stability_rate`) with these parameters."""

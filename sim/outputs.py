@@ -63,7 +63,7 @@ def summary(result: SimulationResult) -> dict[str, Any]:
         "trajectory": result.scenario.trajectory_name,
         "disturbance_gain": result.scenario.disturbance_gain,
         "friction": dict(result.scenario.friction.__dict__),
-        "derived_defaults": list(result.scenario.derived),
+        "derived_defaults": result.scenario.derived_report(),
         "parameters": result.params.to_dict(),
     }
     if result.scenario.sensing.active:  # the simulated sensors (annsym.sensing)

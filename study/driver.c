@@ -11,7 +11,9 @@
  *           max |e1_i| over rows with t >= settle [m] (M), sum of |e1|^2 over those rows,
  *           their count, max |tau_j| over all rows [N m] (N), phi_hat at the last row (P),
  *           |e1| at the last row, max Tr(W Gw^-1 W^T), max Tr(V Gv^-1 V^T) over the rows,
- *           1 if phi_hat sat on a bound of its box at a row (else 0)
+ *           1 if phi_hat sat on a bound of its box at a row (else 0),
+ *           the number of rows whose torque an actuator limit changed (annsym_sat),
+ *           max |e1| (the norm) over the rows with t >= settle [m]
  *
  * The sampled semantics and the log rows are those of annsym.closed_loop (SPEC §7): rows at
  * t = 0, per_log Ts, ..., each holding the state before its sample and the torque the sample
@@ -73,6 +75,7 @@ static void run_sample(const double *in, double *out)
     double *max_e1 = out + 3, *sum_e1sq = out + 3 + ANNSYM_M, *n_late = sum_e1sq + 1;
     double *max_tau = n_late + 1, *phi_last = max_tau + ANNSYM_N, *e1_last = phi_last + ANNSYM_P;
     double *max_trace_W = e1_last + 1, *max_trace_V = max_trace_W + 1, *at_bound = max_trace_V + 1;
+    double *saturated_rows = at_bound + 1, *max_e1_norm = saturated_rows + 1;
     static annsym_params p;
     static annsym_state s;
     annsym_input input;
@@ -123,6 +126,7 @@ static void run_sample(const double *in, double *out)
                 if (t >= settle - 1e-12) {
                     *sum_e1sq += e1sq;
                     *n_late += 1.0;
+                    if (sqrt(e1sq) > *max_e1_norm) *max_e1_norm = sqrt(e1sq);
                 }
                 *e1_last = sqrt(e1sq);
                 for (k = 0; k < ANNSYM_P; ++k) {
@@ -140,9 +144,13 @@ static void run_sample(const double *in, double *out)
                 return;
             }
             if (j == 0) {
+                const annsym_real *sat = annsym_sat(&s);
+                int limited = 0;
                 for (k = 0; k < ANNSYM_N; ++k) {
                     if (fabs(tau[k]) > max_tau[k]) max_tau[k] = fabs(tau[k]);
+                    if (sat[k] != 0) limited = 1;
                 }
+                *saturated_rows += (double)limited;
             }
             for (k = 0; k < n_sub; ++k) plant_step(t + (double)k * h, q, qd, tau, gain, h, theta);
             for (k = 0; k < ANNSYM_N; ++k) {

@@ -57,7 +57,7 @@ class Layout:
 
     @property
     def n_out(self) -> int:
-        return 3 + self.m + 2 + self.n + self.p + 4
+        return 3 + self.m + 2 + self.n + self.p + 6
 
     def unpack(self, out: np.ndarray) -> dict[str, np.ndarray | float]:
         """One output record as named fields (see driver.c)."""
@@ -69,7 +69,7 @@ class Layout:
             k += size
         fields["phi_hat_final"] = out[k : k + p]
         k += p
-        for name in ("final_e1_norm", "max_trace_W", "max_trace_V", "phi_at_bound"):
+        for name in ("final_e1_norm", "max_trace_W", "max_trace_V", "phi_at_bound", "saturated_rows", "max_e1_norm_late"):
             fields[name] = out[k]
             k += 1
         return fields
