@@ -155,3 +155,13 @@ SENSING_FILTER_REL = 1e-12
 #: an encoder reading q_m = floor(q / r + o) r divided by the count r, against the nearest
 #: integer [counts]: two roundings of a product of ≤ 1e5 counts (observed ≤ 2e-11).
 SENSING_GRID_COUNTS = 1e-9
+
+# --- derived defaults and tune (issue 18: defaults that track like the paper) -------------
+#: the chain reach against a sum of link lengths written by hand: a few roundings of O(1) m.
+REACH_ABS = 1e-12
+#: the derived gains against the rule's formula evaluated in the test: a few roundings.
+DERIVED_RULE_REL = 1e-12
+#: the goal itself (not a tolerance; issue 18): max ‖e1‖ for t ≥ 2 s of a 4 s sampled run
+#: at most this fraction of the arm's reach, with at most this fraction of samples saturated.
+TRACKING_GOAL_REACH_FRACTION = 0.005
+SATURATED_GOAL_FRACTION = 0.01

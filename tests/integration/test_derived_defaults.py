@@ -1,0 +1,157 @@
+"""The derived defaults of an arm nobody tuned (annsym.defaults, issue 18): the reach the tracking
+goal is measured against, the gain rule and its numbers in summary.json, the coupled
+sampled-stability limit (README deviation 13) and the goal itself on a few arms."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import annsym
+from annsym import defaults
+from annsym.batch import evaluate
+from tests.arms import DATA
+from tests.tolerances import (
+    DERIVED_RULE_REL,
+    REACH_ABS,
+    SATURATED_GOAL_FRACTION,
+    TRACKING_GOAL_REACH_FRACTION,
+)
+
+
+def _strict(text: str) -> dict:
+    """JSON parsed with NaN and ±Infinity refused."""
+
+    def refuse(name: str) -> None:
+        raise ValueError(f"non-standard JSON constant {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_chain_reach_of_hand_checkable_arms():
+    """The reach is the tip's offset plus every joint-to-joint distance after the first moving
+    joint plus prismatic travel: planar2 l1 + l2; the PUMA a2 + √(a3² + d3²) + d4 (SPEC §1); the
+    SCARA's DH file √(d1² + a1²) + a2 + (d3 + travel 0.2 m) + √(d4² + a4²)."""
+    assert defaults.chain_reach(annsym.load_robot("planar2")) == pytest.approx(1.0 + 0.8, abs=REACH_ABS)
+    puma = 0.4318 + math.hypot(0.0203, 0.15005) + 0.4318
+    assert defaults.chain_reach(annsym.load_robot("puma560")) == pytest.approx(puma, abs=REACH_ABS)
+    scara = math.hypot(0.4, 0.325) + 0.275 + (0.02 + 0.2) + math.hypot(0.1, 0.05)
+    assert defaults.chain_reach(annsym.load_robot(str(DATA / "scara_dh.toml"))) == pytest.approx(scara, abs=REACH_ABS)
+
+
+def test_chain_reach_of_a_urdf_sums_the_joint_origins_after_the_first_moving_joint():
+    """For a chain the reach is Σ ‖t_k‖ over the joint origins after the first actuated joint
+    (the base-to-joint-1 offset excluded), + prismatic travel; it bounds max ‖x(q) − x(joint 1)‖."""
+    robot = annsym.load_robot(str(DATA / "scara.urdf"), tip="tool0")
+    desc = robot.description
+    joints = desc.joints
+    first = next(k for k, j in enumerate(joints) if j.actuated)
+    by_name = dict(zip(desc.phi_names, desc.phi_true, strict=True))
+    lengths = [np.linalg.norm([by_name.get(v, v) if isinstance(v, str) else v for v in j.xyz]) for j in joints]
+    travel = sum(
+        hi - lo for (lo, hi), j in zip(desc.joint_ranges, desc.actuated_joints, strict=True) if j.type == "prismatic"
+    )
+    assert defaults.chain_reach(robot) == pytest.approx(sum(lengths[first + 1 :]) + travel, abs=REACH_ABS)
+    assert travel > 0  # the SCARA's quill is counted
+
+
+def test_derived_gains_follow_the_stated_rule():
+    """The rule (annsym.defaults.derived_params): κ = GAIN_RESERVE · 2 f / RATE_MARGIN / ρ,
+    K2_i = κ d_i − s, s = 2 k_u δ²/ε = ROBUST_SHARE κ min d, K1 = f / 400; so the rate is
+    RATE_MARGIN / GAIN_RESERVE times the coupled sampled-stability limit; the PUMA keeps the
+    paper's gains (its preset)."""
+    s = annsym.Scenario(robot=annsym.load_robot("planar3").description)
+    model, p = s.model, s.params
+    assert {"K1", "K2", "delta_M", "epsilon", "sample_rate", "k_lambda"} <= set(s.derived)
+    d, rho = defaults.effective_inertia(model), defaults.coupling(model)
+    _, _, m_ii = defaults.inertia_bounds(model)
+    assert np.all(d <= m_ii * (1 + DERIVED_RULE_REL)) and rho >= 1.0
+    kappa = defaults.GAIN_RESERVE * 2 * p.sample_rate / defaults.RATE_MARGIN / rho
+    slope = 2 * p.k_u * p.delta_M**2 / p.epsilon
+    assert slope == pytest.approx(defaults.ROBUST_SHARE * kappa * d.min(), rel=DERIVED_RULE_REL)
+    np.testing.assert_allclose(p.K2, kappa * d - slope, rtol=DERIVED_RULE_REL)
+    np.testing.assert_allclose(p.K1, p.sample_rate * defaults.K1_PER_RATE, rtol=DERIVED_RULE_REL)
+    limit = defaults.coupled_stability_rate(model, np.array(p.K2), p.delta_M, p.epsilon, p.k_u)
+    assert p.sample_rate / limit == pytest.approx(defaults.RATE_MARGIN / defaults.GAIN_RESERVE, rel=1e-9)
+    assert limit >= s.stability_rate() * (1 - 1e-12)  # coupling only raises the limit
+    puma = annsym.Scenario()
+    assert puma.params.K1 == (5.0, 5.0, 5.0) and puma.params.K2 == (50.0, 50.0, 50.0) and puma.derived == ()
+
+
+def test_effort_limits_become_the_torque_limits():
+    """An arm whose description gives effort limits (a URDF's) gets tau_max = "effort"."""
+    s = annsym.Scenario(robot=annsym.load_robot(str(DATA / "scara.urdf"), tip="tool0").description)
+    assert "tau_max" in s.derived and s.params.tau_max == "effort"
+    np.testing.assert_array_equal(s.runtime_vectors()["tau_max"], s.robot.effort_limits)
+
+
+def test_disturbance_is_scaled_per_joint_by_its_own_load():
+    """τ_ed,i is scaled by joint i's own load, max(max_q |G_i| / 37.5 N m, max_q M_ii / 5.296
+    kg m²): a joint that neither gravity nor inertia loads gets a small disturbance."""
+    model = annsym.load_robot("planar3")
+    scale = np.array(defaults.disturbance_scale(model))
+    g = np.max(np.abs(evaluate(model.gravity, defaults._samples(model, 256))[0]), axis=0).ravel()
+    expected = np.maximum(g / defaults.REFERENCE_GRAVITY, defaults.largest_diagonal_inertia(model) / 5.296)
+    np.testing.assert_allclose(scale, expected, rtol=DERIVED_RULE_REL)
+    assert scale[-1] < scale[0]  # the distal joint carries less than the proximal one
+
+
+def test_summary_json_reports_the_rule_and_its_numbers():
+    """summary.json["derived_defaults"]: the derived fields, the rule's text and its numbers
+    (reach, κ, ρ, d, K1, K2, δ, ε, the rate and both limits), strict JSON."""
+    from sim.outputs import summary
+
+    s = annsym.Scenario(robot=annsym.load_robot("planar2").description)
+    result = annsym.simulate(s, annsym.SimulationConfig(mode="sampled", duration=0.05), quiet=True, warn=False)
+    report = _strict(json.dumps(summary(result)["derived_defaults"], allow_nan=False))
+    assert "K2" in report["fields"] and "kappa" in report["rule"]
+    assert report["reach_m"] == pytest.approx(1.8, abs=REACH_ABS)
+    assert report["K2"] == pytest.approx(list(s.params.K2), rel=DERIVED_RULE_REL)
+    assert report["rate_over_limit"] >= defaults.RATE_MARGIN
+    puma = annsym.simulate(annsym.Scenario(), annsym.SimulationConfig(mode="sampled", duration=0.01), quiet=True)
+    assert summary(puma)["derived_defaults"] == {"fields": []}
+
+
+def test_per_joint_stability_limit_is_optimistic_for_a_coupled_arm():
+    """README deviation 13: SPEC §8's per-joint limit T_s ≲ 2 M_ii/(K2_i + s) says a planar3 loop
+    with gains ∝ min M_ii at 1.3× its limit is stable; the coupled limit, T_s λ_max(M⁻¹(K2 + sI))
+    < 2, says it is not — and it chatters by tens of N m per log row, while half the gains
+    (coupled limit below the rate) track."""
+    base = annsym.Scenario(robot=annsym.load_robot("planar3").description)
+    model, p = base.model, base.params
+    _, _, m_ii = defaults.inertia_bounds(model)
+    eps = 2 * p.k_u * p.delta_M**2 / 1.0  # a robust slope of 1 N m s/rad: the loop is K2's
+    chatter = {}
+    for c in (2 * p.sample_rate / 1.3, p.sample_rate / 1.3):
+        K2 = tuple(float(v) for v in c * m_ii - 1.0)
+        s = base.with_params(K2=K2, epsilon=eps)
+        per_joint = s.stability_rate()
+        coupled = defaults.coupled_stability_rate(model, np.array(K2), p.delta_M, eps, p.k_u)
+        assert per_joint < p.sample_rate  # the per-joint criterion calls both stable
+        result = annsym.simulate(s, annsym.SimulationConfig(mode="sampled", duration=1.5), quiet=True, warn=False)
+        chatter[c > p.sample_rate] = (coupled, max(annsym.summary(result)["tau_chatter_after_1s_per_joint"]))
+    (coupled_hi, chatter_hi), (coupled_lo, chatter_lo) = chatter[True], chatter[False]
+    assert coupled_hi > p.sample_rate > coupled_lo
+    assert chatter_hi > 10.0 and chatter_lo < 0.1  # [N m per 1 ms row]
+
+
+@pytest.mark.parametrize(
+    "source, tip",
+    [("planar2", None), (str(DATA / "scara.urdf"), "tool0")],
+)
+def test_derived_defaults_meet_the_tracking_goal(source, tip):
+    """Issue 18's goal on two arms (the whole zoo: scripts/defaults_table.py and the zoo):
+    with the derived defaults alone, max ‖e1‖ for t ≥ 2 s of a 4 s sampled run ≤ 0.5 % of the
+    reach, ≤ 1 % of the samples saturated, the rate ≥ RATE_MARGIN × the coupled limit."""
+    s = annsym.Scenario(robot=annsym.load_robot(source, tip=tip).description)
+    result = annsym.simulate(s, annsym.SimulationConfig(mode="sampled", duration=4.0), quiet=True)
+    t, e1 = result.column("t"), result.block("e1")
+    worst = float(np.max(np.linalg.norm(e1[t >= 2.0 - 1e-12], axis=1)))
+    assert worst <= TRACKING_GOAL_REACH_FRACTION * defaults.chain_reach(s.model)
+    assert (annsym.summary(result)["saturated_fraction"] or 0.0) <= SATURATED_GOAL_FRACTION
+    p, vec = s.params, s.runtime_vectors()
+    limit = defaults.coupled_stability_rate(s.model, vec["K2"], p.delta_M, p.epsilon, p.k_u)
+    assert p.sample_rate >= defaults.RATE_MARGIN * limit
