@@ -69,21 +69,23 @@ def test_derived_defaults_for_a_robot_without_preset():
     assert s.disturbance_scale is not None and len(s.disturbance_scale) == 2
 
 
-def test_derived_controller_parameters_keep_the_papers_ratios():
-    """Parameters derived for an untuned arm (annsym.defaults.derived_params): K2 per unit of
-    each joint's largest inertia and the slope 2 k_u δ²/ε of (23) per unit of the smallest inertia are the PUMA's
-    with the paper's gains, and the rate is ≥ 3× the sampled-stability limit (SPEC §8)."""
+def test_derived_controller_parameters_hold_the_sampled_stability_margin():
+    """Parameters derived for an untuned arm (annsym.defaults.derived_params; the full rule is
+    tests/integration/test_derived_defaults.py): every joint's small-signal gain K2_i + 2 k_u δ²/ε
+    is proportional to its effective inertia, and the rate is ≥ 3× the sampled-stability limit
+    (SPEC §8), per joint and with the coupling of M."""
     from annsym import defaults
 
     puma, arm = Scenario(), Scenario(robot=PLANAR2)
-    assert {"K2", "delta_M", "epsilon", "sample_rate"} <= set(arm.derived)
-    m1, _, _ = defaults.inertia_bounds(arm.model)
-    p, q = puma.params, arm.params
-    m_ii = defaults.largest_diagonal_inertia(arm.model)
-    np.testing.assert_allclose(np.array(q.K2) / m_ii, p.K2[0] / defaults.REFERENCE_M2, rtol=1e-12)
-    slope = lambda s: 2 * s.k_u * s.delta_M**2 / s.epsilon  # noqa: E731
-    assert slope(q) / m1 == pytest.approx(slope(p) / defaults.REFERENCE_M1, rel=1e-12)
+    assert {"K1", "K2", "delta_M", "epsilon", "sample_rate"} <= set(arm.derived)
+    q = arm.params
+    slope = 2 * q.k_u * q.delta_M**2 / q.epsilon
+    ratio = (np.array(q.K2) + slope) / defaults.effective_inertia(arm.model)
+    np.testing.assert_allclose(ratio, ratio[0], rtol=1e-12)
     assert q.sample_rate >= defaults.RATE_MARGIN * arm.stability_rate()
+    assert q.sample_rate >= defaults.RATE_MARGIN * defaults.coupled_stability_rate(
+        arm.model, np.array(q.K2), q.delta_M, q.epsilon, q.k_u
+    )
     # the PUMA's reference figures are this model's (Property 2 and the gravity load)
     pm1, pm2, _ = defaults.inertia_bounds(puma.model)
     assert pm1 >= defaults.REFERENCE_M1 * 0.98 and pm2 <= defaults.REFERENCE_M2 * 1.02
