@@ -4,7 +4,8 @@ Each rule is a named function of the model; :class:`annsym.scenario.Scenario` ca
 where neither the user nor the robot's preset (:mod:`annsym.robots.presets`) gives a value.
 
 - :func:`initial_configuration` — q(0): the middle of the joint ranges when the tip Jacobian
-  is well conditioned there, else the best-conditioned of a seeded sample of the ranges;
+  is well conditioned there (and, with effort limits, gravity takes at most half of each),
+  else the nearest such configuration of a seeded sample of the ranges;
 - :func:`reach` — the largest ‖x(q) − x_base‖ over a seeded sample [m];
 - :func:`derived_trajectories` — a circle around x(q0) (the default) and a line from x(q0),
   both sized from the reach as the paper's line is for the PUMA (5 cm off x(0) for a reach of
@@ -26,6 +27,8 @@ SAMPLES = 512
 #: normalised manipulability √det(JJᵀ)/s^m (as in the controller's singularity policy) that
 #: the initial configuration must exceed to be kept [-]
 MIN_MANIPULABILITY = 0.5
+#: the largest share of a joint's effort limit that gravity may take at q(0) [-]
+GRAVITY_SHARE = 0.5
 #: the paper's line relative to the PUMA's reach (0.86 m): x_d(0) − x(0) ≈ 0.058 reach per
 #: axis and speed ≈ 0.043 reach per second
 OFFSET_PER_REACH = 0.058
@@ -49,15 +52,32 @@ def _samples(robot: RobotModel, count: int = SAMPLES) -> np.ndarray:
     return robot.sample_joints(np.random.default_rng(SEED), count)
 
 
+def holds_itself(robot: RobotModel, qs: np.ndarray) -> np.ndarray:
+    """For each configuration of ``qs`` (k×n): True when gravity takes at most GRAVITY_SHARE of
+    every joint's effort limit there, |G_i(q)| ≤ GRAVITY_SHARE · effort_i (always True without
+    effort limits)."""
+    effort = np.asarray(robot.description.effort_limits, dtype=float)
+    qs = np.atleast_2d(qs)
+    if effort.size != robot.n:
+        return np.ones(len(qs), dtype=bool)
+    g = np.abs(evaluate(robot.gravity, qs)[0].reshape(len(qs), robot.n))
+    return np.all(g <= GRAVITY_SHARE * effort[None, :], axis=1)
+
+
 def initial_configuration(robot: RobotModel) -> tuple[float, ...]:
-    """q(0) [rad], see the module docstring."""
+    """q(0) [rad], see the module docstring; with effort limits, also one where gravity takes at
+    most GRAVITY_SHARE of each joint's limit (:func:`holds_itself`), so that the arm can hold
+    itself there and track with the rest."""
     ranges = robot.description.joint_ranges or ((-np.pi, np.pi),) * robot.n
     mid = np.array([(lo + hi) / 2 for lo, hi in ranges])
-    if manipulability(robot, mid) >= MIN_MANIPULABILITY:
+    if manipulability(robot, mid) >= MIN_MANIPULABILITY and holds_itself(robot, mid)[0]:
         return tuple(float(v) for v in mid)
     candidates = _samples(robot)
     scores = np.array([manipulability(robot, q) for q in candidates])
-    good = scores >= MIN_MANIPULABILITY
+    holds = holds_itself(robot, candidates)
+    good = (scores >= MIN_MANIPULABILITY) & holds
+    if not np.any(good):
+        good = scores >= MIN_MANIPULABILITY
     if not np.any(good):
         return tuple(float(v) for v in candidates[int(np.argmax(scores))])
     # the well-conditioned sample nearest the middle of the ranges (relative to their widths)
