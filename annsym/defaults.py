@@ -6,10 +6,15 @@ where neither the user nor the robot's preset (:mod:`annsym.robots.presets`) giv
 - :func:`initial_configuration` — q(0): the middle of the joint ranges when the tip Jacobian
   is well conditioned there (and, with effort limits, gravity takes at most half of each),
   else the nearest such configuration of a seeded sample of the ranges;
-- :func:`reach` — the largest ‖x(q) − x_base‖ over a seeded sample [m];
+- :func:`reach` — the largest ‖x(q) − x_base‖ over a seeded sample [m] (sizes the trajectories);
+- :func:`chain_reach` — the reach the tracking goal is measured against (issue 18): the tip's
+  offset plus every joint-to-joint distance after the first moving joint plus prismatic travel;
 - :func:`derived_trajectories` — a circle around x(q0) (the default) and a line from x(q0),
   both sized from the reach as the paper's line is for the PUMA (5 cm off x(0) for a reach of
-  about 0.9 m; 3.7 cm/s).
+  about 0.9 m; 3.7 cm/s);
+- :func:`disturbance_scale` — the paper's τ_ed scaled per joint by the joint's own load;
+- :func:`derived_params` — the controller's gains and bounds (the rule, and
+  :func:`rule_numbers` its figures for ``summary.json``).
 """
 
 from __future__ import annotations
@@ -286,7 +291,8 @@ def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]
     shoulder and a light wrist:
 
     - sample_rate f = MIN_RATE; κ = :func:`gain_per_inertia` (f) / ρ (2400 /s at 4 kHz over the
-      coupling ρ of M, :func:`coupling`), so that λ_max(M⁻¹(K2 + s I)) ≤ κ ρ over the ranges
+      coupling ρ of M, :func:`coupling`), so that max_q λ_max(M⁻¹(K2 + s I)) = κ ρ = GAIN_RESERVE · 2 f /
+      RATE_MARGIN over the sample: the rate is RATE_MARGIN / GAIN_RESERVE times the coupled limit
       (:func:`coupled_stability_rate`);
     - δ_M1 = δ_paper · max(g / g_PUMA, m2 / m2_PUMA) (the same bound relative to the gravity
       load, or to the inertia for an arm that gravity does not load);

@@ -69,7 +69,8 @@ class Layout:
             k += size
         fields["phi_hat_final"] = out[k : k + p]
         k += p
-        for name in ("final_e1_norm", "max_trace_W", "max_trace_V", "phi_at_bound", "saturated_rows", "max_e1_norm_late"):
+        tail = ("final_e1_norm", "max_trace_W", "max_trace_V", "phi_at_bound", "saturated_rows", "max_e1_norm_late")
+        for name in tail:
             fields[name] = out[k]
             k += 1
         return fields
