@@ -11,10 +11,11 @@ Cost (to minimise) of a candidate: the 95th percentile over the samples of max �
 set's settle time [m], times (1 + SATURATION_PENALTY · excess) when more than
 MAX_SATURATED_FRACTION of a sample's logged rows were changed by an actuator limit (the torque
 limits are those of the scenario: ``tau_max``, e.g. the derived effort limits), and DIVERGED_COST
-for a sample that diverged. The optimiser is :func:`scipy.optimize.differential_evolution`:
-maintained, bounded, derivative free and global — the cost is a percentile of simulated runs, with
-steps where a sample starts to saturate or diverges, which gradient methods handle badly; with
-two variables a generation is a handful of candidates, all run in one batch of engine processes.
+for a sample that diverged; the result is the best candidate that meets the constraints. The
+optimiser is :func:`scipy.optimize.differential_evolution`: maintained, bounded, derivative free
+and global — the cost is a percentile of simulated runs, with steps where a sample starts to
+saturate or diverges, which gradient methods handle badly; with two variables a generation is a
+handful of candidates, all run in one batch of engine processes.
 It stops at the budget (wall clock, checked after every generation).
 """
 
@@ -48,7 +49,7 @@ LOG2_GAIN_BOUNDS = (-3.0, 1.0)
 #: the constraints: at most this fraction of a sample's logged rows changed by a limit, the
 #: penalty factor per unit of excess, and the cost [m] of a diverged sample
 MAX_SATURATED_FRACTION = 0.01
-SATURATION_PENALTY = 100.0
+SATURATION_PENALTY = 1000.0
 DIVERGED_COST = 1e3
 #: the percentile of the cost [%]
 PERCENTILE = 95.0
@@ -188,6 +189,18 @@ class Objective:
         return np.array([e.cost for e in self.evaluate(np.atleast_2d(xs.T))])
 
 
+def feasible(e: Evaluation) -> bool:
+    """No sample diverged and none saturated more than MAX_SATURATED_FRACTION of its rows."""
+    return e.diverged == 0 and e.saturated <= MAX_SATURATED_FRACTION
+
+
+def best_feasible(history: list[Evaluation]) -> Evaluation:
+    """The candidate of least p95 among the feasible ones (:func:`feasible`); of least cost when
+    none is."""
+    ok = [e for e in history if feasible(e)]
+    return min(ok, key=lambda e: e.p95) if ok else min(history, key=lambda e: e.cost)
+
+
 def optimise(
     objective: Objective, bounds: list[tuple[float, float]], budget: float, quiet: bool, started: float
 ) -> Evaluation:
@@ -200,7 +213,7 @@ def optimise(
     first = time.perf_counter()
 
     def best() -> Evaluation:
-        return min(objective.history, key=lambda e: e.cost)
+        return best_feasible(objective.history)
 
     def callback(intermediate_result: object) -> bool:
         del intermediate_result  # the best is in objective.history (the budget may stop mid-way)
