@@ -10,6 +10,7 @@ limit (SPEC §8)::
     python scripts/defaults_table.py                 # every arm found
     python scripts/defaults_table.py ur5 planar2     # some of them
     python scripts/defaults_table.py --list
+    python scripts/defaults_table.py ur10 --config tuned.toml   # gains from annsym tune
 
 Arms of example-robot-data are skipped (with a line saying so) where it is not installed.
 """
@@ -150,6 +151,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("arms", nargs="*", help="arm labels (default: all)")
     parser.add_argument("--list", action="store_true", help="list the arms and exit")
     parser.add_argument("--duration", type=float, default=DURATION_S, help="simulated time [s] (default 4)")
+    parser.add_argument(
+        "--config",
+        default=None,
+        metavar="FILE.toml",
+        help="controller parameters over the derived ones (e.g. annsym tune's output; one arm)",
+    )
     args = parser.parse_args(argv)
     known = {a.label: a for a in ARMS}
     if args.list:
@@ -159,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         parser.error(f"unknown arms {unknown}; known: {', '.join(known)}")
     chosen = [known[a] for a in args.arms] if args.arms else list(ARMS)
+    if args.config and len(chosen) != 1:
+        parser.error("--config: give exactly one arm")
     print(
         "| arm | n | reach [m] | max ‖e1‖, t ≥ 2 s [mm] | % of reach | saturated | max abs τ [N m] "
         "| rate / limit (coupled M) [Hz] | goal |"
@@ -171,6 +180,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| {arm.label} | | | skipped: example-robot-data not installed | | | | | |")
             continue
         scenario = annsym.Scenario(robot=model.description)
+        if args.config:
+            params = annsym.ControllerParams.from_toml(args.config, scenario.params)
+            scenario = annsym.Scenario(robot=model.description, params=params)
         reach = defaults.chain_reach(model)
         row = measure(scenario, args.duration)
         ok = verdict(reach, row)
