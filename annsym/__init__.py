@@ -80,12 +80,16 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
 
 
-def generate(out_dir: str | Path, scenario: Scenario | None = None) -> dict[str, Any]:
+def generate(out_dir: str | Path, scenario: Scenario | None = None, *, force: bool = False) -> dict[str, Any]:
     """Write the generated C tree of ``scenario`` (None: the paper's Section 5) into ``out_dir``
     (created; the committed tree is ``generated_c/``): the double and float builds of the
     controller step (speed and size variants), the host example and its build files, with a
     ``manifest.json``. Returns the manifest (dict: the sizes, the Functions, the CasADi version,
-    ``content_hash``). Takes seconds for the PUMA, longer for larger arms (see the README)."""
+    ``content_hash``). Takes seconds for the PUMA, longer for larger arms (see the README).
+
+    ``out_dir`` must be new, empty or a folder annsym wrote (its ``.annsym-output`` marker);
+    another is refused (ValueError) unless ``force``, which writes the tree's files into it and
+    leaves every other file alone. Only files an earlier generation listed are ever removed."""
     from codegen.generator import generate_tree
 
-    return generate_tree(Path(out_dir), scenario=scenario)
+    return generate_tree(Path(out_dir), scenario=scenario, force=force)

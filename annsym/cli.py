@@ -9,13 +9,9 @@ line (``annsym: error: ...``) with exit status 2; ``--debug`` shows the tracebac
 from __future__ import annotations
 
 import argparse
-import fnmatch
 import importlib
-import os
-import shutil
 import sys
-import tempfile
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -135,69 +131,39 @@ def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | No
         raise UserError(str(exc)) from exc
 
 
+def add_force_argument(p: argparse.ArgumentParser) -> None:
+    """``--force``: write into an output folder annsym did not write (:mod:`codegen.outdir`)."""
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="also write into a folder annsym did not write (no .annsym-output marker) or that holds another "
+        "run: files of the names this command writes are replaced, every other file is left alone",
+    )
+
+
 @contextmanager
 def staged_dir(
     path: Path,
-    allowed: Iterable[str] = (),
+    command: str,
     *,
     option: str = "--out",
-    keep: Iterable[str] = (),
+    force: bool = False,
+    identity: str | None = None,
 ) -> Iterator[Path]:
-    """A fresh temporary sibling of ``path`` to write one run's outputs into; when the block
-    ends (normally, or by a handled divergence inside it) the sibling replaces ``path``, so the
-    folder always holds one run's complete set: no empty folder after a failed run, no old
-    figures beside a new CSV. On an exception the sibling is removed and ``path`` is untouched.
+    """A fresh staging folder to write one run of ``command`` (e.g. ``annsym simulate``) into;
+    when the block ends normally (or by a handled divergence inside it) its files are moved into
+    ``path`` and the files of the earlier run that this one did not write are removed, so the
+    folder holds one run's complete set. On an exception ``path`` is untouched and no empty
+    folder is left. ``path`` must be new, empty or written by ``command`` (its marker), else it
+    is refused unless ``force`` (:func:`codegen.outdir.staged`); no file annsym did not write is
+    ever removed. Errors are :class:`UserError` naming ``option``."""
+    from codegen.outdir import OutputFolderError, staged
 
-    ``path`` must be a new folder, an empty one, or one holding only names matching
-    ``allowed`` (glob patterns: an earlier run's outputs), so that a mistyped ``--out`` never
-    replaces a folder of other files; entries of ``keep`` present in the old folder and not
-    written by this run are carried over. Errors are :class:`UserError` naming ``option``."""
-    path = Path(path)
-    allowed = tuple(allowed)
-    if path.exists() and not path.is_dir():
-        raise UserError(f"{option}: {path} is not a directory")
-    if path.is_dir():
-        try:
-            names = sorted(p.name for p in path.iterdir())
-        except OSError as exc:
-            raise UserError(f"{option}: cannot read {path}: {exc.strerror or exc}") from exc
-        foreign = [n for n in names if not any(fnmatch.fnmatchcase(n, pat) for pat in allowed)]
-        if foreign:
-            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
-            raise UserError(
-                f"{option}: {path} holds files this command does not write ({shown}); "
-                "choose a new or empty folder, or one of an earlier run"
-            )
-    parent = path.absolute().parent
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=parent))
-        umask = os.umask(0)
-        os.umask(umask)
-        tmp.chmod(0o777 & ~umask)
-    except OSError as exc:
-        raise UserError(f"{option}: cannot write to {path}: {exc.strerror or exc}") from exc
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    try:
-        if path.is_dir():
-            for name in keep:
-                if (path / name).exists() and not (tmp / name).exists():
-                    os.rename(path / name, tmp / name)
-            old = tmp.with_suffix(".old")
-            os.rename(path, old)
-        os.rename(tmp, path)
-    except OSError as exc:
-        if old is not None and not path.exists():
-            os.rename(old, path)
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise UserError(f"{option}: cannot replace {path}: {exc.strerror or exc}") from exc
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        with staged(path, command, force=force, label=option, identity=identity) as tmp:
+            yield tmp
+    except OutputFolderError as exc:
+        raise UserError(str(exc)) from exc
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:

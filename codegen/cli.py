@@ -2,7 +2,8 @@
 
 With no options the whole committed tree of the paper's scenario is written, every variant and
 precision it holds; ``--precision`` / ``--variant`` restrict the builds; ``--out`` writes
-elsewhere; ``--check`` regenerates into a temporary directory and fails (status 1) on any
+elsewhere (a new or empty folder, or one annsym wrote: see :mod:`codegen.outdir`; ``--force``
+for another); ``--check`` regenerates into a temporary directory and fails (status 1) on any
 difference. ``--robot`` (and the other scenario options) generate another robot's C, which
 needs ``--out``: the committed ``generated_c/`` stays the paper's.
 """
@@ -20,6 +21,7 @@ from annsym.registry import VARIANTS
 from annsym.robots import DEFAULT_ROBOT
 from annsym.scenario import Scenario
 from codegen.generator import COMMAND, DEFAULT_OUT, PRECISIONS, TREE_BUILDS, generate_tree
+from codegen.outdir import MARKER, claim
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,8 +32,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="DIR",
-        help=f"output directory, replaced as a whole (a new, empty or earlier generated folder; default for the "
-        f"paper's scenario: {DEFAULT_OUT}, updated in place)",
+        help=f"output directory: a new or empty folder, or one annsym generated (default for the paper's scenario: "
+        f"{DEFAULT_OUT}); the files of the earlier generation that this one does not write are removed, no other",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help=f"also write into a folder annsym did not write (no {MARKER}): its files of the generated names are "
+        "replaced, every other file is left alone",
     )
     parser.add_argument("--check", action="store_true", help="compare with --out instead of writing it")
     add_scenario_arguments(parser)
@@ -86,19 +94,6 @@ def scenario_options(args: argparse.Namespace) -> list[str]:
     return out
 
 
-def generate_fresh(out: Path, builds: list[tuple[str, str]], command: str, scenario: Scenario) -> dict:
-    """Generate into a temporary sibling of ``out`` and put it in place of ``out`` when
-    complete, so ``out`` holds exactly this generation (no files of an earlier one). ``out``
-    must be new, empty or a generated tree (it holds a ``manifest.json``)."""
-    from annsym.cli import staged_dir
-
-    allowed: tuple[str, ...] = ()
-    if (out / "manifest.json").is_file():
-        allowed = ("*",)  # an earlier generated tree: replaced as a whole
-    with staged_dir(out, allowed) as tmp:
-        return generate_tree(tmp, builds, command, scenario=scenario)
-
-
 def run(args: argparse.Namespace) -> int:
     builds = selected_builds(args.precision, args.variant)
     scenario = scenario_from_args(args)
@@ -106,9 +101,9 @@ def run(args: argparse.Namespace) -> int:
     if args.out is None and not paper:
         raise UserError(f"--out: needed for {scenario.robot.name} (generated_c/ holds the paper's scenario)")
     out = args.out if args.out is not None else DEFAULT_OUT
+    command = command_line(args.precision, args.variant, scenario_options(args))
     if out.exists() and not out.is_dir():
         raise UserError(f"--out: {out} is not a directory")
-    command = command_line(args.precision, args.variant, scenario_options(args))
     if args.check:
         with tempfile.TemporaryDirectory() as tmp:
             generate_tree(Path(tmp), builds, command, scenario=scenario)
@@ -117,11 +112,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"differs: {rel}")
         print("generated C is up to date" if not diff else f"{len(diff)} file(s) differ; run: {command}")
         return 1 if diff else 0
-    if args.out is None:
-        # the committed tree: updated in place, its earlier manifest names the files to remove
-        manifest = generate_tree(out, builds, command, scenario=scenario)
-    else:
-        manifest = generate_fresh(out, builds, command, scenario)
+    claim(out, command, force=args.force, label="--out")  # refused before the work, not after
+    manifest = generate_tree(out, builds, command, scenario=scenario, force=args.force)
     print(f"wrote {len(manifest['files'])} files to {out} (content hash {manifest['content_hash'][:16]})")
     derived = ", ".join(scenario.derived)
     if derived:

@@ -48,7 +48,7 @@ from annsym.layout import (
 from annsym.registry import VARIANTS, registry
 from annsym.scenario import Scenario
 from annsym.sensing import sensing_columns
-from codegen import casadi_export
+from codegen import casadi_export, outdir
 from codegen.float32 import float_literal
 
 PRECISIONS = ("double", "float")
@@ -629,25 +629,17 @@ def _host_files(env: jinja2.Environment, ctx: dict[str, Any], texts: dict[str, s
     return {rel: files[rel] for rel in ctx["host"]["files"]}
 
 
-def _write(out_dir: Path, files: dict[str, str], manifest: dict[str, Any]) -> None:
-    """Write ``files`` (relative path -> text) and the manifest; remove files that an
-    earlier manifest in ``out_dir`` listed and this generation no longer writes."""
-    old_manifest = out_dir / "manifest.json"
-    if old_manifest.is_file():
-        try:
-            old = json.loads(old_manifest.read_text()).get("files", {})
-        except (json.JSONDecodeError, AttributeError):
-            old = {}
-        for rel in sorted(set(old) - set(files)):
-            stale = out_dir / rel
-            if stale.is_file():
-                stale.unlink()
+def _write(out_dir: Path, files: dict[str, str], manifest: dict[str, Any], command: str, force: bool) -> None:
+    """Write ``files`` (relative path -> text) and the manifest into the output folder
+    ``out_dir`` (:mod:`codegen.outdir`'s rules: marked, never another's folder); remove the
+    files that an earlier generation listed in its marker and this one no longer writes."""
+    folder = outdir.claim(out_dir, command, force=force)
+    written = [*files, "manifest.json"]
+    folder.begin(written)
     for rel, text in files.items():
-        path = out_dir / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if not path.is_file() or path.read_text() != text:
-            path.write_text(text)
-    (out_dir / "manifest.json").write_text(_manifest_text(manifest))
+        folder.write_text(rel, text)
+    folder.write_text("manifest.json", _manifest_text(manifest))
+    folder.finish(written)
 
 
 def generate(
@@ -656,12 +648,16 @@ def generate(
     variant: str = "speed",
     command: str | None = None,
     scenario: Scenario | None = None,
+    *,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Write one self-contained controller build (C API + CasADi ``controller_step``) into
     ``out_dir``; returns its manifest (also written as ``out_dir/manifest.json``).
 
     ``precision`` "double" or "float" (float: single-precision arithmetic only);
-    ``variant`` "speed" (unrolled SX) or "size" (MX with loops).
+    ``variant`` "speed" (unrolled SX) or "size" (MX with loops). ``out_dir`` must be new, empty
+    or written by annsym (:mod:`codegen.outdir`); ``force``: write into another folder too,
+    leaving its other files alone.
     """
     out_dir = Path(out_dir)
     cmd = command or f"{COMMAND} --precision {precision} --variant {variant}"
@@ -672,7 +668,7 @@ def generate(
     hashes, total = _hash_files(files)
     manifest = {**{k: v for k, v in ctx.items() if k != "builds"}, "build": build}
     manifest.update({"files": hashes, "content_hash": total})
-    _write(out_dir, files, manifest)
+    _write(out_dir, files, manifest, cmd, force)
     return manifest
 
 
@@ -681,9 +677,13 @@ def generate_tree(
     builds: Iterable[tuple[str, str]] = TREE_BUILDS,
     command: str = COMMAND,
     scenario: Scenario | None = None,
+    *,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Write the whole tree of ``scenario`` (None: the paper's; every build in ``builds``,
-    ``host/``, build files, README and manifest) into ``out_dir``; returns the manifest dict."""
+    ``host/``, build files, README and manifest) into ``out_dir``; returns the manifest dict.
+    ``out_dir`` must be new, empty or written by annsym (:mod:`codegen.outdir`); ``force``:
+    write into another folder too, leaving its other files alone."""
     out_dir = Path(out_dir)
     texts: dict[str, str] = {}
     ctx = context(tuple(builds), command, texts, scenario=scenario)
@@ -700,7 +700,7 @@ def generate_tree(
     files["README.md"] = _render(env, "README.md.j2", ctx, banner=_banner("md", command))
     hashes, total = _hash_files(files)
     manifest = {**ctx, "files": hashes, "content_hash": total}
-    _write(out_dir, files, manifest)
+    _write(out_dir, files, manifest, command, force)
     return manifest
 
 

@@ -356,8 +356,7 @@ def main(argv: list[str] | None = None) -> int:
 def _write(args: argparse.Namespace) -> int:
     from annsym.cli import staged_dir
 
-    names = ["claims.md", "claims.json", *FIGURES.values()]
-    with staged_dir(args.out, names) as tmp:  # a bad --out is refused before the work
+    with staged_dir(args.out, "python -m sim.claims") as tmp:  # a bad --out is refused before the work
         claims = measure(quick=args.quick, quiet=args.quiet)
         (tmp / "claims.md").write_text(report(claims))
         data = {

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
+from annsym.cli import UserError, add_force_argument, add_scenario_arguments, scenario_from_args, staged_dir
 from annsym.scenario import Scenario
 from codegen.embedded.targets import DEFAULT_TARGET
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
-from sim.outputs import SIMULATE_OUTPUTS, summary, write_csv, write_summary
+from sim.outputs import summary, write_csv, write_summary
 from sim.simulate import (
     SimulationConfig,
     SimulationDivergedError,
@@ -92,9 +92,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("out/simulate"),
         metavar="DIR",
-        help="output folder: trajectory.csv, summary.json, figures; replaced as a whole by each run "
-        "(default out/simulate)",
+        help="output folder: trajectory.csv, summary.json, figures (default out/simulate); a new or empty folder, "
+        "or one of an earlier simulate, whose files this run replaces (no other file is touched)",
     )
+    add_force_argument(p)
     add_sensing_arguments(p)
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress or messages")
@@ -292,7 +293,7 @@ def run(args: argparse.Namespace) -> int:
 
         prestart()  # matplotlib is imported by a worker while the simulation runs
     status = 0
-    with staged_dir(args.out, SIMULATE_OUTPUTS) as tmp:
+    with staged_dir(args.out, "annsym simulate", force=args.force) as tmp:
         try:
             result = run_backend(args, config, scenario)
         except SimulationDivergedError as exc:

@@ -21,23 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
+from annsym.cli import UserError, add_force_argument, add_scenario_arguments, scenario_from_args, staged_dir
 from sim.cli import write_outputs
 from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
-
-#: What ``annsym run`` writes into its folder (an earlier run's set is replaced as a whole;
-#: ``simulate/``, the default folder of ``annsym simulate``, is kept).
-RUN_OUTPUTS = (
-    "generated_c",
-    "python-continuous",
-    "python-sampled",
-    "c-double",
-    "c-float",
-    "qemu",
-    "summary.json",
-    "report.md",
-    "simulate",
-)
 
 #: The bounds below are the test suite's (tests/tolerances.py), applied to the full run.
 #: C (double) against Python, sampled mode: τ and e1 relative to their largest magnitude.
@@ -56,8 +42,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("out"),
         metavar="DIR",
-        help="output folder, replaced as a whole by each run (default out/; its simulate/ is kept)",
+        help="output folder (default out/): a new or empty folder, or one of an earlier run, whose files this run "
+        "replaces; no other file (e.g. annsym simulate's out/simulate/) is touched",
     )
+    add_force_argument(p)
     p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
     p.add_argument(
         "--qemu-seconds",
@@ -95,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
             "[sensing]: annsym run compares the backends with ideal sensors; "
             "use annsym simulate --mode sampled for the sensing options"
         )
-    with staged_dir(args.out, RUN_OUTPUTS, keep=("simulate",)) as out:
+    with staged_dir(args.out, "annsym run", force=args.force) as out:
         try:
             return _run(args, scenario, out)
         except SimulationDivergedError as exc:
@@ -125,10 +113,7 @@ def _run(args: argparse.Namespace, scenario: object, out: Path) -> int:
     print("[1/4] generating C ...", flush=True)
     from codegen.generator import generate_all
 
-    gen_dir = out / "generated_c"
-    if gen_dir.exists():
-        shutil.rmtree(gen_dir)
-    manifest = generate_all(gen_dir, scenario=scenario)
+    manifest = generate_all(out / "generated_c", scenario=scenario)
     report["steps"]["generate"] = {"out": str(args.out / "generated_c"), "content_hash": manifest.get("content_hash")}
 
     print(f"[2/4] simulating {scenario.description} in Python (continuous, sampled) ...", flush=True)

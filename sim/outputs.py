@@ -12,10 +12,7 @@ import numpy as np
 import annsym
 from sim.simulate import SimulationResult
 
-#: What ``annsym simulate`` writes into its folder (see :func:`annsym.cli.staged_dir`).
-SIMULATE_OUTPUTS = ("trajectory.csv", "summary.json", "fig*.png")
-
-__all__ = ["SIMULATE_OUTPUTS", "read_csv", "summary", "write_csv", "write_summary"]
+__all__ = ["read_csv", "summary", "write_csv", "write_summary"]
 
 #: Tracking metrics are taken after the initial transient of Section 5.
 SETTLE_TIME_S = 1.0

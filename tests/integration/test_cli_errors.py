@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from annsym.cli import main
+from codegen.outdir import MARKER
 from sim.outputs import read_csv
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -293,13 +294,13 @@ def test_diverged_run_replaces_earlier_figures(tmp_path, capsys):
     cfg = config(tmp_path, DIVERGING)
     argv = ["simulate", "--mode", "sampled", "--duration", "1", "--config", str(cfg), "--out", str(out)]
     assert main([*argv, "--quiet"]) == 1
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "trajectory.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "summary.json", "trajectory.csv"]
     assert json.loads((out / "summary.json").read_text())["diverged"]
 
 
 def test_out_folder_of_other_files_is_refused(tmp_path, capsys):
-    """Defect 7: the output folder is replaced as a whole, so one holding files the command
-    does not write (a mistyped ``--out``) is refused, never replaced."""
+    """Defect 7: a folder annsym did not write (a mistyped ``--out``) is refused, never
+    replaced."""
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("keep\n")
@@ -309,16 +310,24 @@ def test_out_folder_of_other_files_is_refused(tmp_path, capsys):
 
 
 def test_generate_out_leaves_no_stale_files(tmp_path, capsys):
-    """Defect 7: ``generate --out`` into an earlier generated folder leaves exactly the new
-    generation (no old files); a non-empty folder that is not a generated tree is refused."""
+    """Defect 7, with issue 17's rule: ``generate --out`` into an earlier generated folder
+    leaves exactly the new generation of its own files (the earlier one's files it no longer
+    writes are removed), and never removes a file it did not write; a non-empty folder that
+    annsym did not write is refused."""
     out = tmp_path / "gen"
-    argv = ["generate", "--precision", "float", "--variant", "size", "--out", str(out)]
+    argv = ["generate", "--precision", "float", "--out", str(out)]
     assert main(argv) == 0
+    assert (out / "speed_float" / "annsym.c").is_file()
+    assert main([*argv, "--variant", "size"]) == 0
     first = sorted(p.relative_to(out) for p in out.rglob("*"))
-    (out / "size_float" / "old_file.c").write_text("/* stale */\n")
+    assert not (out / "speed_float").exists()
+    (out / "size_float" / "old_file.c").write_text("/* the user's */\n")
     (out / "stale_dir").mkdir()
-    assert main(argv) == 0
-    assert sorted(p.relative_to(out) for p in out.rglob("*")) == first
+    assert main([*argv, "--variant", "size"]) == 0
+    assert sorted(p.relative_to(out) for p in out.rglob("*")) == sorted(
+        [*first, Path("size_float/old_file.c"), Path("stale_dir")]
+    )
+    assert "size_float/old_file.c" in capsys.readouterr().err
     manifest = json.loads((out / "manifest.json").read_text())
     assert set(manifest["files"]) <= {str(p) for p in first}
     other = tmp_path / "other"

@@ -12,6 +12,7 @@ import pytest
 from codegen.cli import differences
 from codegen.float32 import Float32Error, float_literal, to_single_precision
 from codegen.generator import BUILD_FILES, DEFAULT_OUT, TREE_BUILDS, generate, generate_tree
+from codegen.outdir import MARKER
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +49,7 @@ def test_banner_on_every_file():
     assert len(files) > 20
     for path in files:
         text = path.read_text()
-        if path.name == "manifest.json":
+        if path.name in ("manifest.json", MARKER):
             first = json.loads(text)["_banner"]
         else:
             first = text.splitlines()[0]
@@ -74,7 +75,7 @@ def test_manifest_records_versions_options_hash():
 def test_generate_one_build(tmp_path):
     """The API for other tools: one self-contained build per (precision, variant)."""
     manifest = generate(tmp_path, precision="float", variant="size")
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*BUILD_FILES, "manifest.json"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*BUILD_FILES, "manifest.json", MARKER])
     assert manifest["build"]["real"] == "float"
     assert "typedef float annsym_real;" in (tmp_path / "annsym.h").read_text()
     with pytest.raises(ValueError, match="variant"):
