@@ -209,9 +209,12 @@ def describe_os_error(exc: OSError) -> str:
     if exc.filename is None or exc.strerror is None:
         return one_line(exc)
     path = Path(exc.filename)
-    from codegen.cache import cache_root
+    from codegen.cache import CacheError, cache_root
 
-    root = cache_root()
+    try:
+        root = cache_root()
+    except CacheError:
+        return f"{path}: {exc.strerror}"
     if path == root or root in path.parents:
         return f"ANNSYM_CACHE: cannot use {path}: {exc.strerror}"
     return f"{path}: {exc.strerror}"

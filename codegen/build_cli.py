@@ -15,9 +15,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from annsym.cli import UserError, add_force_argument, add_scenario_arguments, scenario_from_args
 from codegen.embedded.build import PRECISIONS, VARIANTS, build
 from codegen.embedded.toolchain import EMBEDDED_OPT_FLAGS, OPT_FLAGS, TARGETS, ToolchainError
+from codegen.outdir import claim
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,8 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         default=None,
         metavar="DIR",
-        help="output directory (default build/TARGET-PRECISION-VARIANT)",
+        help="output directory (default build/TARGET-PRECISION-VARIANT): a new or empty folder, or one of an earlier "
+        "build, whose files this build replaces (no other file is touched)",
     )
+    add_force_argument(parser)
     add_scenario_arguments(parser)
 
 
@@ -49,10 +52,9 @@ def run(args: argparse.Namespace) -> int:
     """Build, then print where everything went and the controller's flash and RAM."""
     scenario = scenario_from_args(args)
     out = args.out if args.out is not None else Path("build") / f"{args.target}-{args.precision}-{args.variant}"
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out: {out} is not a directory")
+    claim(out, "annsym build", force=args.force, label="--out")  # refused before the work, not after
     try:
-        result = build(out, args.target, args.precision, args.variant, scenario=scenario)
+        result = build(out, args.target, args.precision, args.variant, scenario=scenario, force=args.force)
     except ToolchainError as exc:
         raise UserError(str(exc)) from exc
     except OSError as exc:
@@ -67,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         f"N_h = {sizes['N_h']}"
     )
     print(f"  {result.library.name:<14} controller library ({size['compiler']})")
-    print(f"  {'include/':<14} " + ", ".join(sorted(p.name for p in result.include_dir.iterdir())))
+    print(f"  {'include/':<14} " + ", ".join(sorted(p.name for p in result.include_dir.glob("annsym*.h"))))
     print(f"  {result.program.name:<14} closed-loop program")
     print(
         f"  {'size.json':<14} flash {size['flash_bytes']} B; RAM {size['ram_bytes']} B = static {ram['static_bytes']}"

@@ -16,7 +16,9 @@ from codegen import cache
 def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--info", action="store_true", help="location, entries, total size and limit (the default)")
-    g.add_argument("--clear", action="store_true", help="remove every cached artefact")
+    g.add_argument(
+        "--clear", action="store_true", help="remove every cached artefact (only what the cache recorded writing)"
+    )
 
 
 def _mb(n: int) -> str:
@@ -28,7 +30,9 @@ def run(args: argparse.Namespace) -> int:
         root = cache.cache_root()
         n = len(cache.entries(root))
         freed = cache.clear(root)
-        print(f"cleared {root}: {n} entries, {_mb(freed)}")
+        others = cache.unrecorded(root)
+        note = f"; left alone, not written by the cache: {', '.join(others[:5])}" + (", ..." if len(others) > 5 else "")
+        print(f"cleared {root}: {n} entries, {_mb(freed)}" + (note if others else ""))
         return 0
     data = cache.info()
     limit = "none (ANNSYM_CACHE_MAX_MB=0)" if data["limit"] is None else _mb(data["limit"])

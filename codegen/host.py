@@ -19,7 +19,7 @@ import numpy as np
 from annsym import closed_loop
 from annsym.params import ControllerParams
 from annsym.scenario import Scenario
-from codegen.cache import cache_dir, source_digest, touch, trim
+from codegen.cache import cache_dir, record, source_digest, touch, trim
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
 from codegen.generator import DEFAULT_OUT, generate_tree
 from codegen.progress import run_counting_lines
@@ -159,6 +159,8 @@ def run_closed_loop_c(
     tree = Path(source) if source is not None else scenario_tree(scenario)
     build_dir = cache_dir("c-build") if source is None else workdir / "c-build"
     exe = build_example(tree, f"{variant}_{precision}", build_dir, STRICT_FLAGS + OPT_FLAGS)
+    if source is None:
+        record(build_dir)  # the cache's: its objects and executables are entries of their own
     touch(exe)
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from codegen import outdir
 from codegen.embedded import LINKER_SCRIPT, SOURCE_DIR
 from codegen.embedded.plant import PlantSources, generate_plant
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
@@ -137,6 +138,7 @@ def _copy_controller(controller: ControllerSources, dest: Path) -> ControllerSou
 def _compile(
     tc: Toolchain, source: Path, obj: Path, flags: Sequence[str], *, log: list[str], callgraph: bool = False
 ) -> Path:
+    source, obj = Path(source).absolute(), Path(obj).absolute()  # the compiler runs in obj's folder
     obj.parent.mkdir(parents=True, exist_ok=True)
     extra = ["-fcallgraph-info=su", "-fstack-usage"] if callgraph else []
     cmd = [tc.cc, *flags, *extra, "-c", str(source), "-o", str(obj)]
@@ -267,15 +269,50 @@ def build(
     *,
     controller: ControllerSources | None = None,
     scenario: Any = None,
+    force: bool = False,
 ) -> BuildResult:
     """Generate (unless ``controller`` is given), compile, link and measure into ``out_dir``;
-    the controller and the program's plant are those of ``scenario`` (None: the paper's)."""
+    the controller and the program's plant are those of ``scenario`` (None: the paper's).
+
+    ``out_dir`` is an output folder (:mod:`codegen.outdir`): new, empty or written by an
+    earlier build, else refused unless ``force`` (then the build's files are written into it
+    and every other file is left alone). The build runs in a staging folder and its files are
+    moved in when it succeeds; an earlier build's files it does not write are removed."""
+    _check_choices(precision, variant)
+    command = f"annsym build --target {target} --precision {precision} --variant {variant}"
+    final = Path(out_dir).absolute()
+    with outdir.staged(final, command, force=force) as tmp:
+        result = _build_into(tmp, target, precision, variant, controller=controller, scenario=scenario)
+        log = tmp / "build.log"
+        log.write_text(log.read_text().replace(str(tmp), str(final)))  # the paths the files end up at
+    program = final / result.program.relative_to(tmp)
+    return BuildResult(
+        final, target, precision, variant, final / "libannsym.a", final / "include", program, result.size
+    )
+
+
+def _check_choices(precision: str, variant: str) -> None:
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+
+
+def _build_into(
+    out_dir: Path,
+    target: str,
+    precision: str,
+    variant: str,
+    *,
+    controller: ControllerSources | None = None,
+    scenario: Any = None,
+) -> BuildResult:
+    """:func:`build` into the new folder ``out_dir`` (no output-folder rules: a staging folder
+    or a cache entry of annsym's own). Every path handed to the compiler is absolute, since it
+    runs in the object's folder."""
+    _check_choices(precision, variant)
     tc = toolchain(target)
-    out_dir = Path(out_dir)
+    out_dir = Path(out_dir).absolute()
     out_dir.mkdir(parents=True, exist_ok=True)
     src_dir, obj_dir = out_dir / "src", out_dir / "obj"
     if controller is None:
@@ -288,9 +325,7 @@ def build(
     library = out_dir / "libannsym.a"
     objs = compile_library(tc, controller, variant, obj_dir, library, log)
     include_dir = out_dir / "include"
-    if include_dir.exists():
-        shutil.rmtree(include_dir)
-    include_dir.mkdir()
+    include_dir.mkdir(exist_ok=True)
     for header in controller.headers:
         shutil.copy2(header, include_dir / header.name)
     program = compile_program(tc, variant, include_dir, plant, library, obj_dir, out_dir / PROGRAM_NAMES[target], log)
@@ -342,7 +377,7 @@ def build_cached(
 ) -> BuildResult:
     """:func:`build` into the cache: generated sources in ``workdir``, the compiled result
     reused whenever every input (sources, flags, compiler) is unchanged."""
-    workdir = Path(workdir)
+    workdir = Path(workdir).absolute()
     src_dir = workdir / "src"
     if controller is None:
         controller = generate_controller(src_dir / "controller", precision, variant, scenario)
@@ -364,11 +399,14 @@ def build_cached(
     partial = out.with_name(out.name + f".{os.getpid()}.tmp")
     if partial.exists():
         shutil.rmtree(partial)
-    result = build(partial, target, precision, variant, controller=controller, scenario=scenario)
+    result = _build_into(partial, target, precision, variant, controller=controller, scenario=scenario)
     try:
         partial.rename(out)
     except OSError:  # a concurrent build finished first: use it
         shutil.rmtree(partial, ignore_errors=True)
+    from codegen.cache import trim
+
+    trim(keep=out)  # recorded as the cache's entry, and the cache kept within its limit
     return BuildResult(
         out, target, precision, variant, out / "libannsym.a", out / "include", out / PROGRAM_NAMES[target], result.size
     )
