@@ -629,11 +629,10 @@ def _host_files(env: jinja2.Environment, ctx: dict[str, Any], texts: dict[str, s
     return {rel: files[rel] for rel in ctx["host"]["files"]}
 
 
-def _write(out_dir: Path, files: dict[str, str], manifest: dict[str, Any], command: str, force: bool) -> None:
+def _write(folder: outdir.OutputFolder, files: dict[str, str], manifest: dict[str, Any]) -> None:
     """Write ``files`` (relative path -> text) and the manifest into the output folder
-    ``out_dir`` (:mod:`codegen.outdir`'s rules: marked, never another's folder); remove the
+    ``folder`` (:mod:`codegen.outdir`'s rules: marked, never another's folder); remove the
     files that an earlier generation listed in its marker and this one no longer writes."""
-    folder = outdir.claim(out_dir, command, force=force)
     written = [*files, "manifest.json"]
     folder.begin(written)
     for rel, text in files.items():
@@ -659,8 +658,8 @@ def generate(
     or written by annsym (:mod:`codegen.outdir`); ``force``: write into another folder too,
     leaving its other files alone.
     """
-    out_dir = Path(out_dir)
     cmd = command or f"{COMMAND} --precision {precision} --variant {variant}"
+    folder = outdir.claim(out_dir, cmd, force=force)  # refused before the work, not after
     texts: dict[str, str] = {}
     ctx = context([(variant, precision)], cmd, texts, host=False, scenario=scenario)
     build = ctx["builds"][0]
@@ -668,7 +667,7 @@ def generate(
     hashes, total = _hash_files(files)
     manifest = {**{k: v for k, v in ctx.items() if k != "builds"}, "build": build}
     manifest.update({"files": hashes, "content_hash": total})
-    _write(out_dir, files, manifest, cmd, force)
+    _write(folder, files, manifest)
     return manifest
 
 
@@ -684,7 +683,7 @@ def generate_tree(
     ``host/``, build files, README and manifest) into ``out_dir``; returns the manifest dict.
     ``out_dir`` must be new, empty or written by annsym (:mod:`codegen.outdir`); ``force``:
     write into another folder too, leaving its other files alone."""
-    out_dir = Path(out_dir)
+    folder = outdir.claim(out_dir, command, force=force)  # refused before the work, not after
     texts: dict[str, str] = {}
     ctx = context(tuple(builds), command, texts, scenario=scenario)
     env = _environment()
@@ -700,7 +699,7 @@ def generate_tree(
     files["README.md"] = _render(env, "README.md.j2", ctx, banner=_banner("md", command))
     hashes, total = _hash_files(files)
     manifest = {**ctx, "files": hashes, "content_hash": total}
-    _write(out_dir, files, manifest, command, force)
+    _write(folder, files, manifest)
     return manifest
 
 

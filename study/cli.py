@@ -4,16 +4,23 @@ run by the compiled study engine on local worker processes or a Dask cluster."""
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from annsym.cli import UserError, add_force_argument, add_scenario_arguments, scenario_from_args, staged_dir
 
-#: what ``annsym study`` writes into its folder (a rerun resumes from study.csv)
-STUDY_OUTPUTS = ("study.csv", "study.parquet", "summary.json", "summary.md", "fig_*.png", "study.csv.*.tmp", "sample-*")
+if TYPE_CHECKING:
+    from codegen.outdir import OutputFolder
+
+#: what ``annsym study`` writes into its folder (a rerun of the same study resumes from study.csv);
+#: ``--sample INDEX`` writes ``sample-INDEX/``, an output folder of its own
+STUDY_OUTPUTS = ("study.csv", "study.parquet", "summary.json", "summary.md", "fig_distributions.png", "fig_worst.png")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -45,7 +52,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("out/study"),
         metavar="DIR",
-        help="output folder: study.csv (resumed by a rerun), study.parquet, summary.json/.md, figures",
+        help="output folder: study.csv (resumed by a rerun of the same study; a folder of another study is refused), "
+        "study.parquet, summary.json/.md, figures",
     )
     p.add_argument(
         "--sample",
@@ -56,19 +64,30 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "trajectory.csv, summary.json and figures into DIR/sample-INDEX",
     )
     p.add_argument("--no-figures", action="store_true", help="skip the figures (and the worst sample's rerun)")
+    add_force_argument(p)
     p.add_argument("--quiet", action="store_true", help="no progress or messages")
 
 
-def _check_out(out: Path) -> None:
-    import fnmatch
+def study_identity(mode: str, seed: int | None, keys: dict, context: dict) -> str:
+    """What makes two runs the same study (and a rerun a resume): the mode, the seed, the keys
+    of the set and what every row depends on (:func:`study.run.context`); not the number of
+    samples, so that a rerun with more samples adds rows. Readable, with a hash."""
+    blob = json.dumps({"mode": mode, "seed": seed, "keys": keys, "context": context}, sort_keys=True, default=str)
+    digest = hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return f"{mode}" + (f", seed {seed}" if seed is not None else "") + f", #{digest}"
 
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out: {out} is not a directory")
-    if out.is_dir():
-        foreign = sorted(p.name for p in out.iterdir() if not any(fnmatch.fnmatch(p.name, g) for g in STUDY_OUTPUTS))
-        if foreign:
-            raise UserError(f"--out: {out} holds files a study does not write ({', '.join(foreign[:5])})")
-    out.mkdir(parents=True, exist_ok=True)
+
+def _check_out(out: Path, identity: str, force: bool) -> OutputFolder:
+    """The study's output folder (:mod:`codegen.outdir`): new, empty or holding the same study
+    (resumed), else refused unless ``force``; its files are listed in the marker before the
+    study writes them, and none of them may be a link."""
+    from codegen.outdir import claim
+
+    folder = claim(out, "annsym study", force=force, label="--out", identity=identity)
+    folder.begin(STUDY_OUTPUTS)
+    for name in STUDY_OUTPUTS:
+        folder.target(name)
+    return folder
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
     )
     set_path = args.set if args.set is not None else DEFAULT_SET
     uset = load(set_path, base)
+    keys = {k.name: {"dist": k.dist, **k.params, "grid": k.grid} for k in uset.keys}
     settings = runner.StudySettings(
         duration=args.duration if args.duration is not None else uset.duration,
         settle_time=args.settle if args.settle is not None else uset.settle_time,
@@ -102,7 +122,8 @@ def run(args: argparse.Namespace) -> int:
     ctx = runner.context(base, settings)
     seed = args.draw_seed if args.draw_seed is not None else uset.seed
     samples = grid(uset, ctx) if args.grid else monte_carlo(uset, args.samples or uset.samples, seed, ctx)
-    _check_out(args.out)
+    mode = "grid" if args.grid else "monte-carlo"
+    folder = _check_out(args.out, study_identity(mode, None if args.grid else seed, keys, ctx), args.force)
     if args.sample is not None:
         return _one_sample(base, samples, settings, args)
     from codegen.compile import CompileError
@@ -131,11 +152,11 @@ def run(args: argparse.Namespace) -> int:
         "scenario": base.description,
         "robot": base.robot.name,
         "set": str(set_path),
-        "mode": "grid" if args.grid else "monte-carlo",
+        "mode": mode,
         "seed": None if args.grid else seed,
         "duration_s": settings.duration,
         "settle_time_s": settings.settle_time,
-        "keys": {k.name: {"dist": k.dist, **k.params, "grid": k.grid} for k in uset.keys},
+        "keys": keys,
     }
     data = summary.summarize(args.out / "study.csv", info)
     if not args.no_figures:
@@ -144,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
         plots.distributions(args.out / "study.csv", args.out)
         data["worst_check"] = _worst(base, samples, settings, data, args.out, args.quiet)
     summary.write(args.out, data)
+    folder.finish(STUDY_OUTPUTS, replace=False)  # names what else is in the folder
     if not args.quiet:
         rate = 60 * counts["run"] / wall if counts["run"] else 0.0
         files = "study.csv" + (", study.parquet" if parquet else "") + ", summary.json, summary.md"
@@ -171,9 +193,9 @@ def _one_sample(base, samples, settings, args: argparse.Namespace) -> int:  # no
     if not found:
         raise UserError(f"--sample: {args.sample} is not a sample of this study (0..{len(samples) - 1})")
     out = args.out / f"sample-{args.sample}"
-    out.mkdir(exist_ok=True)
     result = simulate(scenario_for(base, found[0].values), settings.config(), quiet=args.quiet)
-    write_outputs(result, out, figures=not args.no_figures)
+    with staged_dir(out, "annsym study --sample", option="--sample", force=args.force) as tmp:
+        write_outputs(result, tmp, figures=not args.no_figures)
     if not args.quiet:
         print(f"wrote {out}/trajectory.csv, summary.json" + ("" if args.no_figures else " and 3 figures"))
     return 0
