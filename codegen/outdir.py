@@ -208,6 +208,12 @@ def _walk_files(folder: Path) -> Iterator[str]:
             yield (rel / name).as_posix()
 
 
+def _marked_subfolder(path: Path) -> bool:
+    """``path`` is a folder (not a link) holding a marker: an output or staging folder of annsym
+    (``out/simulate/`` in ``out/``), which a folder may hold and still count as empty."""
+    return path.is_dir() and not path.is_symlink() and (path / MARKER).is_file()
+
+
 def _refused_always(path: Path) -> bool:
     """The file system root and the home folder are never output folders."""
     home = Path.home().absolute()
@@ -332,8 +338,9 @@ def claim(
 ) -> OutputFolder:
     """Check that annsym may write into ``path`` for ``command`` (nothing is written yet).
 
-    A new folder, an empty one or one whose :data:`MARKER` is of the same command (its first
-    two words) is accepted; a non-empty folder without a marker, or one written by another
+    A new folder, an empty one (or holding only annsym's output folders, e.g. ``out/`` holding
+    ``out/simulate/``) or one whose :data:`MARKER` is of the same command (:func:`kind`) is
+    accepted; a non-empty folder without a marker, or one written by another
     command, is refused unless ``force`` (then no file of the other is ever deleted).
     ``identity`` names what the folder holds (e.g. which study): a folder of another identity
     is refused unless ``force``. Errors are :class:`OutputFolderError` starting with ``label``
@@ -349,7 +356,7 @@ def claim(
     way_out = "choose a new or empty folder, or add --force to write annsym's files into it (others are left alone)"
     if marker is None and path.is_dir() and not force:
         try:
-            names = sorted(p.name for p in path.iterdir())
+            names = sorted(p.name for p in path.iterdir() if not _marked_subfolder(p))
         except OSError as exc:
             raise OutputFolderError(f"{label}: cannot read {path}: {exc.strerror or exc}") from exc
         if names:

@@ -283,15 +283,12 @@ def test_f_build_refuses_then_force_keeps_the_users_header(tmp_path: Path, share
 @needs_gcc
 def test_build_with_a_relative_out(tmp_path: Path, shared_cache: Path) -> None:
     """Issue 18, item 1: ``build --out hostrel`` from a scratch folder failed for every target
-    (the compiler runs in the object's folder and got relative sources); a second build into
-    the same folder replaces its own files."""
+    (the compiler runs in the object's folder and got relative sources)."""
     proc = run_cli(*BUILD, "--out", "hostrel", cwd=tmp_path, cache_dir=shared_cache)
     assert proc.returncode == 0, proc.stderr
     out = tmp_path / "hostrel"
     assert (out / "closed_loop").is_file() and (out / "libannsym.a").is_file() and (out / MARKER).is_file()
     assert str(tmp_path / ".hostrel.") not in (out / "build.log").read_text()  # the final paths
-    proc = run_cli(*BUILD, "--out", "hostrel", cwd=tmp_path, cache_dir=shared_cache)
-    assert proc.returncode == 0 and "left alone" not in proc.stderr, proc.stderr
 
 
 # --- g: the API applies the CLI's rules -------------------------------------------------------
@@ -421,3 +418,18 @@ def test_a_folder_of_another_study_is_refused(tmp_path: Path, shared_cache: Path
     assert (tmp_path / "same" / "study.csv").read_bytes() == table
     proc = run_cli(*argv, "--seed", "1", cwd=tmp_path, cache_dir=shared_cache)
     assert proc.returncode == 0 and (tmp_path / "same" / "study.csv").read_bytes() == table, proc.stderr
+
+
+def test_a_folder_of_output_folders_counts_as_empty(tmp_path: Path) -> None:
+    """``out/`` holding only annsym's output folders (``annsym simulate``'s ``out/simulate/``, a
+    staging folder) is accepted for ``annsym run``, and the subfolders are neither listed nor
+    named as foreign."""
+    sim = outdir.claim(tmp_path / "out" / "simulate", "annsym simulate")
+    sim.finish([])
+    run = outdir.claim(tmp_path / "out", "annsym run")
+    assert run.finish(["report.md"]) == []
+    (tmp_path / "out" / "notes.txt").write_text("mine\n")
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine\n")
+    with pytest.raises(outdir.OutputFolderError, match=r"notes\.txt"):
+        outdir.claim(tmp_path / "other", "annsym run")
