@@ -28,6 +28,7 @@ killed run (its pid gone) is removed by the next run into the same folder.
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import shutil
@@ -401,7 +402,7 @@ def clean_stale_staging(folder: Path) -> list[Path]:
     only those marked by annsym with a pid on this host that no longer runs. Returns them."""
     removed = []
     host = socket.gethostname()
-    for sibling in sorted(folder.parent.glob(f".{folder.name}.*{STAGING_SUFFIX}")):
+    for sibling in sorted(folder.parent.glob(f".{glob.escape(folder.name)}.*{STAGING_SUFFIX}")):
         if sibling.is_symlink() or not sibling.is_dir():
             continue
         try:
