@@ -19,7 +19,8 @@ import numpy as np
 from annsym import closed_loop
 from annsym.params import ControllerParams
 from annsym.scenario import Scenario
-from codegen.cache import cache_dir, record, source_digest, touch, trim
+from codegen import outdir
+from codegen.cache import CacheError, cache_dir, record, source_digest, touch, trim
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
 from codegen.generator import DEFAULT_OUT, generate_tree
 from codegen.progress import run_counting_lines
@@ -89,6 +90,16 @@ def tree_key(scenario: Scenario) -> dict:
     return scenario.structure() | {"q0": list(scenario.q0)}
 
 
+def _remove_tree(tree: Path) -> None:
+    """Remove an unfinished generated tree of the cache (no manifest) before its replacement:
+    only one annsym marked (:mod:`codegen.outdir`); any other folder there raises CacheError."""
+    if not (tree.exists() or tree.is_symlink()):
+        return
+    if tree.is_symlink() or not tree.is_dir() or outdir.read_marker(tree) is None:
+        raise CacheError(f"ANNSYM_CACHE: {tree} is not a tree annsym generated; remove it")
+    shutil.rmtree(tree, ignore_errors=True)
+
+
 def scenario_tree(scenario: Scenario) -> Path:
     """The generated tree of ``scenario``: the committed ``generated_c/`` when the scenario
     has its structure, else a tree generated once into ``$ANNSYM_CACHE/generated/<hash>``
@@ -105,7 +116,7 @@ def scenario_tree(scenario: Scenario) -> Path:
             # default gains and disturbance gain 1: the runtime values reach the example on its
             # command line, so one tree serves every value of them
             generate_tree(partial, scenario=scenario.with_values(params=params, disturbance_gain=1.0))
-            shutil.rmtree(tree, ignore_errors=True)
+            _remove_tree(tree)
             os.replace(partial, tree)  # atomic: a concurrent run never sees half a tree
         trim(keep=root)
     else:

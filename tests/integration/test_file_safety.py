@@ -433,3 +433,18 @@ def test_a_folder_of_output_folders_counts_as_empty(tmp_path: Path) -> None:
     (tmp_path / "other" / "notes.txt").write_text("mine\n")
     with pytest.raises(outdir.OutputFolderError, match=r"notes\.txt"):
         outdir.claim(tmp_path / "other", "annsym run")
+
+
+def test_cached_tree_replaced_only_when_annsyms(tmp_path: Path) -> None:
+    """``codegen/host.py``'s cached trees: an unfinished tree is removed before its replacement
+    only when it carries annsym's marker; any other folder in its place is an error, kept."""
+    from codegen.host import _remove_tree
+
+    ours = outdir.claim(tmp_path / "ours", "annsym generate")
+    ours.begin(["Makefile"])
+    _remove_tree(tmp_path / "ours")
+    assert not (tmp_path / "ours").exists()
+    user_files(tmp_path, {"theirs/notes.txt": "mine\n"})
+    with pytest.raises(cache.CacheError, match="not a tree annsym generated"):
+        _remove_tree(tmp_path / "theirs")
+    assert (tmp_path / "theirs" / "notes.txt").is_file()
