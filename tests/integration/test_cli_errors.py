@@ -2,7 +2,7 @@
 
 Every user error is one line ``annsym: error: ...`` naming the option, key or file (exit status
 2); a diverging run on any backend writes the rows it has, says where it stopped and exits 1;
-outputs are replaced as a whole; help texts and the README say what the tools do.
+outputs hold one run's complete set; help texts and the README say what the tools do.
 """
 
 from __future__ import annotations
