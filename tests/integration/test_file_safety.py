@@ -122,6 +122,7 @@ def test_a_cache_root_api() -> None:
 # --- b: eviction and --clear touch only the cache's entries -----------------------------------
 
 
+@needs_gcc
 def test_b_eviction_keeps_the_users_files(tmp_path: Path) -> None:
     """Row b: with ``ANNSYM_CACHE`` a folder of the user's and a 1 MB limit, ``simulate``'s
     eviction deleted ``docs/data.bin`` (3 MB); the cache now evicts only entries it recorded."""
@@ -320,6 +321,7 @@ def test_g_api_refuses_the_root_and_foreign_folders(tmp_path: Path) -> None:
 # --- h: a user's figure in a simulate folder -------------------------------------------------
 
 
+@needs_gcc
 def test_h_users_figure_survives_simulate(tmp_path: Path, shared_cache: Path) -> None:
     """Row h: ``simulate --out d`` deleted ``d/fig_final_for_paper.png`` (it matched
     ``fig*.png``). A folder of the user's is refused; inside annsym's own folder the user's
@@ -403,6 +405,7 @@ def test_another_commands_folder_is_refused(tmp_path: Path) -> None:
 # --- issue 17, part 3: two studies into one folder ----------------------------------------------
 
 
+@needs_gcc
 def test_a_folder_of_another_study_is_refused(tmp_path: Path, shared_cache: Path) -> None:
     """Two ``annsym study --out same`` runs with seeds 1 and 2 both exited 0 and only seed 1's
     rows remained: the second is refused (one line naming the other study), the first one's
