@@ -440,8 +440,9 @@ def _move_in(folder: OutputFolder, tmp: Path, files: list[str], force: bool) -> 
         # another run created the folder meanwhile: its rules again
         folder = claim(folder.path, folder.command, force=force, label=folder.label, identity=folder.identity)
     folder.begin(files)
-    for rel in files:
-        os.replace(tmp / rel, folder.target(rel))
+    targets = {rel: folder.target(rel) for rel in files}  # every path checked before the first moves
+    for rel, target in targets.items():
+        os.replace(tmp / rel, target)
     folder.finish(files)
 
 
