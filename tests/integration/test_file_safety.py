@@ -451,3 +451,23 @@ def test_cached_tree_replaced_only_when_annsyms(tmp_path: Path) -> None:
     with pytest.raises(cache.CacheError, match="not a tree annsym generated"):
         _remove_tree(tmp_path / "theirs")
     assert (tmp_path / "theirs" / "notes.txt").is_file()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        GENERATE,
+        BUILD,
+        SIMULATE,
+        ["run", "--robot", "planar2", "--duration", "0.2", "--qemu-seconds", "0"],
+        ["study", "--robot", "planar2", "--samples", "2", "--duration", "0.2", "--no-figures"],
+    ],
+    ids=lambda argv: argv[0],
+)
+def test_every_writer_refuses_a_folder_of_the_users(tmp_path: Path, argv: list[str]) -> None:
+    """Rows d–h for every command that writes a folder: a non-empty folder annsym did not
+    write is refused in one line before any work, and nothing in the sandbox changes."""
+    user_files(tmp_path / "mine", {"notes.txt": "mine\n", "sub/data.csv": "1,2\n"})
+    before = snapshot(tmp_path)
+    one_error(run_cli(*argv, "--out", "mine", cwd=tmp_path, cache_dir=tmp_path / "cache"), "mine", "--force")
+    assert snapshot(tmp_path) == before
