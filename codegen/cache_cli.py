@@ -9,6 +9,7 @@ entries are evicted when a new one is written.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from codegen import cache
 
@@ -40,4 +41,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"entries:  {data['entries']}")
     print(f"size:     {_mb(data['bytes'])}")
     print(f"limit:    {limit} (ANNSYM_CACHE_MAX_MB; least recently used entries are evicted)")
+    others = cache.unrecorded(Path(data["location"]))
+    if others:
+        shown = ", ".join(others[:5]) + (", ..." if len(others) > 5 else "")
+        print(f"other:    {len(others)} name(s) the cache did not record writing, never touched: {shown}")
     return 0
