@@ -471,3 +471,21 @@ def test_every_writer_refuses_a_folder_of_the_users(tmp_path: Path, argv: list[s
     before = snapshot(tmp_path)
     one_error(run_cli(*argv, "--out", "mine", cwd=tmp_path, cache_dir=tmp_path / "cache"), "mine", "--force")
     assert snapshot(tmp_path) == before
+
+
+def test_the_marker_is_written_first_and_versioned(tmp_path: Path) -> None:
+    """The marker lists a run's files before they are written, so a run killed half-way still
+    names what it left (the next run removes it); a marker of another format is refused, never
+    guessed at."""
+    first = outdir.claim(tmp_path / "out", "annsym generate")
+    first.begin(["a.c", "b.c"])
+    assert json.loads((tmp_path / "out" / MARKER).read_text())["files"] == ["a.c", "b.c"]
+    first.write_text("a.c", "int a;\n")  # ... and the run is killed here
+    again = outdir.claim(tmp_path / "out", "annsym generate")
+    assert again.listed == {"a.c", "b.c"}
+    again.finish(["c.c"])
+    assert not (tmp_path / "out" / "a.c").exists()
+    data = json.loads((tmp_path / "out" / MARKER).read_text())
+    (tmp_path / "out" / MARKER).write_text(json.dumps(data | {"format": 99}))
+    with pytest.raises(outdir.OutputFolderError, match="format 99"):
+        outdir.claim(tmp_path / "out", "annsym generate")
