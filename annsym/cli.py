@@ -207,6 +207,11 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.Argument
     subparsers = {}
     for name, (_, help_text) in SUBCOMMANDS.items():
         subparsers[name] = sub.add_parser(name, help=help_text, description=help_text)
+        # also after the command (``annsym build ... --debug``); SUPPRESS: not given here
+        # leaves the value of ``annsym --debug build`` alone
+        subparsers[name].add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks on errors"
+        )
     return parser, subparsers
 
 
@@ -224,12 +229,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if module is None:
         parser.print_help()
         return 2
+    from codegen.compile import CompileError  # a failed compiler is one line, like a user error
+
     try:
         return int(module.run(args) or 0)
     except KeyboardInterrupt:
         print("annsym: interrupted", file=sys.stderr)
         return 130
-    except (UserError, ValueError, OSError) as exc:
+    except (UserError, ValueError, OSError, CompileError) as exc:
         if args.debug:
             raise
         message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)

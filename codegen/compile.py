@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 from collections.abc import Sequence
@@ -21,7 +22,30 @@ OPT_FLAGS = ("-O2",)
 
 
 class CompileError(RuntimeError):
-    """The compiler failed; the message carries its command and output."""
+    """The compiler failed. The first line of the message names the compiler, the file it was
+    compiling and its first error (what the command line prints); the full command and the
+    compiler's output follow on the next lines."""
+
+
+def first_error(output: str) -> str:
+    """The first line of a compiler's ``output`` that reports an error (gcc: "error:", the
+    linker: "cannot", "No space"), else its first non-empty line, else "no output"."""
+    lines = [ln.strip() for ln in output.splitlines() if ln.strip()]
+    for line in lines:
+        if re.search(r"\b(error|fatal|cannot|No space|Permission denied|Read-only)\b", line, re.IGNORECASE):
+            return line
+    return lines[0] if lines else "no output"
+
+
+def compiler_failure(cmd: Sequence[str | Path], returncode: int, output: str) -> str:
+    """The message of a failed compiler run: one line naming the program, the source file
+    (the last ``.c``/``.o`` argument) and its first error, then the full command and output."""
+    args = [str(c) for c in cmd]
+    sources = [a for a in args[1:] if a.endswith((".c", ".s", ".S"))] or [a for a in args[1:] if a.endswith(".o")]
+    what = f" on {Path(sources[-1]).name}" if sources else ""
+    status = f"exit {returncode}" if returncode >= 0 else f"signal {-returncode}"
+    head = f"{args[0]} failed{what} ({status}): {first_error(output)}"
+    return f"{head}\ncommand: {' '.join(args)}\n{output.rstrip()}"
 
 
 def compiler() -> str:
@@ -42,12 +66,16 @@ def _headers(include_dirs: Sequence[Path]) -> list[Path]:
     return sorted(p for d in include_dirs for p in Path(d).glob("*.h"))
 
 
-def run_compiler(args: Sequence[str]) -> None:
-    """Run the compiler with ``args``; raise :class:`CompileError` on failure."""
-    cmd = [compiler(), *args]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+def run_compiler(args: Sequence[str], cc: str | None = None) -> None:
+    """Run the compiler ``cc`` (default :func:`compiler`) with ``args``; raise
+    :class:`CompileError` on failure."""
+    cmd = [cc or compiler(), *args]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    except OSError as exc:  # not executable, or not a program at all
+        raise CompileError(f"C compiler {cmd[0]} cannot be run: {exc.strerror or exc}") from exc
     if proc.returncode != 0:
-        raise CompileError(f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}")
+        raise CompileError(compiler_failure(cmd, proc.returncode, proc.stdout + proc.stderr))
 
 
 def compile_object(
@@ -145,7 +173,9 @@ __all__ = [
     "compile_object",
     "compile_tree",
     "compiler",
+    "compiler_failure",
     "example_sources",
+    "first_error",
     "have_compiler",
     "link",
     "run_compiler",

@@ -15,7 +15,6 @@ import hashlib
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 from collections.abc import Callable
@@ -26,6 +25,7 @@ import casadi as ca
 from codegen.cache import cache_dir as shared_cache_dir
 from codegen.cache import source_digest as shared_source_digest
 from codegen.cache import touch, trim
+from codegen.compile import CompileError, run_compiler
 
 #: The simulation library is only ever loaded on the machine that built it. Without semantic
 #: interposition gcc may inline CasADi's small helpers (casadi_copy, casadi_fill, ...) rather
@@ -88,7 +88,11 @@ def compiled(
         cg.add(fn)
         cg.generate(f"{tmp}/")
         partial = lib.with_suffix(f".{os.getpid()}.tmp")
-        subprocess.run([cc, *CFLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(partial), "-lm"], check=True)
+        try:
+            run_compiler([*CFLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(partial), "-lm"], cc)
+        except CompileError:
+            partial.unlink(missing_ok=True)  # a half-written library of a full disk
+            raise
         partial.replace(lib)  # atomic: a concurrent run never loads a half-written file
     trim(keep=lib)
     return ca.external(name, str(lib)), False

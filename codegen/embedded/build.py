@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from codegen.compile import compiler_failure
 from codegen.embedded import LINKER_SCRIPT, SOURCE_DIR
 from codegen.embedded.plant import PlantSources, generate_plant
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
@@ -141,11 +142,15 @@ def _compile(
     extra = ["-fcallgraph-info=su", "-fstack-usage"] if callgraph else []
     cmd = [tc.cc, *flags, *extra, "-c", str(source), "-o", str(obj)]
     log.append(" ".join(cmd))
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=obj.parent)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=obj.parent)
+    except OSError as exc:  # not executable, or not a program at all
+        raise ToolchainError(f"{tc.cc} cannot be run: {exc.strerror or exc}") from exc
     if proc.stderr.strip():
         log.append(proc.stderr.rstrip())
     if proc.returncode != 0:
-        raise ToolchainError(f"compiling {source.name} failed:\n" + "\n".join(proc.stderr.splitlines()[-30:]))
+        output = "\n".join((proc.stderr or proc.stdout).splitlines()[-30:])
+        raise ToolchainError(compiler_failure(cmd, proc.returncode, output))
     return obj
 
 

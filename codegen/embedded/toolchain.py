@@ -29,6 +29,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from codegen.compile import compiler_failure
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
 
 #: The Cortex-M4F: Thumb-2, hardware single-precision FPU, hard-float calling convention.
@@ -105,11 +106,13 @@ def run(cmd: Sequence[str | Path], *, cwd: Path | None = None, timeout: float = 
     args = [str(c) for c in cmd]
     try:
         proc = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=timeout, check=False)
+    except OSError as exc:  # not executable, or not a program at all
+        raise ToolchainError(f"{args[0]} cannot be run: {exc.strerror or exc}") from exc
     except subprocess.TimeoutExpired as exc:
         raise ToolchainError(f"{Path(args[0]).name} timed out after {timeout:.0f} s") from exc
     if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-30:]
-        raise ToolchainError(f"{Path(args[0]).name} failed (exit {proc.returncode}):\n" + "\n".join(tail))
+        tail = "\n".join((proc.stderr or proc.stdout).strip().splitlines()[-30:])
+        raise ToolchainError(compiler_failure(args, proc.returncode, tail))
     return proc.stdout
 
 
