@@ -30,7 +30,7 @@ from annsym.robot import RobotModel
 from annsym.robots import DEFAULT_ROBOT
 from annsym.robots.presets import PRESETS
 from annsym.sensing import SensingError, SensingModel
-from annsym.trajectory import Trajectory, read_trajectory_csv
+from annsym.trajectory import Trajectory, read_trajectory_csv, trajectory_key
 
 
 class ScenarioError(ValueError):
@@ -71,6 +71,8 @@ class Scenario:
     #: names of the fields that were derived from the model (filled in by __post_init__)
     derived: tuple[str, ...] = field(default=(), compare=False, init=False)
     trajectory_name: str = field(default="", compare=False, init=False)
+    #: what identifies the trajectory's Function in cache keys (:func:`annsym.trajectory.trajectory_key`)
+    trajectory_key: str = field(default="", compare=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
         desc = self.robot
@@ -131,9 +133,13 @@ class Scenario:
             object.__setattr__(self, "trajectory_name", name)
             traj = named[name]
         else:
-            object.__setattr__(self, "trajectory_name", getattr(traj, "name", "custom"))
-        if getattr(traj, "m", desc.m) != desc.m:
+            object.__setattr__(self, "trajectory_name", str(getattr(traj, "name", "custom")))
+        if isinstance(getattr(traj, "m", None), int) and traj.m != desc.m:
             raise ScenarioError(f"trajectory: has {traj.m} axes, {desc.name} has m = {desc.m} task axes")
+        try:
+            object.__setattr__(self, "trajectory_key", trajectory_key(traj, desc.m))
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from exc
         object.__setattr__(self, "trajectory", traj)
         if preset is None:
             derived.append("disturbance")
@@ -219,7 +225,7 @@ class Scenario:
             "robot": self.robot.name,
             "robot_digest": hashlib.sha256(repr(self.robot).encode()).hexdigest(),
             "friction": repr(self.friction),
-            "trajectory": repr(self.trajectory),
+            "trajectory": self.trajectory_key,
             "disturbance_scale": self.disturbance_scale,
             "N_h": self.params.N_h,
         }

@@ -293,6 +293,49 @@ def read_trajectory_csv(path: str | Path) -> SampledTrajectory:
 
 Trajectory = Line | BackAndForthLine | Circle | SumOfSines | SampledTrajectory
 
+#: the trajectory types of this module: frozen dataclasses whose repr lists every field (a
+#: SampledTrajectory's: the digest of its data) and whose code is annsym's own, which every
+#: cache key hashes; their repr therefore identifies the Function they build
+TRAJECTORY_TYPES = (Line, BackAndForthLine, Circle, SumOfSines, SampledTrajectory)
+
+
+def trajectory_key(traj: object, m: int) -> str:
+    """What identifies the Function of the trajectory ``traj`` (``m`` task axes) in a cache
+    key, after checking that ``traj`` is one.
+
+    One of :data:`TRAJECTORY_TYPES` (exactly, not a subclass): its repr, without building the
+    Function. Any other object must have ``function()`` returning a ``casadi.Function``
+    ``(t) -> (xd, xd_dot, xd_ddot)`` of m entries each; its key is the SHA-256 of the serialized
+    Function — never the object's repr, which a user class may write as it likes. A Function
+    that cannot be serialized (e.g. one loaded from a compiled library) is refused: the cache
+    could not tell two of them apart. Errors are ValueError naming ``trajectory``.
+    """
+    if type(traj) in TRAJECTORY_TYPES:
+        return repr(traj)
+    build = getattr(traj, "function", None)
+    if not callable(build):
+        raise ValueError(
+            "trajectory: must be a trajectory name, a .csv file or a trajectory object with a "
+            f".function() method returning a casadi.Function, got {type(traj).__name__} {traj!r:.60}"
+        )
+    fn = build()
+    if not isinstance(fn, ca.Function):
+        raise ValueError(f"trajectory: .function() must return a casadi.Function, got {type(fn).__name__}")
+    if fn.n_in() != 1 or fn.numel_in(0) != 1 or fn.n_out() != 3 or any(fn.numel_out(i) != m for i in range(3)):
+        raise ValueError(
+            f"trajectory: .function() must map t (1 value) to xd, xd_dot, xd_ddot ({m} values each), "
+            f"got {fn.n_in()} input(s) and outputs of sizes {[fn.numel_out(i) for i in range(fn.n_out())]}"
+        )
+    try:
+        blob = fn.serialize()
+    except RuntimeError as exc:
+        raise ValueError(
+            f"trajectory: the Function {fn.name()!r} cannot be serialized, so the compile cache cannot key it "
+            "(build it from CasADi expressions)"
+        ) from exc
+    return f"{type(traj).__qualname__} sha256={hashlib.sha256(blob.encode()).hexdigest()}"
+
+
 #: The paper's line of Section 5, x_d(t) = (0.01t + 0.4021, 0.03t − 0.2001, 0.02t + 0.3818) [m].
 PAPER_LINE = Line(start=(0.4021, -0.2001, 0.3818), velocity=(0.01, 0.03, 0.02))
 

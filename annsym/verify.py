@@ -39,7 +39,7 @@ from annsym.batch import evaluate
 from annsym.dynamics import FrictionModel
 from annsym.robot import Planar2Link, Puma560, RobotModel
 from annsym.robots.chain import ChainDescription
-from annsym.robots.common import ArmDescription
+from annsym.robots.common import ArmDescription, inertia_note
 from annsym.robots.description import RobotDescription
 from annsym.robots.loader import load_robot
 
@@ -149,8 +149,11 @@ def sample_phi(robot: RobotModel, rng: np.random.Generator, count: int) -> np.nd
 
 
 def _rel(err: np.ndarray, scale: np.ndarray) -> float:
-    """max |err| / max |scale| over all samples and entries."""
-    return float(np.max(np.abs(err)) / np.max(np.abs(scale)))
+    """max |err| / max |scale| over all samples and entries; where the reference is zero
+    everywhere (a quantity that vanishes identically, e.g. G of an arm that gravity does not
+    load) the error is compared absolutely, max |err|, rather than as 0/0."""
+    worst, top = float(np.max(np.abs(err))), float(np.max(np.abs(scale)))
+    return worst / top if top > 0 else worst
 
 
 # --- kinematics: h, J, Y_J (eqs. 1–3) --------------------------------------------------
@@ -412,7 +415,8 @@ def check_gravity_fd(robot: RobotModel, q: np.ndarray) -> CheckResult:
         (Pp,) = evaluate(robot.potential_energy, q + step)
         (Pm,) = evaluate(robot.potential_energy, q - step)
         G_fd[:, j, 0] = (Pp[:, 0, 0] - Pm[:, 0, 0]) / (2 * FD_STEP)
-    return _result("G vs FD of P (rel.)", "G = ∂P/∂q (4)", _rel(G - G_fd, G), GRAVITY_FD_REL, len(q))
+    note = "G ≡ 0 (gravity does not load the arm): compared absolutely [N m]" if not np.any(G) else ""
+    return _result("G vs FD of P (rel.)", "G = ∂P/∂q (4)", _rel(G - G_fd, G), GRAVITY_FD_REL, len(q), note)
 
 
 # --- closed forms derived by hand ----------------------------------------------------------
@@ -679,7 +683,7 @@ def check_staged_step(robot: RobotModel, n_hidden: int, rng: np.random.Generator
         r = ref.call({k: p[k] for k in ref.name_in()})
         for name in ref.name_out():
             x, y = np.array(a[name]), np.array(r[name])
-            worst = max(worst, float(np.max(np.abs(x - y))) / max(float(np.max(np.abs(y))), 1e-300))
+            worst = max(worst, _rel(x - y, y))
     return _result(
         f"staged step vs one graph, N_h = {n_hidden} [-]", "sampled (25)–(29), SPEC §7", worst, STAGED_STEP_REL, count
     )
@@ -827,6 +831,9 @@ def run(args: argparse.Namespace) -> int:
             f"Property 2 over {args.samples} seeded joint samples: m1 = min λ_min(M) = {m1:.6g} kg m², "
             f"m2 = max λ_max(M) = {m2:.6g} kg m²"
         )
+        note = inertia_note(robot.description)
+        if note:
+            print(f"note: {note}")
         verdict = "all checks passed" if not bad else f"{len(bad)} check(s) FAILED: " + ", ".join(r.check for r in bad)
         print(f"{verdict} ({time.perf_counter() - start:.1f} s)\n")
     return 1 if failed else 0

@@ -19,6 +19,7 @@ the controller measured (MuJoCo's site).
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -29,6 +30,7 @@ import numpy as np
 from annsym.closed_loop import ClosedLoop
 from annsym.layout import MEMORY_PORTS, STATE_PORTS
 from annsym.registry import registry
+from annsym.robots.common import inertia_note
 from annsym.scenario import Scenario
 from codegen.progress import progress
 from sim.compiled import compiled
@@ -167,6 +169,9 @@ def simulate_mujoco(
     if config.mode != "sampled":
         raise SimulationError(f"mode: the MuJoCo plant runs the sampled controller only, got {config.mode!r}")
     check_log_size(scenario, config)
+    note = inertia_note(scenario.robot)
+    if note and not quiet:
+        print(f"annsym: note: {note}; the MuJoCo model takes it as given", file=sys.stderr)
     started = time.perf_counter()
     timing = config.timing(scenario.params)
     Ts, n_sub, per_log = timing.dt, timing.n_sub, timing.steps_per_log

@@ -8,6 +8,7 @@ entered only once per chunk — which is also where progress is shown and diverg
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import time
 import warnings
@@ -28,6 +29,13 @@ from sim.compiled import compiled
 
 class SimulationError(ValueError):
     """Invalid simulation settings (the message names the setting and the rule)."""
+
+
+def check_positive(name: str, value: object, unit: str = "") -> None:
+    """``value`` is a finite number > 0 (not a bool, not a string), else SimulationError
+    naming the setting ``name``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
+        raise SimulationError(f"{name}: must be a finite number > 0{' ' + unit if unit else ''}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -52,11 +60,9 @@ class SimulationConfig:
         if self.mode not in ("continuous", "sampled"):
             raise SimulationError(f"mode: must be 'continuous' or 'sampled', got {self.mode!r}")
         for name in ("duration", "continuous_step", "plant_step", "log_period", "chunk"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise SimulationError(f"{name}: must be a finite number > 0, got {value!r}")
-        if self.rate is not None and not (math.isfinite(self.rate) and self.rate > 0):
-            raise SimulationError(f"rate: must be a finite number > 0 Hz, got {self.rate!r}")
+            check_positive(name, getattr(self, name))
+        if self.rate is not None:
+            check_positive("rate", self.rate, "Hz")
 
     def timing(self, params: ControllerParams) -> Timing:
         """The time discretisation: steps per log row rounded so rows fall on steps."""
@@ -163,6 +169,13 @@ def simulate(
     such as ``tau_max`` changed; the rows' t continue from its time (symbolic plant)."""
     if plant not in PLANTS:
         raise SimulationError(f"plant: must be one of {PLANTS}, got {plant!r}")
+    if scenario is not None and not isinstance(scenario, Scenario):
+        raise SimulationError(
+            f"scenario: must be an annsym.Scenario or None, got {type(scenario).__name__} {scenario!r:.40}; "
+            "e.g. Scenario(robot=load_robot(...).description)"
+        )
+    if config is not None and not isinstance(config, SimulationConfig):
+        raise SimulationError(f"config: must be a SimulationConfig or None, got {type(config).__name__} {config!r:.40}")
     scenario = scenario if scenario is not None else Scenario()
     config = config or SimulationConfig()
     check_limits(scenario, config)

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from annsym.robots.common import Length, check_common, check_vector
+from annsym.robots.common import Length, check_common, check_joints_move_inertia, check_vector
 from annsym.robots.description import JointDrive, LinkInertia
 
 #: joint types of a chain (continuous = revolute without limits)
@@ -154,6 +154,14 @@ class ChainDescription:
             raise ValueError(f"{self.name}: drives must have one JointDrive per actuated joint ({self.n})")
         used = {x for j in self.joints for x in j.xyz if isinstance(x, str)}
         check_common(self, used)
+        at = [k for k, j in enumerate(self.joints) if j.actuated]
+        check_joints_move_inertia(
+            self.name,
+            self.joint_names,
+            [self.joints[k].type == "prismatic" for k in at],
+            [self.links[k:] for k in at],
+            [d.reflected_inertia for d in self.drives],
+        )
 
     @property
     def actuated_joints(self) -> tuple[ChainJoint, ...]:

@@ -122,16 +122,140 @@ def check_vector(owner: str, label: str, values: Sequence[float], size: int) -> 
             raise ValueError(f"{owner}: {label} entries must be finite numbers, got {v!r}")
 
 
-def check_inertia_tensor(owner: str, tensor: np.ndarray) -> None:
-    """A 3×3 inertia tensor [kg m²] is symmetric positive semidefinite (up to rounding)."""
+def check_mass(owner: str, mass: float) -> None:
+    """A link mass [kg] is a finite number >= 0, else ValueError naming ``owner``."""
+    if isinstance(mass, bool) or not isinstance(mass, int | float) or not math.isfinite(mass) or mass < 0:
+        raise ValueError(f"{owner}: mass must be a finite number >= 0 [kg], got {mass!r}")
+
+
+def principal_moments(tensor: np.ndarray) -> np.ndarray:
+    """The principal moments (3, ascending) [kg m²] of a symmetric 3×3 inertia tensor."""
+    return np.linalg.eigvalsh(0.5 * (tensor + tensor.T))
+
+
+def breaks_triangle_inequality(tensor: np.ndarray) -> bool:
+    """True when the principal moments A <= B <= C of ``tensor`` have A + B < C (beyond the
+    rounding INERTIA_PSD_REL): no rigid body has such a tensor (C = ∫(x² + y²) dm <=
+    ∫(y² + z²) dm + ∫(x² + z²) dm = A + B)."""
+    scale = float(np.max(np.abs(tensor)))
+    a, b, c = principal_moments(tensor)
+    return bool(a + b < c - INERTIA_PSD_REL * scale)
+
+
+def _written(tensor: np.ndarray) -> str:
+    (ixx, ixy, ixz), (_, iyy, iyz), (_, _, izz) = (tuple(float(v) for v in row) for row in tensor)
+    return f"ixx={ixx:g} iyy={iyy:g} izz={izz:g} ixy={ixy:g} ixz={ixz:g} iyz={iyz:g}"
+
+
+def check_inertia_tensor(owner: str, tensor: np.ndarray, published: str = "") -> None:
+    """A 3×3 inertia tensor [kg m²] is that of a rigid body: symmetric, positive semidefinite
+    (up to rounding) and its principal moments obey the triangle inequality A + B >= C.
+
+    ``published`` names where a data set that breaks the triangle inequality was published
+    (Corke's PUMA 560, links 1 and 3): such a tensor is then kept as published (SPEC §2) and
+    :func:`inertia_notes` says so; without it, it is refused. ValueError naming ``owner`` and
+    the tensor's entries.
+    """
+    tensor = np.asarray(tensor, dtype=float)
+    if tensor.shape != (3, 3) or not np.all(np.isfinite(tensor)):
+        raise ValueError(f"{owner}: inertia must be a 3×3 tensor of finite numbers, got {tensor.tolist()}")
     scale = float(np.max(np.abs(tensor)))
     if scale == 0.0:
         return
     if np.max(np.abs(tensor - tensor.T)) > INERTIA_PSD_REL * scale:
         raise ValueError(f"{owner}: inertia tensor must be symmetric")
-    smallest = float(np.linalg.eigvalsh(tensor).min())
+    smallest = float(principal_moments(tensor).min())
     if smallest < -INERTIA_PSD_REL * scale:
-        raise ValueError(f"{owner}: inertia tensor must be positive semidefinite, smallest eigenvalue {smallest:.3g}")
+        raise ValueError(
+            f"{owner}: inertia tensor must be positive semidefinite ({_written(tensor)}: "
+            f"smallest principal moment {smallest:.3g} kg m²)"
+        )
+    if breaks_triangle_inequality(tensor) and not published:
+        a, b, c = principal_moments(tensor)
+        raise ValueError(
+            f"{owner}: inertia ({_written(tensor)}) is no rigid body's: its principal moments "
+            f"{a:.4g}, {b:.4g}, {c:.4g} kg m² break the triangle inequality A + B >= C"
+        )
+
+
+def check_drive(
+    owner: str, motor_inertia: float, gear_ratio: float, viscous: float, coulomb_pos: float, coulomb_neg: float
+) -> None:
+    """The drive data of one joint (motor side, SPEC §2): finite numbers, Jm >= 0, G != 0 (the
+    motor must drive the joint: τ_link = G τ_motor), B >= 0, Tc+ >= 0 >= Tc−. ValueError
+    naming ``owner`` and the value."""
+    values = {
+        "motor_inertia": motor_inertia,
+        "gear_ratio": gear_ratio,
+        "viscous": viscous,
+        "coulomb_pos": coulomb_pos,
+        "coulomb_neg": coulomb_neg,
+    }
+    for label, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ValueError(f"{owner}: {label} must be a finite number, got {v!r}")
+    for label in ("motor_inertia", "viscous", "coulomb_pos"):
+        if values[label] < 0:
+            raise ValueError(f"{owner}: {label} must be >= 0, got {values[label]!r}")
+    if coulomb_neg > 0:
+        raise ValueError(f"{owner}: coulomb_neg must be <= 0, got {coulomb_neg!r}")
+    if gear_ratio == 0:
+        raise ValueError(f"{owner}: gear_ratio must not be 0 (the motor would not drive the joint)")
+
+
+def check_phi_box(name: str, phi_names: Sequence[str], lo: Sequence[float], hi: Sequence[float]) -> None:
+    """Every uncertain parameter's box [φ⁻, φ⁺] [m] has lo < hi: an empty box (lo > hi) has no
+    estimate in it, a point (lo = hi) leaves the update law (25) nothing to adapt. The
+    default box φ ± margin·|φ| of a parameter whose true value is 0 is such a point."""
+    for k, (pname, a, b) in enumerate(zip(phi_names, lo, hi, strict=True)):
+        if not a < b:
+            raise ValueError(
+                f"{name}: uncertain parameter {pname!r} (phi[{k}]): its box [{a:g}, {b:g}] is empty (needs lo < hi); "
+                "a parameter whose true value is 0 gets an empty default box: give lo and hi, or choose a non-zero one"
+            )
+
+
+def check_joints_move_inertia(
+    name: str,
+    joint_names: Sequence[str],
+    prismatic: Sequence[bool],
+    outboard: Sequence[Sequence[object]],
+    reflected: Sequence[float],
+) -> None:
+    """M(q) can be positive definite (SPEC Property 2) only if every actuated joint moves
+    something: a revolute joint some mass or inertia, a prismatic joint some mass, among the
+    links outboard of it (``outboard[i]``, LinkInertia), or its motor's reflected inertia
+    Jm G² (``reflected[i]``) is > 0. ValueError naming the first joint that moves nothing."""
+    for joint, slides, links, armature in zip(joint_names, prismatic, outboard, reflected, strict=True):
+        if armature > 0:
+            continue
+        moved = any(link.mass > 0 for link in links)  # type: ignore[attr-defined]
+        if not slides:
+            moved = moved or any(np.any(link.tensor != 0) for link in links)  # type: ignore[attr-defined]
+        if not moved:
+            what = "mass" if slides else "mass or inertia"
+            raise ValueError(
+                f"{name}: joint {joint!r} moves no {what} (the links it carries and its motor inertia are all 0): "
+                "the mass matrix M(q) must be positive definite (Property 2)"
+            )
+
+
+def inertia_note(desc: ArmDescription) -> str:
+    """One line naming the links whose inertia breaks the triangle inequality and is kept as
+    published (:func:`check_inertia_tensor`), with the source; "" when there are none."""
+    kept = [
+        (k + 1, link.published)  # type: ignore[attr-defined]
+        for k, link in enumerate(desc.links)
+        if link.published and breaks_triangle_inequality(link.tensor)  # type: ignore[attr-defined]
+    ]
+    if not kept:
+        return ""
+    links = ", ".join(str(k) for k, _ in kept)
+    sources = "; ".join(sorted({source for _, source in kept}))
+    return (
+        f"the inertia of link(s) {links} of {desc.name} breaks the triangle inequality A + B >= C "
+        f"of principal moments (no rigid body has it): kept as published ({sources})"
+    )
 
 
 def check_common(desc: ArmDescription, phi_used: set[str]) -> None:
@@ -147,8 +271,7 @@ def check_common(desc: ArmDescription, phi_used: set[str]) -> None:
         if len(getattr(desc, label)) != p:
             raise ValueError(f"{name}: {label} must have {p} entries")
     lo, hi = np.asarray(desc.phi_lo, dtype=float), np.asarray(desc.phi_hi, dtype=float)
-    if np.any(lo > hi):
-        raise ValueError(f"{name}: phi_lo must be <= phi_hi")
+    check_phi_box(name, desc.phi_names, desc.phi_lo, desc.phi_hi)
     for label in ("phi_true", "phi0"):
         v = np.asarray(getattr(desc, label), dtype=float)
         if np.any(v < lo) or np.any(v > hi):

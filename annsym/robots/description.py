@@ -17,7 +17,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from annsym.robots.common import Length, check_common, check_inertia_tensor, check_vector
+from annsym.robots.common import (
+    Length,
+    check_common,
+    check_drive,
+    check_inertia_tensor,
+    check_joints_move_inertia,
+    check_mass,
+    check_vector,
+)
 
 #: joint types of a DH row
 DH_JOINT_TYPES = ("revolute", "prismatic")
@@ -74,17 +82,16 @@ class LinkInertia:
     com: tuple[float, float, float]
     inertia: tuple[float, float, float]
     products: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    published: str = ""
 
     def __post_init__(self) -> None:
-        check_vector("LinkInertia", "mass", (self.mass,), 1)
-        if self.mass < 0:
-            raise ValueError(f"LinkInertia.mass must be >= 0, got {self.mass}")
+        check_mass("LinkInertia", self.mass)
         check_vector("LinkInertia", "com", self.com, 3)
         check_vector("LinkInertia", "inertia", self.inertia, 3)
         check_vector("LinkInertia", "products", self.products, 3)
-        if min(self.inertia) < 0:
-            raise ValueError(f"LinkInertia.inertia: moments must be >= 0, got {self.inertia}")
-        check_inertia_tensor("LinkInertia.inertia/products", self.tensor)
+        if not isinstance(self.published, str):
+            raise ValueError(f"LinkInertia: published must be a string (the source), got {self.published!r}")
+        check_inertia_tensor("LinkInertia", self.tensor, self.published)
 
     @property
     def tensor(self) -> np.ndarray:
@@ -120,12 +127,12 @@ class JointDrive:
     coulomb_neg: float = 0.0
 
     def __post_init__(self) -> None:
-        values = (self.motor_inertia, self.gear_ratio, self.viscous, self.coulomb_pos, self.coulomb_neg)
-        check_vector("JointDrive", "motor_inertia, gear_ratio, viscous, coulomb_pos, coulomb_neg", values, 5)
-        if self.motor_inertia < 0 or self.viscous < 0:
-            raise ValueError("JointDrive: motor_inertia and viscous friction must be >= 0")
-        if self.coulomb_pos < 0 or self.coulomb_neg > 0:
-            raise ValueError("JointDrive: Coulomb friction needs coulomb_pos >= 0 and coulomb_neg <= 0")
+        check_drive("JointDrive", self.motor_inertia, self.gear_ratio, self.viscous, self.coulomb_pos, self.coulomb_neg)
+
+    @property
+    def reflected_inertia(self) -> float:
+        """Jm G² [kg m²]: the motor's inertia seen at the link (SPEC §2)."""
+        return self.motor_inertia * self.gear_ratio**2
 
 
 @dataclass(frozen=True)
@@ -171,6 +178,13 @@ class RobotDescription:
             object.__setattr__(self, "joint_names", tuple(f"joint{i + 1}" for i in range(self.n_actuated)))
         used = {x for row in self.dh for x in (row.d, row.a) if isinstance(x, str)}
         check_common(self, used)
+        check_joints_move_inertia(
+            self.name,
+            self.joint_names,
+            [row.prismatic for row in self.dh[: self.n_actuated]],
+            [self.links[i:] for i in range(self.n_actuated)],
+            [d.reflected_inertia for d in self.drives],
+        )
 
     @property
     def n(self) -> int:

@@ -14,6 +14,9 @@ along −z of the base frame; task axes x, y, z of the base frame (m = 3).
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -43,6 +46,41 @@ __all__ = [
 BUILTIN_ROBOTS: dict[str, ArmDescription] = {"puma560": PUMA560, "planar2": PLANAR2, "planar3": PLANAR3}
 
 
+def _is_number(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_load_arguments(
+    source: object,
+    *,
+    tip: object = None,
+    base: object = None,
+    uncertain: object = "auto",
+    phi_error: object = PHI_ERROR,
+    phi_margin: object = PHI_MARGIN,
+) -> None:
+    """The arguments of :func:`load_robot` have the documented types: ``source`` a non-empty
+    name or path, ``tip``/``base`` None or a link name, ``uncertain`` a string or a list of
+    strings, ``phi_error``/``phi_margin`` finite numbers. RobotFileError naming the argument."""
+    if not isinstance(source, str | os.PathLike) or not str(source):
+        raise RobotFileError(
+            f"source: must be a built-in robot name ({', '.join(BUILTIN_ROBOTS)}) or the path of a .urdf/.toml "
+            f"file, got {source!r}"
+        )
+    for label, value in (("tip", tip), ("base", base)):
+        if value is not None and (not isinstance(value, str) or not value):
+            raise RobotFileError(f"{label}: must be a link name (a non-empty string) or None, got {value!r}")
+    is_names = isinstance(uncertain, list | tuple) and all(isinstance(u, str) for u in uncertain)
+    if not isinstance(uncertain, str) and not is_names:
+        raise RobotFileError(
+            f"uncertain: must be 'auto', 'all', a comma-separated string or a list of names "
+            f"'<joint>.origin.<x|y|z>', got {uncertain!r}"
+        )
+    for label, value in (("phi_error", phi_error), ("phi_margin", phi_margin)):
+        if not _is_number(value):
+            raise RobotFileError(f"{label}: must be a finite number, got {value!r}")
+
+
 def load_description(
     source: str | Path,
     *,
@@ -54,6 +92,9 @@ def load_description(
     task_axes: str | Sequence[int | str] | None = None,
 ) -> ArmDescription:
     """The robot description of ``source``; arguments as :func:`load_robot`."""
+    check_load_arguments(source, tip=tip, base=base, uncertain=uncertain, phi_error=phi_error, phi_margin=phi_margin)
+    if task_axes is not None and not isinstance(task_axes, str | list | tuple):
+        raise RobotFileError(f"task_axes: must be letters such as 'xyz' or a list of indices, got {task_axes!r}")
     urdf_only = {"tip": tip, "base": base, "uncertain": None if uncertain == "auto" else uncertain}
     given = [key for key, value in urdf_only.items() if value is not None]
     if isinstance(source, str) and source in BUILTIN_ROBOTS:
@@ -112,7 +153,11 @@ def load_robot(
 
     Errors: :class:`RobotFileError` (a ``ValueError``), one line naming the file and key.
     """
+    from annsym.dynamics import FrictionModel
     from annsym.robot import RobotModel  # here: annsym.robot imports this package
+
+    if friction is not None and not isinstance(friction, FrictionModel):
+        raise RobotFileError(f"friction: must be a FrictionModel or None, got {friction!r}")
 
     desc = load_description(
         source,

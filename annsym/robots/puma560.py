@@ -17,6 +17,9 @@ import math
 
 from annsym.robots.description import DHLink, JointDrive, LinkInertia, RobotDescription
 
+#: the source of the inertial data
+CORKE_1994 = "Corke & Armstrong-Helouvry, ICRA 1994"
+
 PUMA560 = RobotDescription(
     name="puma560",
     dh=(
@@ -28,10 +31,12 @@ PUMA560 = RobotDescription(
         DHLink(d=0.0, a=0.0, alpha=0.0),
     ),
     links=(
-        # Corke & Armstrong-Helouvry (1994), Table "consensus" values.
-        LinkInertia(0.0, (0.0, 0.0, 0.0), (0.0, 0.35, 0.0)),
+        # Corke & Armstrong-Helouvry (1994), Table "consensus" values. Links 1 and 3 break the
+        # triangle inequality A + B >= C of principal moments (no rigid body has them); kept
+        # as published (SPEC §2): link 1's only effect is a constant in M11, a joint armature.
+        LinkInertia(0.0, (0.0, 0.0, 0.0), (0.0, 0.35, 0.0), published=CORKE_1994),
         LinkInertia(17.4, (-0.3638, 0.006, 0.2275), (0.13, 0.524, 0.539)),
-        LinkInertia(4.8, (-0.0203, -0.0141, 0.070), (0.066, 0.086, 0.0125)),
+        LinkInertia(4.8, (-0.0203, -0.0141, 0.070), (0.066, 0.086, 0.0125), published=CORKE_1994),
         LinkInertia(0.82, (0.0, 0.019, 0.0), (1.8e-3, 1.3e-3, 1.8e-3)),
         LinkInertia(0.34, (0.0, 0.0, 0.0), (0.3e-3, 0.4e-3, 0.3e-3)),
         LinkInertia(0.09, (0.0, 0.0, 0.032), (0.15e-3, 0.15e-3, 0.04e-3)),
@@ -58,5 +63,5 @@ PUMA560 = RobotDescription(
     # checked against a Unimation document. Robot data only: the controller's default tau_max
     # is no limit (the paper's Section 5); tau_max = "effort" selects these.
     effort_limits=(97.6, 186.4, 89.4),
-    reference="Corke & Armstrong-Helouvry, ICRA 1994",
+    reference=CORKE_1994,
 )

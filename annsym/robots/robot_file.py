@@ -23,6 +23,9 @@ Format (units: m, rad, kg, kg m², N m, N m s/rad; ``#`` comments)::
     com = [-0.2, 0.0, 0.05]        #   centre of mass in the link's DH frame [m]
     inertia = [0.01, 0.06, 0.06]   #   Ixx, Iyy, Izz about the centre of mass [kg m²]
     products = [0.0, 0.0, 0.0]     #   Ixy, Ixz, Iyz (default 0: principal axes)
+    published = "..."              #   only for published data whose inertia breaks the
+                                   #   triangle inequality A + B >= C: the source, to keep
+                                   #   it as is (else such an inertia is refused)
     [link.drive]                   #   actuated links only; every key optional:
     motor_inertia = 1e-4           #   Jm [kg m²], motor side     (default 0)
     gear_ratio = 50.0              #   G [-], signed              (default 1)
@@ -66,6 +69,7 @@ LINK_KEYS = {
     "com",
     "inertia",
     "products",
+    "published",
     "drive",
 }
 DRIVE_KEYS = {"motor_inertia", "gear_ratio", "viscous", "coulomb_pos", "coulomb_neg"}
@@ -192,6 +196,7 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
                 r.vector("com", 3),
                 r.vector("inertia", 3),
                 r.vector("products", 3, (0.0, 0.0, 0.0)),
+                r.string("published", "") if "published" in row else "",
             )
         )
         if not actuated:

@@ -55,9 +55,10 @@ def _load(path: Path) -> yourdfpy.URDF:
         raise RobotFileError(f"{path}: no such file")
     try:
         # Well-formed XML first: yourdfpy would otherwise "recover" a broken file silently.
-        etree.parse(str(path))
+        tree = etree.parse(str(path))
     except etree.XMLSyntaxError as exc:
         raise RobotFileError(f"{path}: not well-formed XML ({exc})") from exc
+    _check_numbers(path, tree.getroot())
     try:
         return yourdfpy.URDF.load(
             str(path),
@@ -68,6 +69,70 @@ def _load(path: Path) -> yourdfpy.URDF:
         )
     except Exception as exc:  # yourdfpy/lxml raise many types for a broken file
         raise RobotFileError(f"{path}: not a readable URDF ({type(exc).__name__}: {exc})") from exc
+
+
+#: numeric attributes of the elements of a <link> or <joint> that the chain reads, by tag:
+#: (attribute, number of values)
+NUMERIC_ATTRIBUTES = {
+    "mass": (("value", 1),),
+    "inertia": tuple((k, 1) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),
+    "origin": (("xyz", 3), ("rpy", 3)),
+    "axis": (("xyz", 3),),
+    "limit": (("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)),
+    "dynamics": (("damping", 1), ("friction", 1)),
+}
+
+
+def _check_numbers(path: Path, root: object) -> None:
+    """Every numeric attribute of the links and joints (:data:`NUMERIC_ATTRIBUTES`) holds
+    finite numbers; RobotFileError naming the file, the link or joint, the element and the
+    value as written."""
+    for owner in root.iter("link", "joint"):  # type: ignore[attr-defined]
+        kind, name = owner.tag, owner.get("name", "?")
+        for element in owner.iter(*NUMERIC_ATTRIBUTES):
+            for attr, size in NUMERIC_ATTRIBUTES[element.tag]:
+                written = element.get(attr)
+                if written is None:
+                    continue
+                parts = written.split()
+                try:
+                    values = [float(v) for v in parts]
+                except ValueError:
+                    values = []
+                if len(values) != size or not all(math.isfinite(v) for v in values):
+                    want = "a finite number" if size == 1 else f"{size} finite numbers"
+                    raise RobotFileError(f"{path}: {kind} {name!r}: <{element.tag} {attr}={written!r}>: must be {want}")
+
+
+def _check_link(path: Path, link: yourdfpy.Link) -> None:
+    """The link's own inertial (before any merging) is a rigid body's: mass >= 0, a positive
+    semidefinite tensor obeying the triangle inequality (the rules of LinkInertia);
+    RobotFileError naming the file, the link and the values as written."""
+    inertial = link.inertial
+    if inertial is None or inertial.mass is None:
+        return
+    tensor = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
+    try:  # the tensor as written (in the inertial's own axes: the rules do not depend on them)
+        LinkInertia.from_tensor(float(inertial.mass), (0.0, 0.0, 0.0), tensor)
+    except ValueError as exc:
+        raise RobotFileError(f"{path}: link {link.name!r}: {str(exc).removeprefix('LinkInertia: ')}") from exc
+
+
+def _drive(path: Path, joint: yourdfpy.Joint) -> JointDrive:
+    """The drive of an actuated joint from its <dynamics damping friction> (the rules of
+    JointDrive); RobotFileError naming the file, the joint and the value."""
+    dyn = joint.dynamics
+    damping = _number(dyn.damping if dyn else None)
+    friction = _number(dyn.friction if dyn else None)
+    if friction < 0:
+        raise RobotFileError(f"{path}: joint {joint.name!r}: <dynamics friction>: must be >= 0, got {friction!r}")
+    try:
+        return JointDrive(
+            motor_inertia=0.0, gear_ratio=1.0, viscous=damping, coulomb_pos=friction, coulomb_neg=-friction
+        )
+    except ValueError as exc:
+        message = str(exc).removeprefix("JointDrive: ").replace("viscous", "<dynamics damping> (viscous)")
+        raise RobotFileError(f"{path}: joint {joint.name!r}: {message}") from exc
 
 
 def _origin(matrix: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float]]:
@@ -204,6 +269,8 @@ def chain_from_urdf(
             parts += [_transform_part(part, R, t) for part in subtree(joint.child)]
         return parts
 
+    for name in below:  # every link that moves with the chain, as written
+        _check_link(path, links[name])
     inertias = []
     for joint in chain:
         mass, com, tensor = merge_inertias(subtree(joint.child))
@@ -211,12 +278,7 @@ def chain_from_urdf(
 
     drives, ranges, efforts, velocities = [], [], [], []
     for joint in actuated:
-        dyn = joint.dynamics
-        damping = _number(dyn.damping if dyn else None)
-        friction = _number(dyn.friction if dyn else None)
-        drives.append(
-            JointDrive(motor_inertia=0.0, gear_ratio=1.0, viscous=damping, coulomb_pos=friction, coulomb_neg=-friction)
-        )
+        drives.append(_drive(path, joint))
         limit = joint.limit
         lower = None if limit is None else limit.lower
         upper = None if limit is None else limit.upper
@@ -262,11 +324,6 @@ def chain_from_urdf(
             if name not in values:
                 valid = ", ".join(n for n, _ in components)
                 raise RobotFileError(f"{path}: uncertain parameter {name!r} is not on the chain; valid: {valid}")
-            if values[name] == 0.0:
-                raise RobotFileError(
-                    f"{path}: uncertain parameter {name!r} is 0 in the URDF: the box "
-                    f"φ ± {phi_margin}·|φ| would be empty; name non-zero components only"
-                )
         if len(set(names)) != len(names):
             raise RobotFileError(f"{path}: uncertain parameters are named twice: {names}")
     if not names:

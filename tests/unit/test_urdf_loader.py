@@ -317,7 +317,7 @@ def test_tip_is_required_when_the_tree_has_several_leaves() -> None:
             {"tip": "tool0", "uncertain": ["elbow.origin.w"]},
             r"'elbow.origin.w' is not on the chain; valid: mount.origin.x",
         ),
-        ({"tip": "tool0", "uncertain": "quill.origin.y"}, r"'quill.origin.y' is 0 in the URDF"),
+        ({"tip": "tool0", "uncertain": "quill.origin.y"}, r"'quill.origin.y' \(phi\[0\]\): its box \[0, 0\] is empty"),
         ({"tip": "tool0", "uncertain": "none"}, r"uncertain='none' gives p = 0"),
         ({"tip": "tool0", "uncertain": []}, r"no uncertain parameter \(p = 0\)"),
         ({"tip": "base_link"}, r"has no actuated joint"),
