@@ -28,6 +28,8 @@ from annsym.dynamics import FrictionModel
 from annsym.params import ControllerParams, ParameterError
 from annsym.robot import RobotModel
 from annsym.robots import DEFAULT_ROBOT
+from annsym.robots.chain import ChainDescription
+from annsym.robots.description import RobotDescription
 from annsym.robots.presets import PRESETS
 from annsym.sensing import SensingError, SensingModel
 from annsym.trajectory import Trajectory, read_trajectory_csv, trajectory_key
@@ -35,6 +37,32 @@ from annsym.trajectory import Trajectory, read_trajectory_csv, trajectory_key
 
 class ScenarioError(ValueError):
     """An invalid scenario: the message names the field and the rule."""
+
+
+#: the description types of annsym: frozen dataclasses whose repr lists every field, whose
+#: model is built by annsym's own code (which every cache key hashes)
+DESCRIPTION_TYPES = (RobotDescription, ChainDescription)
+#: the model Functions that a description of another type is keyed on: together they fix
+#: everything compiled from the robot (forward dynamics: M, V q̇, G, F)
+KEYED_FUNCTIONS = ("fk", "jacobian", "regressor", "forward_dynamics")
+
+
+def robot_key(desc: Any, friction: FrictionModel) -> str:
+    """What identifies the model of ``desc`` in a cache key: the SHA-256 of its repr for the
+    types of :data:`DESCRIPTION_TYPES` (exactly), else of the serialized Functions
+    :data:`KEYED_FUNCTIONS` of its model (another description type registers its own
+    kinematics, and its repr is whatever its author wrote). ScenarioError if they cannot be
+    serialized."""
+    if type(desc) in DESCRIPTION_TYPES:
+        return hashlib.sha256(repr(desc).encode()).hexdigest()
+    model = robot_model(desc, friction)
+    h = hashlib.sha256(type(desc).__qualname__.encode())
+    for name in KEYED_FUNCTIONS:
+        try:
+            h.update(getattr(model, name).serialize().encode())
+        except RuntimeError as exc:
+            raise ScenarioError(f"robot: its {name} Function cannot be serialized, so the cache cannot key it") from exc
+    return h.hexdigest()
 
 
 @cache
@@ -73,6 +101,8 @@ class Scenario:
     trajectory_name: str = field(default="", compare=False, init=False)
     #: what identifies the trajectory's Function in cache keys (:func:`annsym.trajectory.trajectory_key`)
     trajectory_key: str = field(default="", compare=False, init=False, repr=False)
+    #: what identifies the robot's model in cache keys (:func:`robot_key`)
+    robot_key: str = field(default="", compare=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
         desc = self.robot
@@ -140,6 +170,7 @@ class Scenario:
             object.__setattr__(self, "trajectory_key", trajectory_key(traj, desc.m))
         except ValueError as exc:
             raise ScenarioError(str(exc)) from exc
+        object.__setattr__(self, "robot_key", robot_key(desc, self.friction))
         object.__setattr__(self, "trajectory", traj)
         if preset is None:
             derived.append("disturbance")
@@ -223,7 +254,7 @@ class Scenario:
         :meth:`annsym.sensing.SensingModel.structure` to its own key)."""
         return {
             "robot": self.robot.name,
-            "robot_digest": hashlib.sha256(repr(self.robot).encode()).hexdigest(),
+            "robot_digest": self.robot_key,
             "friction": repr(self.friction),
             "trajectory": self.trajectory_key,
             "disturbance_scale": self.disturbance_scale,

@@ -253,7 +253,8 @@ def read_trajectory_csv(path: str | Path) -> SampledTrajectory:
     line)."""
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        # utf-8-sig: a byte-order mark (what spreadsheets write) is not part of the header
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
     except OSError as exc:
         raise ValueError(f"trajectory: cannot read {path}: {exc.strerror or exc}") from exc
     except UnicodeDecodeError as exc:

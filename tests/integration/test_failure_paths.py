@@ -1,0 +1,263 @@
+"""Issue 17, part 3: failure paths that ended in a traceback or a wrong verdict.
+
+The command-line cases are the hostile corpus ``tests/data/hostile/cases.toml`` (format in its
+README), each run as a subprocess: a refused case exits non-zero with exactly one line on stderr
+naming what is wrong and no traceback, an accepted one exits 0. The Python API cases check the
+documented ValueError naming the field; the compile cache is checked to key a trajectory on its
+Function, not on its repr.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import subprocess
+import sys
+import tomllib
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import annsym
+from annsym.robots import PLANAR2, PUMA560
+from annsym.robots.common import check_phi_box, inertia_note
+from annsym.robots.description import JointDrive, LinkInertia
+from annsym.scenario import Scenario, ScenarioError
+from annsym.verify import _rel, check_gravity_fd, workspace_samples
+
+ROOT = Path(__file__).resolve().parents[2]
+HOSTILE = ROOT / "tests" / "data" / "hostile"
+CASES = tomllib.loads((HOSTILE / "cases.toml").read_text(encoding="utf-8"))["case"]
+#: seconds one command may take (a refused one takes about 2 s; the BOM case compiles a rollout)
+TIMEOUT = 300
+
+
+def run_cli(args: list[str], env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    """``python -m annsym.cli ARGS`` from the project root, with ``env`` over the environment."""
+    full = os.environ | {"PYTHONPATH": str(ROOT)} | (env or {})
+    return subprocess.run(
+        [sys.executable, "-m", "annsym.cli", *args],
+        env=full,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        cwd=ROOT,
+        check=False,
+    )
+
+
+def expand(value: str, tmp: Path) -> str:
+    """A ``cases.toml`` string with ``{dir}`` (the hostile folder) and ``{tmp}`` filled in."""
+    return value.replace("{dir}", str(HOSTILE)).replace("{tmp}", str(tmp))
+
+
+def assert_one_error_line(proc: subprocess.CompletedProcess[str], *words: str) -> str:
+    """A refused command: non-zero exit, one stderr line ``annsym: error: ...`` naming ``words``."""
+    assert proc.returncode != 0, proc.stdout
+    assert "Traceback" not in proc.stderr, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("annsym: error: "), lines[0]
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    return lines[0]
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
+def test_hostile_case(case: dict, tmp_path: Path) -> None:
+    """Each command line of the hostile corpus ends as ``cases.toml`` says (issue 17, part 3):
+    refused with one line naming the problem (a failing compiler, M(q) not positive definite,
+    a URDF value with its link or joint, an inertia breaking the triangle inequality, a zero gear
+    ratio, an empty box), or accepted (an arm that gravity does not load, the PUMA's published
+    inertias with a note, ``--debug`` after the command, a CSV with a byte-order mark)."""
+    args = [expand(a, tmp_path) for a in case["args"]]
+    env = {k: expand(v, tmp_path) for k, v in case.get("env", {}).items()}
+    proc = run_cli(args, env)
+    if case["expect"] == "refused":
+        assert_one_error_line(proc, *case.get("stderr", []))
+    else:
+        assert case["expect"] == "accepted", case
+        assert proc.returncode == 0, proc.stderr
+        assert "Traceback" not in proc.stderr, proc.stderr
+    for word in case.get("stdout", []):
+        assert word in proc.stdout, (word, proc.stdout[-2000:])
+
+
+def test_corpus_files_are_all_used() -> None:
+    """Every file of the hostile folder is named by a case (or is its documentation)."""
+    named = " ".join(" ".join(c["args"]) + " " + " ".join(c.get("env", {}).values()) for c in CASES)
+    unused = [p.name for p in HOSTILE.iterdir() if p.name not in ("README.md", "cases.toml") and p.name not in named]
+    assert not unused, unused
+    assert len({c["name"] for c in CASES}) == len(CASES)
+    assert os.access(HOSTILE / "cc_disk_full.sh", os.X_OK)
+
+
+# --- 3a: the compiler -------------------------------------------------------------------------
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder")
+def test_read_only_cache_is_one_line(tmp_path: Path) -> None:
+    """An existing ANNSYM_CACHE that cannot be written: one line, no traceback (3a)."""
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    cache.chmod(0o555)
+    try:
+        args = ["simulate", "--robot", "planar2", "--duration", "0.05", "--quiet", "--no-figures"]
+        proc = run_cli([*args, "--out", str(tmp_path / "out")], {"ANNSYM_CACHE": str(cache)})
+        assert_one_error_line(proc)
+    finally:
+        cache.chmod(0o755)
+
+
+def test_debug_after_the_command_shows_the_traceback(tmp_path: Path) -> None:
+    """``annsym verify ... --debug`` is accepted after the command, as before it (3h): the
+    error then shows its traceback instead of "unrecognized arguments"."""
+    for args in (
+        ["verify", "--robot", str(tmp_path / "nope.toml"), "--debug"],
+        ["--debug", "verify", "--robot", str(tmp_path / "nope.toml")],
+    ):
+        proc = run_cli(args)
+        assert proc.returncode != 0
+        assert "unrecognized arguments" not in proc.stderr
+        assert "Traceback" in proc.stderr and "no such file" in proc.stderr
+
+
+# --- 3b, 3f, 3g: robot data, one rule each --------------------------------------------------
+
+
+def test_zero_gear_ratio_and_empty_box_are_one_rule_for_both_forms() -> None:
+    """The DH file and the URDF path share the drive rule and the box rule (3g): JointDrive
+    refuses G = 0, check_phi_box an empty box, whoever builds the description."""
+    with pytest.raises(ValueError, match="gear_ratio must not be 0"):
+        JointDrive(gear_ratio=0.0)
+    with pytest.raises(ValueError, match=r"'d' \(phi\[0\]\): its box \[0, 0\] is empty"):
+        check_phi_box("arm", ("d",), (0.0,), (0.0,))
+    urdf = run_cli(["verify", "--robot", str(HOSTILE / "arm3.urdf"), "--tip", "tool", "--uncertain", "elbow.origin.y"])
+    dh = run_cli(["verify", "--robot", str(HOSTILE / "empty_box_dh.toml")])
+    clause = "box [0, 0] is empty (needs lo < hi)"
+    assert clause in assert_one_error_line(urdf) and clause in assert_one_error_line(dh)
+
+
+def test_triangle_inequality_refused_unless_published() -> None:
+    """An inertia no rigid body has is refused naming it (3f); the PUMA's published links 1 and
+    3 (Corke & Armstrong-Helouvry 1994) are kept as published, and one note says so."""
+    with pytest.raises(ValueError, match="triangle inequality"):
+        LinkInertia(1.0, (0.0, 0.0, 0.0), (0.066, 0.086, 0.0125))
+    kept = LinkInertia(1.0, (0.0, 0.0, 0.0), (0.066, 0.086, 0.0125), published="a book")
+    assert kept.published == "a book"
+    note = inertia_note(PUMA560)
+    assert "link(s) 1, 3 of puma560" in note and "Corke" in note
+    assert inertia_note(PLANAR2) == ""
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="mujoco not installed")
+def test_mujoco_plant_says_once_that_the_puma_inertia_is_published(tmp_path: Path) -> None:
+    """``--plant mujoco`` on the PUMA notes its published inertias on one stderr line (3f)."""
+    args = ["simulate", "--mode", "sampled", "--plant", "mujoco", "--duration", "0.002", "--no-figures"]
+    proc = run_cli([*args, "--out", str(tmp_path / "out")])
+    assert proc.returncode == 0, proc.stderr
+    notes = [ln for ln in proc.stderr.splitlines() if "triangle inequality" in ln]
+    assert len(notes) == 1 and "kept as published" in notes[0], proc.stderr
+
+
+def test_verify_compares_absolutely_where_the_reference_is_zero() -> None:
+    """G ≡ 0 (an arm that gravity does not load) passes "G vs FD of P" without a 0/0 and
+    without a RuntimeWarning (3c); a relative error is unchanged elsewhere."""
+    robot = annsym.load_robot(HOSTILE / "zero_gravity_dh.toml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = check_gravity_fd(robot, workspace_samples(robot, 50, 1))
+    assert result.passed and result.max_error == 0.0 and "absolutely" in result.note
+    assert _rel(np.array([1e-3]), np.zeros(1)) == 1e-3
+    assert _rel(np.array([1e-3]), np.array([2.0])) == 5e-4
+
+
+# --- 3j: the Python API raises the documented ValueError naming the field -------------------
+
+
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda: annsym.load_robot(None), "source"),
+        (lambda: annsym.load_robot(HOSTILE / "arm3.urdf", tip="tool", uncertain=5), "uncertain"),
+        (lambda: annsym.load_robot("puma560", uncertain=5), "uncertain"),
+        (lambda: annsym.load_robot(HOSTILE / "arm3.urdf", tip="tool", phi_margin="0.5"), "phi_margin"),
+        (lambda: annsym.SimulationConfig(rate="4000"), "rate"),
+        (lambda: annsym.SimulationConfig(duration=True), "duration"),
+        (lambda: annsym.simulate("puma560", None), "scenario"),
+        (lambda: annsym.simulate(None, "sampled"), "config"),
+        (lambda: Scenario(trajectory=5), "trajectory"),
+    ],
+    ids=[
+        "load_robot-None",
+        "load_robot-uncertain-urdf",
+        "load_robot-uncertain-builtin",
+        "load_robot-phi_margin",
+        "SimulationConfig-rate",
+        "SimulationConfig-duration",
+        "simulate-scenario",
+        "simulate-config",
+        "Scenario-trajectory",
+    ],
+)
+def test_api_raises_value_error_naming_the_field(call, field: str) -> None:
+    """A value of the wrong type is the documented ValueError, its message starting with the
+    field's name, never a TypeError or AttributeError from deeper down (3j)."""
+    with pytest.raises(ValueError) as info:
+        call()
+    assert str(info.value).startswith(f"{field}: "), str(info.value)
+
+
+# --- 3k: the compile cache keys on content, never on a repr ---------------------------------
+
+
+class Wave:
+    """A user's trajectory whose repr leaves out its amplitude ``a`` [m] (the issue's case)."""
+
+    m = 2
+
+    def __init__(self, a: float) -> None:
+        self.a = a
+
+    def __repr__(self) -> str:
+        return "Wave()"
+
+    def function(self) -> ca.Function:
+        t = ca.SX.sym("t")
+        x = ca.vertcat(1.2 + self.a * ca.sin(t), 0.6 + 0 * t)
+        v = ca.jacobian(x, t)
+        return ca.Function("wave", [t], [x, v, ca.jacobian(v, t)], ["t"], ["xd", "xd_dot", "xd_ddot"])
+
+
+def test_trajectory_key_is_the_serialized_function() -> None:
+    """Two trajectories with equal repr and different Functions key differently; equal
+    Functions key equally; what the cache cannot key is refused (3k)."""
+    a, b = (Scenario(robot=PLANAR2, trajectory=Wave(amp)) for amp in (0.05, 0.02))
+    assert repr(a.trajectory) == repr(b.trajectory)
+    assert a.structure()["trajectory"] != b.structure()["trajectory"]
+    assert Scenario(robot=PLANAR2, trajectory=Wave(0.05)).structure() == a.structure()
+    # annsym's own trajectories keep their repr (no Function is built for the key)
+    assert Scenario().structure()["trajectory"] == repr(Scenario().trajectory)
+
+    class NotAFunction(Wave):
+        def function(self) -> str:  # type: ignore[override]
+            return "wave"
+
+    with pytest.raises(ScenarioError, match=r"trajectory: \.function\(\) must return a casadi\.Function"):
+        Scenario(robot=PLANAR2, trajectory=NotAFunction(0.05))
+
+
+def test_equal_repr_trajectories_run_their_own_reference() -> None:
+    """The issue's run: A = 0.05 then A = 0.02 with equal reprs; the second run logs its own
+    reference, not the first's cached one (3k)."""
+    config = annsym.SimulationConfig(mode="sampled", duration=2e-3)
+    logged = []
+    for amp in (0.05, 0.02):
+        result = annsym.simulate(Scenario(robot=PLANAR2, trajectory=Wave(amp)), config, quiet=True, warn=False)
+        t, xd = (result.rows[:, result.columns.index(c)] for c in ("t", "xd_1"))
+        np.testing.assert_allclose(xd, 1.2 + amp * np.sin(t), rtol=0, atol=1e-12)
+        logged.append(xd[-1])
+    assert logged[0] != logged[1]
