@@ -13,6 +13,7 @@ import fnmatch
 import importlib
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
@@ -236,12 +237,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("annsym: interrupted", file=sys.stderr)
         return 130
-    except (UserError, ValueError, OSError, CompileError) as exc:
+    except (UserError, ValueError, OSError, CompileError, subprocess.CalledProcessError) as exc:
         if args.debug:
             raise
-        message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
+        if isinstance(exc, subprocess.CalledProcessError):
+            message = one_line(describe_process_error(exc))
+        else:
+            message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
         print(f"annsym: error: {message}", file=sys.stderr)
         return 2
+
+
+def describe_process_error(exc: subprocess.CalledProcessError) -> str:
+    """A failed helper program (a compiler, a built executable) as the message of
+    :func:`codegen.compile.compiler_failure`: its command, exit status and first error."""
+    from codegen.compile import compiler_failure
+
+    output = exc.stderr or exc.output or ""
+    if isinstance(output, bytes):
+        output = output.decode("utf-8", "replace")
+    cmd = [exc.cmd] if isinstance(exc.cmd, str | os.PathLike) else list(exc.cmd)
+    return compiler_failure(cmd, exc.returncode, output)
 
 
 def describe_os_error(exc: OSError) -> str:
