@@ -121,6 +121,11 @@ RATE_MARGIN = 3.0
 RATE_STEP = 500.0
 
 
+#: M(q) counts as singular when its smallest eigenvalue is below this fraction of its largest:
+#: the rounding of its entries (a joint that moves nothing gives 0 up to ~1e-16 relative)
+SINGULAR_REL = 1e-12
+
+
 def _mass_matrices(robot: RobotModel, count: int = 256) -> np.ndarray:
     """M(q) (count×n×n) [kg m²] at the seeded sample of the joint ranges, in one mapped call."""
     return evaluate(robot.mass_matrix, _samples(robot, count))[0]
@@ -128,10 +133,18 @@ def _mass_matrices(robot: RobotModel, count: int = 256) -> np.ndarray:
 
 def inertia_bounds(robot: RobotModel) -> tuple[float, float, np.ndarray]:
     """Property 2 over a seeded sample of the joint ranges: the smallest and largest eigenvalue
-    of M(q) [kg m²] (m1, m2) and per joint the smallest diagonal entry min_q M_ii [kg m²]."""
+    of M(q) [kg m²] (m1, m2) and per joint the smallest diagonal entry min_q M_ii [kg m²].
+    ValueError when M(q) is not positive definite there (m1 <= 0)."""
     Ms = _mass_matrices(robot)
     eig = np.linalg.eigvalsh(Ms)
-    return float(eig.min()), float(eig.max()), np.diagonal(Ms, axis1=1, axis2=2).min(axis=0)
+    m1, m2 = float(eig.min()), float(eig.max())
+    if not m1 > SINGULAR_REL * m2:  # also NaN
+        raise ValueError(
+            f"{robot.name}: the mass matrix M(q) is not positive definite (smallest eigenvalue {m1:.3g} kg m² "
+            "over a sample of the joint ranges; Property 2 needs it): a joint moves no inertia, e.g. its "
+            "links' mass lies on its axis"
+        )
+    return m1, m2, np.diagonal(Ms, axis1=1, axis2=2).min(axis=0)
 
 
 def largest_diagonal_inertia(robot: RobotModel) -> np.ndarray:
