@@ -26,7 +26,6 @@ how its loops are written: unrolled and blocked for "speed", compact for "size")
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 
 import casadi as ca
 
@@ -83,10 +82,18 @@ def registry(scenario: Scenario | None = None, variant: str = "speed") -> Regist
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
     scenario = scenario if scenario is not None else Scenario()
-    return _registry(scenario.model, scenario.n_hidden, scenario.trajectory, scenario.disturbance_scale, variant)
+    # keyed on what the trajectory's Function is (Scenario.trajectory_key), not on the object:
+    # a user's trajectory need be neither hashable nor honest in its __eq__
+    key = (scenario.model, scenario.n_hidden, scenario.trajectory_key, scenario.disturbance_scale, variant)
+    if key not in _REGISTRIES:
+        _REGISTRIES[key] = _registry(*key[:2], scenario.trajectory, *key[3:])
+    return _REGISTRIES[key]
 
 
-@cache
+#: the registries built in this process, by (model, N_h, trajectory key, disturbance scale, variant)
+_REGISTRIES: dict[tuple, Registry] = {}
+
+
 def _registry(
     robot: RobotModel, n_hidden: int, trajectory: object, disturbance_scale: tuple | None, variant: str
 ) -> Registry:

@@ -250,6 +250,21 @@ def test_trajectory_key_is_the_serialized_function() -> None:
         Scenario(robot=PLANAR2, trajectory=NotAFunction(0.05))
 
 
+def test_registry_keys_on_the_trajectory_function() -> None:
+    """The in-process registry of Functions is keyed on the trajectory's Function too: two
+    objects that compare equal (and are unhashable) but build different references get their
+    own (3k)."""
+    from annsym.registry import registry
+
+    class Loose(Wave):
+        def __eq__(self, other: object) -> bool:
+            return isinstance(other, Loose)
+
+    refs = [registry(Scenario(robot=PLANAR2, trajectory=Loose(a))).reference["trajectory"] for a in (0.05, 0.02)]
+    xd = [float(ref(1.0)[0][0]) for ref in refs]
+    np.testing.assert_allclose(xd, [1.2 + a * np.sin(1.0) for a in (0.05, 0.02)], rtol=0, atol=1e-15)
+
+
 def test_equal_repr_trajectories_run_their_own_reference() -> None:
     """The issue's run: A = 0.05 then A = 0.02 with equal reprs; the second run logs its own
     reference, not the first's cached one (3k)."""
