@@ -82,6 +82,13 @@ def moving_bodies(desc: ArmDescription, q: ca.SX, phi: ca.SX | ca.DM) -> list[Bo
     raise TypeError(f"no kinematics registered for {type(desc).__name__}")
 
 
+def has_kinematics(desc: object) -> bool:
+    """True when the three generic functions above are registered for the type of ``desc``."""
+    return all(
+        f.dispatch(type(desc)) is not f.dispatch(object) for f in (link_frames, angular_jacobians, moving_bodies)
+    )
+
+
 # --- Denavit–Hartenberg table ------------------------------------------------------------
 @link_frames.register
 def _dh_link_frames(desc: RobotDescription, q: ca.SX, phi: ca.SX) -> list[ca.SX]:

@@ -25,6 +25,7 @@ import numpy as np
 
 from annsym import defaults
 from annsym.dynamics import FrictionModel
+from annsym.kinematics import has_kinematics
 from annsym.params import ControllerParams, ParameterError
 from annsym.robot import RobotModel
 from annsym.robots import DEFAULT_ROBOT
@@ -42,6 +43,11 @@ class ScenarioError(ValueError):
 #: the description types of annsym: frozen dataclasses whose repr lists every field, whose
 #: model is built by annsym's own code (which every cache key hashes)
 DESCRIPTION_TYPES = (RobotDescription, ChainDescription)
+#: what every description offers (:class:`annsym.robots.common.ArmDescription`)
+DESCRIPTION_ATTRIBUTES = (
+    *("n", "m", "p", "name", "phi_names", "phi_true", "phi_lo", "phi_hi", "phi0", "task_axes", "gravity"),
+    *("joint_ranges", "effort_limits", "velocity_limits", "joint_names", "drives", "links"),
+)
 #: the model Functions that a description of another type is keyed on: together they fix
 #: everything compiled from the robot (forward dynamics: M, V q̇, G, F)
 KEYED_FUNCTIONS = ("fk", "jacobian", "regressor", "forward_dynamics")
@@ -60,6 +66,8 @@ def robot_key(desc: Any, friction: FrictionModel) -> str:
     for name in KEYED_FUNCTIONS:
         try:
             h.update(getattr(model, name).serialize().encode())
+        except TypeError as exc:  # no kinematics registered for the type
+            raise ScenarioError(f"robot: {type(desc).__name__} has no model ({exc}); use annsym.load_robot") from exc
         except RuntimeError as exc:
             raise ScenarioError(f"robot: its {name} Function cannot be serialized, so the cache cannot key it") from exc
     return h.hexdigest()
@@ -80,8 +88,10 @@ class Scenario:
     - ``params``: :class:`annsym.params.ControllerParams` (None: the paper's gains sized for
       the robot, φ box and φ̂(0) from its data);
     - ``trajectory``: a name among :meth:`trajectories` (None: the first, the robot's
-      default), a CSV file (``*.csv``, :func:`annsym.trajectory.read_trajectory_csv`) or a
-      :class:`annsym.trajectory.Trajectory`;
+      default), a CSV file (``*.csv``, :func:`annsym.trajectory.read_trajectory_csv`), a
+      :class:`annsym.trajectory.Trajectory`, or any object whose ``function()`` returns a
+      ``casadi.Function`` ``(t) -> (xd, xd_dot, xd_ddot)`` that can be serialized (it keys
+      the compile cache: :func:`annsym.trajectory.trajectory_key`);
     - ``q0`` [rad]: initial joint configuration (q̇(0) = 0);
     - ``disturbance_gain`` [-]: multiplies τ_ed(t) (1 = the paper's; 0 = none);
     - ``friction``: the plant's friction model (:class:`annsym.dynamics.FrictionModel`);
@@ -106,9 +116,13 @@ class Scenario:
 
     def __post_init__(self) -> None:
         desc = self.robot
-        for attr in ("n", "m", "p", "name", "phi_true"):
+        for attr in DESCRIPTION_ATTRIBUTES:
             if not hasattr(desc, attr):
                 raise ScenarioError(f"robot: not a robot description (no {attr!r}); use annsym.load_robot")
+        if not has_kinematics(desc):
+            raise ScenarioError(
+                f"robot: no kinematics registered for {type(desc).__name__} (annsym.kinematics); use annsym.load_robot"
+            )
         if not isinstance(self.friction, FrictionModel):
             raise ScenarioError(f"friction: must be a FrictionModel, got {type(self.friction).__name__}")
         gain = self.disturbance_gain

@@ -153,7 +153,7 @@ def check_inertia_tensor(owner: str, tensor: np.ndarray, published: str = "") ->
 
     ``published`` names where a data set that breaks the triangle inequality was published
     (Corke's PUMA 560, links 1 and 3): such a tensor is then kept as published (SPEC §2) and
-    :func:`inertia_notes` says so; without it, it is refused. ValueError naming ``owner`` and
+    :func:`inertia_note` says so; without it, it is refused. ValueError naming ``owner`` and
     the tensor's entries.
     """
     tensor = np.asarray(tensor, dtype=float)
@@ -211,7 +211,8 @@ def check_phi_box(name: str, phi_names: Sequence[str], lo: Sequence[float], hi: 
         if not a < b:
             raise ValueError(
                 f"{name}: uncertain parameter {pname!r} (phi[{k}]): its box [{a:g}, {b:g}] is empty (needs lo < hi); "
-                "a parameter whose true value is 0 gets an empty default box: give lo and hi, or choose a non-zero one"
+                "a parameter whose true value is 0 gets an empty default box: give it lo and hi (robot data file) "
+                "or make another one uncertain"
             )
 
 

@@ -9,6 +9,7 @@ Function, not on its repr.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import os
 import subprocess
@@ -248,6 +249,29 @@ def test_trajectory_key_is_the_serialized_function() -> None:
 
     with pytest.raises(ScenarioError, match=r"trajectory: \.function\(\) must return a casadi\.Function"):
         Scenario(robot=PLANAR2, trajectory=NotAFunction(0.05))
+
+
+def test_robot_of_another_type_is_keyed_on_its_model() -> None:
+    """A description of a type that is not annsym's own (here a subclass whose repr hides its
+    data) is keyed on its serialized model Functions, not on its repr (3k); a description
+    without kinematics is refused naming ``robot``."""
+
+    class Hidden(type(PLANAR2)):
+        def __repr__(self) -> str:
+            return "Hidden()"
+
+    heavy = dataclasses.replace(PLANAR2, links=(PLANAR2.links[0], dataclasses.replace(PLANAR2.links[1], mass=3.0)))
+    light, heavy = (Hidden(**{f.name: getattr(d, f.name) for f in dataclasses.fields(d)}) for d in (PLANAR2, heavy))
+    assert repr(light) == repr(heavy)
+    keys = [Scenario(robot=d).structure()["robot_digest"] for d in (light, heavy)]
+    assert keys[0] != keys[1]
+
+    class Bare:
+        def __getattr__(self, name: str) -> object:
+            return getattr(PLANAR2, name)
+
+    with pytest.raises(ScenarioError, match="robot: no kinematics registered for Bare"):
+        Scenario(robot=Bare())
 
 
 def test_registry_keys_on_the_trajectory_function() -> None:
