@@ -113,6 +113,24 @@ def test_read_only_cache_is_one_line(tmp_path: Path) -> None:
         cache.chmod(0o755)
 
 
+def test_compiler_failure_names_the_compiler_the_file_and_the_first_error() -> None:
+    """The first line of a failed compile names the compiler, the source and the first line
+    that reports an error (a full disk, a read-only cache); the rest follows for --debug (3a)."""
+    from codegen.compile import compiler_failure
+
+    output = "In file included from x.c:1:\n/usr/bin/ld: cannot open output file /c/l.so: Permission denied\n"
+    message = compiler_failure(["/usr/bin/gcc", "-O2", "/src/rollout.c", "-o", "/c/l.so"], 1, output)
+    head, *rest = message.splitlines()
+    assert (
+        head
+        == "/usr/bin/gcc failed on rollout.c (exit 1): /usr/bin/ld: cannot open output file /c/l.so: Permission denied"
+    )
+    assert "command: /usr/bin/gcc -O2 /src/rollout.c -o /c/l.so" in rest
+    assert (
+        compiler_failure(["/bin/false", "x.c"], 1, "").splitlines()[0] == "/bin/false failed on x.c (exit 1): no output"
+    )
+
+
 def test_debug_after_the_command_shows_the_traceback(tmp_path: Path) -> None:
     """``annsym verify ... --debug`` is accepted after the command, as before it (3h): the
     error then shows its traceback instead of "unrecognized arguments"."""
