@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import subprocess
 import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -173,6 +175,11 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.Argument
     subparsers = {}
     for name, (_, help_text) in SUBCOMMANDS.items():
         subparsers[name] = sub.add_parser(name, help=help_text, description=help_text)
+        # also after the command (``annsym build ... --debug``); SUPPRESS: not given here
+        # leaves the value of ``annsym --debug build`` alone
+        subparsers[name].add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks on errors"
+        )
     return parser, subparsers
 
 
@@ -190,17 +197,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     if module is None:
         parser.print_help()
         return 2
+    from codegen.compile import CompileError  # a failed compiler is one line, like a user error
+
     try:
         return int(module.run(args) or 0)
     except KeyboardInterrupt:
         print("annsym: interrupted", file=sys.stderr)
         return 130
-    except (UserError, ValueError, OSError) as exc:
+    except (UserError, ValueError, OSError, CompileError, subprocess.CalledProcessError) as exc:
         if args.debug:
             raise
-        message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
+        if isinstance(exc, subprocess.CalledProcessError):
+            message = one_line(describe_process_error(exc))
+        else:
+            message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
         print(f"annsym: error: {message}", file=sys.stderr)
         return 2
+
+
+def describe_process_error(exc: subprocess.CalledProcessError) -> str:
+    """A failed helper program (a compiler, a built executable) as the message of
+    :func:`codegen.compile.compiler_failure`: its command, exit status and first error."""
+    from codegen.compile import compiler_failure
+
+    output = exc.stderr or exc.output or ""
+    if isinstance(output, bytes):
+        output = output.decode("utf-8", "replace")
+    cmd = [exc.cmd] if isinstance(exc.cmd, str | os.PathLike) else list(exc.cmd)
+    return compiler_failure(cmd, exc.returncode, output)
 
 
 def describe_os_error(exc: OSError) -> str:
