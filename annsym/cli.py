@@ -66,6 +66,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         "(default auto: every one that moves the tip; all: every non-zero one on the chain)",
     )
     g.add_argument("--n-hidden", type=int, default=None, metavar="N", help="hidden neurons N_h (default: 60)")
+    add_limit_arguments(p)
     if params:
         g.add_argument(
             "--config",
@@ -85,6 +86,61 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         )
 
 
+def add_limit_arguments(p: argparse.ArgumentParser) -> None:
+    """``--max-memory-gb`` and ``--max-hours``: the limits of the work a command's settings ask
+    for, estimated before any work (:mod:`annsym.budget`)."""
+    from annsym import budget
+
+    g = p.add_argument_group("limits (the work the settings ask for is estimated before any work)")
+    g.add_argument(
+        "--max-memory-gb",
+        type=float,
+        default=None,
+        metavar="GB",
+        help=f"refuse a run whose memory estimate exceeds GB (default ${{ANNSYM_MAX_MEMORY_GB}} or "
+        f"{budget.DEFAULT_MAX_MEMORY_GB:g})",
+    )
+    g.add_argument(
+        "--max-hours",
+        type=float,
+        default=None,
+        metavar="H",
+        help=f"refuse a run whose time estimate exceeds H hours (default ${{ANNSYM_MAX_HOURS}} or "
+        f"{budget.DEFAULT_MAX_HOURS:g})",
+    )
+
+
+def limits_from_args(args: argparse.Namespace) -> object:
+    """The :class:`annsym.budget.Limits` of ``--max-memory-gb``, ``--max-hours`` and the
+    environment; a bad value is :class:`UserError`."""
+    from annsym import budget
+
+    for option in ("max_memory_gb", "max_hours"):
+        value = getattr(args, option, None)
+        if value is not None and not (value > 0 and value != float("inf")):
+            raise UserError(f"--{option.replace('_', '-')}: must be a number > 0, got {value!r}")
+    try:
+        return budget.Limits.from_env(getattr(args, "max_memory_gb", None), getattr(args, "max_hours", None))
+    except budget.BudgetError as exc:
+        raise UserError(str(exc)) from exc
+
+
+def check_build(desc: object, n_hidden: int | None, limits: object) -> None:
+    """Refuse (:class:`UserError`) a robot and N_h whose symbolic build is estimated past
+    ``limits`` (:func:`annsym.budget.build`; without ``n_hidden``, the chain's dynamics only)."""
+    from annsym import budget
+
+    n, m, p = desc.n, desc.m, desc.p  # type: ignore[attr-defined]
+    estimate = budget.chain(n) if n_hidden is None else budget.build(n, m, p, n_hidden)
+    try:
+        budget.check(estimate, limits, f"building the model of {n} joints" if n_hidden is None else "this build")
+    except budget.BudgetError as exc:
+        message = str(exc)
+        if message.startswith("N_h:"):
+            message = "--n-hidden (N_h):" + message.removeprefix("N_h:")
+        raise UserError(message) from exc
+
+
 def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | None = None, **fields: object) -> object:
     """The :class:`annsym.scenario.Scenario` the options of :func:`add_scenario_arguments`
     describe, with ``fields`` (Scenario fields) on top; its sensing model is the ``[sensing]``
@@ -101,6 +157,8 @@ def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | No
     try:
         robot = load_robot(args.robot, tip=args.tip, base=args.base, uncertain=uncertain)
         desc = robot.description
+        limits = limits_from_args(args)
+        check_build(desc, None, limits)
         config = getattr(args, "config", None)
         try:
             table = SensingModel.from_toml(config, desc) if config else None
@@ -126,6 +184,7 @@ def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | No
                     params = params.with_values(**{key: value})
                 except ParameterError as exc:
                     raise UserError(f"{option}: {str(exc).removeprefix(key + ': ')}") from exc
+        check_build(desc, params.N_h, limits)
         if getattr(args, "seed", None) is not None and params.init != "random":
             raise UserError('--seed: only used with --init random (or init = "random" in --config)')
         if params == default.params:

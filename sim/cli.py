@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
+from annsym.cli import UserError, add_scenario_arguments, limits_from_args, scenario_from_args, staged_dir
 from annsym.scenario import Scenario
 from codegen.embedded.targets import DEFAULT_TARGET
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
@@ -21,6 +21,7 @@ from sim.simulate import (
     SimulationError,
     SimulationResult,
     check_log_size,
+    check_work,
     scenario_warnings,
     simulate,
 )
@@ -284,6 +285,11 @@ def run(args: argparse.Namespace) -> int:
             "symbolic plant (the Cortex-M4 firmware and the MuJoCo plant have ideal sensors)"
         )
     check_log_size(scenario, config)  # refuse a log that would not fit in memory, before any work
+    try:  # and a rate out of range, or a run estimated past the limits (annsym.budget)
+        check_work(scenario, config, limits_from_args(args))
+    except SimulationError as exc:
+        setting = str(exc).split(":", 1)[0]
+        raise UserError(f"--{exc}" if setting in ("rate", "duration") else str(exc)) from exc
     for msg in scenario_warnings(scenario, config):
         if not args.quiet:
             print(msg, file=sys.stderr)

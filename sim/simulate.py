@@ -16,6 +16,8 @@ from functools import cache
 
 import numpy as np
 
+from annsym import budget
+from annsym.budget import Limits
 from annsym.closed_loop import PLANT_STEP, ClosedLoop, Timing, log_columns, plant_substeps
 from annsym.params import ControllerParams
 from annsym.registry import registry
@@ -144,6 +146,7 @@ def simulate(
     warn: bool = True,
     plant: str = "symbolic",
     start: dict[str, np.ndarray] | None = None,
+    limits: Limits | None = None,
 ) -> SimulationResult:
     """Run the closed loop of ``scenario`` (:class:`annsym.scenario.Scenario`; None: the paper's
     Section 5) as ``config`` says (:class:`SimulationConfig`; None: continuous, 10 s).
@@ -160,7 +163,11 @@ def simulate(
     instead (:func:`sim.mujoco_plant.simulate_mujoco`). ``start``: the ``final_state`` of an
     earlier run of a scenario of the same structure to continue from (time, plant, adaptive
     state, the memory of the limits and the sensors' state), e.g. with a runtime parameter
-    such as ``tau_max`` changed; the rows' t continue from its time (symbolic plant)."""
+    such as ``tau_max`` changed; the rows' t continue from its time (symbolic plant). Before any
+    work the run's memory and time are estimated and checked against ``limits``
+    (:class:`annsym.budget.Limits`; None: the defaults and ``$ANNSYM_MAX_MEMORY_GB``,
+    ``$ANNSYM_MAX_HOURS``), and a rate outside :func:`annsym.budget.check_rate`'s range is
+    refused: :class:`SimulationError` naming the setting (:func:`check_work`)."""
     if plant not in PLANTS:
         raise SimulationError(f"plant: must be one of {PLANTS}, got {plant!r}")
     scenario = scenario if scenario is not None else Scenario()
@@ -173,6 +180,7 @@ def simulate(
     if start is not None and plant != "symbolic":
         raise SimulationError("start: continuing a run needs the symbolic plant")
     check_log_size(scenario, config)
+    check_work(scenario, config, limits)
     if warn:
         for msg in scenario_warnings(scenario, config):
             warnings.warn(msg.removeprefix("annsym: warning: "), ScenarioWarning, stacklevel=2)
@@ -251,6 +259,52 @@ def simulate(
     if diverged:
         raise SimulationDivergedError(diverged, result)
     return result
+
+
+def run_size(scenario: Scenario, config: SimulationConfig) -> budget.RunSize:
+    """What sizes the run of ``scenario`` with ``config`` (:class:`annsym.budget.RunSize`),
+    from the settings alone: nothing is built."""
+    desc = scenario.robot
+    timing = config.timing(scenario.params)
+    columns = len(log_columns(desc.n, desc.m, desc.p))
+    columns += len(sensing_columns(desc.n, desc.m)) if scenario.sensing.active else 0
+    return budget.RunSize(
+        n=desc.n,
+        m=desc.m,
+        p=desc.p,
+        n_hidden=scenario.params.N_h,
+        duration=config.duration,
+        dt=timing.dt,
+        n_sub=timing.n_sub,
+        steps_per_log=timing.steps_per_log,
+        columns=columns,
+        chunk_rows=max(1, round(config.chunk / timing.log_period)),
+        sampled=config.mode == "sampled",
+        rate_setting="rate" if config.rate is not None else "sample_rate",
+    )
+
+
+def check_rate(scenario: Scenario, config: SimulationConfig) -> None:
+    """Refuse a sampled rate outside the range of :func:`annsym.budget.check_rate` (far below
+    the sampled-stability limit of SPEC §8, or above a sane bound)."""
+    if config.mode != "sampled":
+        return
+    rate, setting = (config.rate, "rate") if config.rate is not None else (scenario.sample_rate, "sample_rate")
+    budget.check_rate(rate, scenario.stability_rate(), config.plant_step, setting, scenario.robot.name)
+
+
+def check_work(scenario: Scenario, config: SimulationConfig, limits: Limits | None = None) -> None:
+    """Before any work: refuse (:class:`SimulationError`, one line naming the setting) a rate out
+    of range (:func:`check_rate`) and a run whose estimated memory or time
+    (:func:`annsym.budget.run`) exceeds ``limits`` (None: :meth:`annsym.budget.Limits.from_env`)."""
+    limits = limits or Limits.from_env()
+    desc = scenario.robot
+    try:  # the build first (N_h, the chain), then the rate, then the whole run
+        budget.check(budget.build(desc.n, desc.m, desc.p, scenario.params.N_h), limits, "building this model")
+        check_rate(scenario, config)
+        budget.check(budget.run(run_size(scenario, config)), limits, "this run")
+    except budget.BudgetError as exc:
+        raise SimulationError(str(exc)) from None
 
 
 def check_limits(scenario: Scenario, config: SimulationConfig) -> None:
