@@ -294,11 +294,14 @@ class ControllerParams:
         ``[controller]`` table holds them (then nothing else may stand beside it but the
         ``[sensing]`` table, :meth:`annsym.sensing.SensingModel.from_toml`). Every error names
         the file and the key."""
+        from annsym.budget import BudgetError, read_limited
+
         try:
-            with open(path, "rb") as fh:
-                raw = fh.read()
+            raw = read_limited(path, "toml")
         except OSError as exc:
             raise ParameterError(f"config: cannot read {path}: {exc.strerror or exc}") from exc
+        except BudgetError as exc:
+            raise ParameterError(f"config: {exc}") from exc
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as exc:

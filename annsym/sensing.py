@@ -238,8 +238,9 @@ class SensingModel:
     @classmethod
     def from_toml(cls, path: str | Path, desc: Any) -> SensingModel | None:
         """The ``[sensing]`` table of the TOML file ``path`` (None when it has none)."""
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+        from annsym.budget import read_limited
+
+        data = tomllib.loads(read_limited(path, "toml").decode("utf-8"))
         table = data.get("sensing")
         if table is None:
             return None

@@ -170,6 +170,10 @@ class SumOfSines:
         return _from_position(self.name, t, ca.vertcat(*axes))
 
 
+#: Stamps from which :meth:`SampledTrajectory.function` shows a progress bar of its splines.
+SPLINE_PROGRESS_STAMPS = 20_000
+
+
 @dataclass(frozen=True)
 class SampledTrajectory:
     """x_d given at time stamps (e.g. read from a CSV file by :func:`read_trajectory_csv`).
@@ -224,16 +228,27 @@ class SampledTrajectory:
         return ca.interpolant(f"{key}_{k + 1}", "bspline", [list(self.t)], data.tolist())
 
     def function(self) -> ca.Function:
-        t = ca.SX.sym("t")
-        # clamped with if_else: the derivative of fmin/fmax at the end stamps would be ½
-        tc = ca.if_else(t < self.t[0], self.t[0], ca.if_else(t > self.t[-1], self.t[-1], t))
-        xd = ca.vertcat(*[self._spline("xd", k)(tc) for k in range(self.m)])
-        v = ca.jacobian(xd, t)
-        if self.xd_dot is not None:
-            v = ca.vertcat(*[self._spline("xd_dot", k)(tc) for k in range(self.m)])
-        a = ca.jacobian(v, t)
-        if self.xd_ddot is not None:
-            a = ca.vertcat(*[self._spline("xd_ddot", k)(tc) for k in range(self.m)])
+        """``sampled(t) -> xd, xd_dot, xd_ddot``; its splines' fit grows with the square of the
+        stamps (10^5: about 10 s), so a long one shows a progress bar (on a terminal)."""
+        from codegen.progress import NullBar, progress
+
+        keys = [k for k in ("xd", "xd_dot", "xd_ddot") if getattr(self, k) is not None]
+        long = len(self.t) >= SPLINE_PROGRESS_STAMPS
+        with progress(len(keys) * self.m, "trajectory spline", "axis") if long else NullBar() as bar:
+
+            def splines(key: str, tc: ca.SX) -> ca.SX:
+                out = []
+                for k in range(self.m):
+                    out.append(self._spline(key, k)(tc))
+                    bar.update(1)
+                return ca.vertcat(*out)
+
+            t = ca.SX.sym("t")
+            # clamped with if_else: the derivative of fmin/fmax at the end stamps would be ½
+            tc = ca.if_else(t < self.t[0], self.t[0], ca.if_else(t > self.t[-1], self.t[-1], t))
+            xd = splines("xd", tc)
+            v = ca.jacobian(xd, t) if self.xd_dot is None else splines("xd_dot", tc)
+            a = ca.jacobian(v, t) if self.xd_ddot is None else splines("xd_ddot", tc)
         return ca.Function(self.name, [t], [xd, v, a], ["t"], ["xd", "xd_dot", "xd_ddot"])
 
     @property
@@ -251,9 +266,13 @@ def read_trajectory_csv(path: str | Path) -> SampledTrajectory:
     ``xd_1 … xd_m`` [m], optionally followed by ``xd_dot_1 … xd_dot_m`` [m/s] and then
     ``xd_ddot_1 … xd_ddot_m`` [m/s²]; one row per time stamp [s]. Errors name the file (and the
     line)."""
+    from annsym.budget import check_trajectory_rows, read_limited
+
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        raw = read_limited(path, "csv", "trajectory")
+        check_trajectory_rows(raw.count(b"\n") - 1, path)  # before any parsing: the header is one line
+        lines = raw.decode("utf-8").splitlines()
     except OSError as exc:
         raise ValueError(f"trajectory: cannot read {path}: {exc.strerror or exc}") from exc
     except UnicodeDecodeError as exc:

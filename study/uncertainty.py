@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from annsym.budget import BudgetError, read_limited
 from annsym.scenario import Scenario
 from study.keys import key_is_integer, key_names, key_size
 
@@ -196,7 +197,9 @@ def load(path: str | Path, scenario: Scenario) -> UncertaintySet:
     """The uncertainty set in the TOML file ``path`` for ``scenario``."""
     path = Path(path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = read_limited(path, "toml").decode("utf-8")
+    except BudgetError as exc:
+        raise UncertaintySetError(str(exc)) from exc
     except OSError as exc:
         raise UncertaintySetError(f"{path}: cannot read: {exc.strerror or exc}") from exc
     except UnicodeDecodeError as exc:

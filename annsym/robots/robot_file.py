@@ -145,8 +145,12 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
     path = Path(path)
     if not path.is_file():
         raise RobotFileError(f"{path}: no such file")
+    from annsym.budget import BudgetError, read_limited
+
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_limited(path, "toml").decode("utf-8"))
+    except BudgetError as exc:
+        raise RobotFileError(str(exc)) from exc
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise RobotFileError(f"{path}: not valid TOML ({exc})") from exc
     top = _Reader(path, data, "", TOP_KEYS)

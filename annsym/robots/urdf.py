@@ -51,8 +51,14 @@ def _load(path: Path) -> yourdfpy.URDF:
     import yourdfpy  # lazily: it takes a second to import, and only URDF users need it
     from lxml import etree  # yourdfpy's XML parser
 
+    from annsym.budget import BudgetError, read_limited
+
     if not path.is_file():
         raise RobotFileError(f"{path}: no such file")
+    try:
+        read_limited(path, "urdf")
+    except BudgetError as exc:
+        raise RobotFileError(str(exc)) from exc
     try:
         # Well-formed XML first: yourdfpy would otherwise "recover" a broken file silently.
         etree.parse(str(path))
