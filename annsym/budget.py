@@ -59,6 +59,8 @@ ENGINE_FACTOR = 0.4
 #: (measured at 10, 15, 20 and 30 joints: 0.05, 0.33, 1.1, 6 GB; 11, 27, 94, 315 s).
 CHAIN_REFERENCE, CHAIN_BYTES, CHAIN_MEMORY_EXPONENT = 20, 1.1e9, 4.2
 CHAIN_SECONDS, CHAIN_TIME_EXPONENT = 94.0, 3.5
+#: A study's sample held in memory (its draw, engine record and scenario) [bytes], and its preparation [s].
+SAMPLE_BYTES, SAMPLE_PREPARE_SECONDS = 20e3, 8e-3
 #: Bytes held per logged value: the rows, their copy when stacked, the CSV being written.
 LOG_COPIES = 3
 
@@ -238,12 +240,13 @@ def run(size: RunSize) -> Estimate:
     return base + build(size.n, size.m, size.p, size.n_hidden) + log + steps
 
 
-def study(size: RunSize, samples_steps: float, workers: int) -> Estimate:
-    """A study: the engine's build, and ``samples_steps`` controller samples in all (the sum
-    over the samples of duration × rate) shared by ``workers`` engine processes."""
-    per_step = ENGINE_FACTOR * size.step_seconds()
+def study(size: RunSize, count: int, rollout_seconds: float, workers: int) -> Estimate:
+    """A study of ``count`` samples: the engine's build, the samples held and prepared, and their
+    runs, which the in-process rollout would take ``rollout_seconds`` for (the sum over the
+    samples of their steps × :meth:`RunSize.step_seconds`), shared by ``workers`` engines."""
     base = Estimate(BASE_BYTES, 0.0, "N_h", "N_h")
-    work = Estimate(0.0, samples_steps * per_step / max(1, workers), "samples", "samples")
+    seconds = count * SAMPLE_PREPARE_SECONDS + ENGINE_FACTOR * rollout_seconds / max(1, workers)
+    work = Estimate(count * SAMPLE_BYTES, seconds, "samples", "samples")
     return base + build(size.n, size.m, size.p, size.n_hidden) + work
 
 

@@ -13,6 +13,7 @@ import fnmatch
 import importlib
 import os
 import shutil
+import signal
 import sys
 import tempfile
 from collections.abc import Iterable, Iterator, Sequence
@@ -283,17 +284,43 @@ def main(argv: Sequence[str] | None = None) -> int:
     if module is None:
         parser.print_help()
         return 2
+    previous = _terminate_as_exception()
     try:
         return int(module.run(args) or 0)
     except KeyboardInterrupt:
         print("annsym: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("annsym: terminated", file=sys.stderr)
+        return 143
     except (UserError, ValueError, OSError) as exc:
         if args.debug:
             raise
         message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
         print(f"annsym: error: {message}", file=sys.stderr)
         return 2
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that a command cleans up as on Ctrl-C (a study
+    kills its engines, staged output folders are removed) before the exit status 143."""
+
+
+def _terminate_as_exception() -> object | None:
+    """Make SIGTERM raise :class:`Terminated` in the main thread; returns the handler it
+    replaced (None when not in the main thread, where handlers cannot be set)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: object) -> None:
+        raise Terminated
+
+    return signal.signal(signal.SIGTERM, handler)
 
 
 def describe_os_error(exc: OSError) -> str:

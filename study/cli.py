@@ -4,13 +4,14 @@ run by the compiled study engine on local worker processes or a Dask cluster."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from annsym.cli import UserError, add_scenario_arguments, limits_from_args, scenario_from_args
 
 #: what ``annsym study`` writes into its folder (a rerun resumes from study.csv)
 STUDY_OUTPUTS = ("study.csv", "study.parquet", "summary.json", "summary.md", "fig_*.png", "study.csv.*.tmp", "sample-*")
@@ -99,6 +100,9 @@ def run(args: argparse.Namespace) -> int:
         duration=args.duration if args.duration is not None else uset.duration,
         settle_time=args.settle if args.settle is not None else uset.settle_time,
     )
+    limits = limits_from_args(args)
+    count = math.prod(len(k.grid) for k in uset.keys if k.grid) if args.grid else args.samples or uset.samples
+    runner.check_count(base, count, settings, args.workers, limits)  # before the samples are drawn
     ctx = runner.context(base, settings)
     seed = args.draw_seed if args.draw_seed is not None else uset.seed
     samples = grid(uset, ctx) if args.grid else monte_carlo(uset, args.samples or uset.samples, seed, ctx)
@@ -109,8 +113,6 @@ def run(args: argparse.Namespace) -> int:
     from study import engine
 
     try:
-        if args.scheduler is None:
-            engine.build(base, quiet=args.quiet)  # once, before the clock: the figure is simulations per minute
         started = time.perf_counter()
         counts = runner.run_study(
             base,
@@ -120,10 +122,11 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             quiet=args.quiet,
+            limits=limits,
         )
     except (CompileError, engine.EngineError) as exc:
         raise UserError(f"the study engine failed: {exc}") from exc
-    wall = time.perf_counter() - started
+    wall = time.perf_counter() - started - counts.get("build_s", 0.0)  # the figure is simulations per minute
     from study.table import write_parquet
 
     parquet = write_parquet(args.out / "study.csv", args.out / "study.parquet")

@@ -11,10 +11,14 @@ disturbance gain, initial weights, θ) comes in the record.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import json
+import signal
 import subprocess
+import sys
 import tempfile
+import threading
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -160,13 +164,87 @@ def _build(scenario: Scenario, key: str, quiet: bool) -> Path:
     return exe
 
 
+class EngineStoppedError(EngineError):
+    """The engine was stopped by :func:`stop_all` (an interrupted study)."""
+
+
+#: the engine processes running now, and whether new ones may start (:func:`stop_all`)
+_RUNNING: set[subprocess.Popen] = set()
+_LOCK = threading.Lock()
+_STOPPED = threading.Event()
+
+
+#: prctl's option number (linux/prctl.h)
+PR_SET_PDEATHSIG = 1
+
+
+def _libc_prctl() -> object | None:
+    """libc's ``prctl``, resolved in the parent (the child only calls it); None off Linux."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        return ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+
+
+_PRCTL = _libc_prctl()
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    """In the engine process: be killed when the thread that started it ends (Linux
+    PR_SET_PDEATHSIG), so a killed study leaves no engine behind."""
+    _PRCTL(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)  # type: ignore[misc]
+
+
+def start_all() -> None:
+    """Allow engine processes to start again (after :func:`stop_all`)."""
+    _STOPPED.clear()
+
+
+def stop_all() -> None:
+    """Kill every running engine process and refuse new ones (until :func:`start_all`): an
+    interrupted study stops at once, its pending batches cancelled."""
+    _STOPPED.set()
+    with _LOCK:
+        running = list(_RUNNING)
+    for proc in running:
+        try:
+            proc.kill()
+        except OSError:
+            pass
+
+
 def run_records(exe: Path, lay: Layout, records: np.ndarray) -> np.ndarray:
-    """Run the engine over ``records`` (k × lay.n_in); returns its outputs (k × lay.n_out)."""
+    """Run the engine over ``records`` (k × lay.n_in); returns its outputs (k × lay.n_out).
+    The engine runs in its own process group (a Ctrl-C reaches the study, which stops it) and
+    dies with its parent; :func:`stop_all` kills it (then :class:`EngineStoppedError`)."""
     records = np.ascontiguousarray(records, dtype="<f8").reshape(-1, lay.n_in)
-    proc = subprocess.run([str(exe)], input=records.tobytes(), capture_output=True, check=False)
-    out = np.frombuffer(proc.stdout, dtype="<f8")
+    if _STOPPED.is_set():
+        raise EngineStoppedError("study engine: stopped")
+    preexec = _die_with_parent if _PRCTL is not None else None
+    with subprocess.Popen(
+        [str(exe)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=preexec,
+        process_group=0,
+    ) as proc:
+        with _LOCK:
+            _RUNNING.add(proc)
+        try:
+            if _STOPPED.is_set():  # stop_all ran between the check above and the registration
+                proc.kill()
+            stdout, stderr = proc.communicate(records.tobytes())
+        finally:
+            with _LOCK:
+                _RUNNING.discard(proc)
+    if _STOPPED.is_set():
+        raise EngineStoppedError("study engine: stopped")
+    out = np.frombuffer(stdout, dtype="<f8")
     if proc.returncode != 0 or out.size != records.shape[0] * lay.n_out:
-        message = proc.stderr.decode(errors="replace").strip() or f"exit status {proc.returncode}"
+        message = stderr.decode(errors="replace").strip() or f"exit status {proc.returncode}"
         raise EngineError(f"study engine {exe} failed: {message}")
     return out.reshape(-1, lay.n_out)
 
@@ -178,4 +256,15 @@ def run_batch(scenario: Scenario, records: np.ndarray) -> np.ndarray:
     return run_records(exe, layout(scenario), records)
 
 
-__all__ = ["EngineError", "Layout", "build", "engine_key", "layout", "run_batch", "run_records"]
+__all__ = [
+    "EngineError",
+    "EngineStoppedError",
+    "Layout",
+    "build",
+    "engine_key",
+    "layout",
+    "run_batch",
+    "run_records",
+    "start_all",
+    "stop_all",
+]

@@ -8,8 +8,10 @@ build the engine for the scenario once each; the rows, and so the table, are the
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
+import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -18,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from annsym import budget, defaults
+from annsym.budget import Limits
 from annsym.scenario import Scenario
 from codegen.progress import progress
 from sim.simulate import SimulationConfig
@@ -65,12 +69,53 @@ def record(base: Scenario, sample: Sample, settings: StudySettings) -> tuple[np.
     except ValueError as exc:  # a drawn value the scenario refuses (e.g. a gain scaled below 0)
         raise ValueError(f"sample {sample.index} of the set (keys {', '.join(sorted(sample.values))}): {exc}") from exc
     config = settings.config()
+    _check_rate(base, scenario, sample.index, config.plant_step)
     timing = config.timing(scenario.params)
     n_rows = max(1, round(config.duration / timing.log_period)) + 1  # as sim.simulate.simulate
     head = [sample.index, n_rows, timing.steps_per_log, timing.n_sub, timing.dt, changes.disturbance_gain]
     head.append(settings.settle_time)
     rec = np.concatenate([head, scenario.q0, changes.theta(), params_vector(scenario.params, scenario)])
     return rec, scenario
+
+
+def _check_rate(base: Scenario, scenario: Scenario, index: int, plant_step: float) -> None:
+    """Refuse a sample's controller rate out of :func:`annsym.budget.check_rate`'s range (the
+    sampled-stability limit of the sample's gains on the base's arm: the inertia bounds are
+    computed once)."""
+    p = scenario.params
+    rate = p.sample_rate
+    K2 = p.runtime_vectors(base.robot)["K2"]
+    limit = defaults.stability_rate(base.model, K2, p.delta_M, p.epsilon, p.k_u)
+    try:
+        budget.check_rate(rate, limit, plant_step, "sample_rate", base.robot.name)
+    except budget.BudgetError as exc:
+        raise budget.BudgetError(f"sample {index} of the set: {exc}") from None
+
+
+def estimate(base: Scenario, records: list[np.ndarray], settings: StudySettings, workers: int) -> budget.Estimate:
+    """The memory and time of running ``records`` (:func:`record`) on ``workers`` engines."""
+    from sim.simulate import run_size
+
+    size = run_size(base, settings.config())
+    seconds = 0.0
+    for rec in records:
+        n_rows, steps_per_log, n_sub = int(rec[1]), int(rec[2]), int(rec[3])
+        seconds += (n_rows - 1) * steps_per_log * dataclasses.replace(size, n_sub=n_sub).step_seconds()
+    return budget.study(size, len(records), seconds, workers)
+
+
+def check_count(
+    base: Scenario, count: int, settings: StudySettings, workers: int | None, limits: Limits | None = None
+) -> None:
+    """Before the samples are drawn: refuse a study of ``count`` samples at the base's rate whose
+    estimate exceeds ``limits`` (:class:`annsym.budget.BudgetError`); :func:`run_study` checks
+    the drawn samples' own rates again."""
+    from sim.simulate import run_size
+
+    size = run_size(base, settings.config())
+    seconds = count * size.steps() * size.step_seconds()
+    estimate = budget.study(size, count, seconds, workers or os.cpu_count() or 1)
+    budget.check(estimate, limits or Limits.from_env(), f"a study of {count} samples")
 
 
 def columns(samples: list[Sample]) -> list[str]:
@@ -111,18 +156,31 @@ def run_study(
     workers: int | None = None,
     scheduler: str | None = None,
     quiet: bool = False,
+    limits: Limits | None = None,
 ) -> dict[str, int]:
     """Run every sample not yet in ``table`` (same index and input hash) and append its row;
     returns counts {"samples", "skipped", "run"}. ``workers``: local engine processes (default:
-    the CPUs); ``scheduler``: a Dask scheduler address (then the cluster's workers run them)."""
+    the CPUs); ``scheduler``: a Dask scheduler address (then the cluster's workers run them).
+    Before any work every sample's rate is checked and (locally) the study's time estimated
+    against ``limits`` (:mod:`annsym.budget`): a :class:`annsym.budget.BudgetError`."""
     cols = columns(samples)
     existing = read_rows(table, cols)
     digests = {s.index: s.digest for s in samples}
     kept = {i: line for i, (d, line) in existing.items() if digests.get(i) == d}
     todo = [s for s in samples if s.index not in kept]
     prepared = [(s, *record(base, s, settings)) for s in todo]  # bad drawn values fail here, before any work
-    writer = TableWriter(table, cols, kept.items())
     workers = workers or os.cpu_count() or 1
+    build_s = 0.0
+    if scheduler is None:  # a cluster's size is its own: the estimate is for local workers
+        budget.check(
+            estimate(base, [rec for _, rec, _ in prepared], settings, workers),
+            limits or Limits.from_env(),
+            "this study",
+        )
+        started = time.perf_counter()
+        engine.build(base, quiet=quiet)  # before the clock of simulations per minute
+        build_s = time.perf_counter() - started
+    writer = TableWriter(table, cols, kept.items())
     lay = engine.layout(base)
     try:
         with progress(len(samples), "study", "sample", quiet=quiet) as bar:
@@ -141,7 +199,7 @@ def run_study(
                     _run_local(base, groups, workers, quiet, done)
     finally:
         writer.finish()
-    return {"samples": len(samples), "skipped": len(kept), "run": len(todo)}
+    return {"samples": len(samples), "skipped": len(kept), "run": len(todo), "build_s": build_s}
 
 
 Done = Callable[[list[tuple[Sample, np.ndarray, Scenario]], np.ndarray], None]
@@ -152,12 +210,23 @@ def _stack(group: list[tuple[Sample, np.ndarray, Scenario]]) -> np.ndarray:
 
 
 def _run_local(base: Scenario, groups: list, workers: int, quiet: bool, done: Done) -> None:
+    """The batches on ``workers`` threads, each feeding an engine process. An interruption
+    (Ctrl-C, SIGTERM, an error) cancels the pending batches and kills the running engines at
+    once; the rows already done are kept."""
     exe = engine.build(base, quiet=quiet)
     lay = engine.layout(base)
-    with ThreadPoolExecutor(max_workers=workers) as pool:
+    engine.start_all()
+    pool = ThreadPoolExecutor(max_workers=workers)
+    try:
         futures = {pool.submit(engine.run_records, exe, lay, _stack(g)): g for g in groups}
         for fut in as_completed(futures):
             done(futures[fut], fut.result())
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        engine.stop_all()
+        raise
+    finally:
+        pool.shutdown(wait=True)  # quick: nothing pending, the engines done or killed
 
 
 def _run_dask(base: Scenario, groups: list, address: str, done: Done) -> None:
