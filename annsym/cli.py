@@ -139,6 +139,8 @@ def check_build(desc: object, n_hidden: int | None, limits: object) -> None:
         message = str(exc)
         if message.startswith("N_h:"):
             message = "--n-hidden (N_h):" + message.removeprefix("N_h:")
+        elif message.startswith("joints:"):
+            message = f"--robot ({n} joints):" + message.removeprefix("joints:")
         raise UserError(message) from exc
 
 

@@ -686,13 +686,18 @@ def check_staged_step(robot: RobotModel, n_hidden: int, rng: np.random.Generator
 
 
 def run_checks(
-    robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED, n_hidden: int | None = None
+    robot: RobotModel,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = DEFAULT_SEED,
+    n_hidden: int | None = None,
+    bar: object | None = None,
 ) -> list[CheckResult]:
     """Every check for ``robot``, random parts with ``samples`` points from ``seed``; with
     ``n_hidden``, also the exported controller step for that N_h (:func:`check_staged_step`).
 
     Each random check draws from its own generator ``default_rng([seed, k])``, so adding a
-    check does not change the samples of the others.
+    check does not change the samples of the others. ``bar`` (a progress bar,
+    :func:`codegen.progress.progress`) advances by one per check.
     """
 
     def rng(k: int) -> np.random.Generator:
@@ -700,27 +705,60 @@ def run_checks(
 
     joints = workspace_samples(robot, samples, seed)
     closed_form_q = np.vstack([np.zeros(robot.n), robot.sample_joints(rng(9), max(1, min(samples, 20)))])
-    return [
-        check_fk_zero(robot),
-        check_fk_dh(robot, rng(1), samples),
-        check_jacobian_fd(robot, rng(2), samples),
-        check_regressor(robot, rng(3), samples),
-        check_regressor_structure(robot),
-        check_fk_linear(robot),
-        check_mass_symmetric(robot, joints),
-        check_mass_positive_definite(robot, joints),
-        check_motor_inertia(robot, joints),
-        check_mdot_fd(robot, rng(4), samples),
-        check_skew(robot, rng(5), samples),
-        check_coriolis_lagrange(robot, rng(6), samples),
-        check_velocity_product(robot, rng(11), samples),
-        check_gravity_fd(robot, joints),
-        *check_closed_form(robot, closed_form_q),
-        check_literature_gravity(robot),
-        check_energy_conservation(robot, rng(7)),
-        check_energy_dissipation(robot, rng(8)),
-        *([check_staged_step(robot, n_hidden, rng(10), max(1, min(samples, 10)))] if n_hidden else []),
+    checks: list[Callable[[], CheckResult | list[CheckResult]]] = [
+        lambda: check_fk_zero(robot),
+        lambda: check_fk_dh(robot, rng(1), samples),
+        lambda: check_jacobian_fd(robot, rng(2), samples),
+        lambda: check_regressor(robot, rng(3), samples),
+        lambda: check_regressor_structure(robot),
+        lambda: check_fk_linear(robot),
+        lambda: check_mass_symmetric(robot, joints),
+        lambda: check_mass_positive_definite(robot, joints),
+        lambda: check_motor_inertia(robot, joints),
+        lambda: check_mdot_fd(robot, rng(4), samples),
+        lambda: check_skew(robot, rng(5), samples),
+        lambda: check_coriolis_lagrange(robot, rng(6), samples),
+        lambda: check_velocity_product(robot, rng(11), samples),
+        lambda: check_gravity_fd(robot, joints),
+        lambda: check_closed_form(robot, closed_form_q),
+        lambda: check_literature_gravity(robot),
+        lambda: check_energy_conservation(robot, rng(7)),
+        lambda: check_energy_dissipation(robot, rng(8)),
     ]
+    if n_hidden:
+        checks.append(lambda: check_staged_step(robot, n_hidden, rng(10), max(1, min(samples, 10))))
+    results: list[CheckResult] = []
+    for check in checks:
+        out = check()
+        results += out if isinstance(out, list) else [out]
+        if bar is not None:
+            bar.update(1)  # type: ignore[attr-defined]
+    return results
+
+
+#: checks :func:`run_checks` runs (without the staged step of ``n_hidden``): the progress total
+N_CHECKS = 18
+
+
+def check_budget(desc: ArmDescription, samples: int, n_hidden: int | None, limits: object) -> None:
+    """Refuse, before any work, a verification whose memory or time (:mod:`annsym.budget`: the
+    chain's symbolic dynamics, the samples, the staged step of ``n_hidden``) exceeds ``limits``."""
+    from annsym import budget
+
+    estimate = budget.chain(desc.n) + budget.Estimate(budget.BASE_BYTES, 0.0, "joints", "joints")
+    scale = max(1.0, samples / DEFAULT_SAMPLES)  # the chain's figures are for the default samples
+    estimate = budget.Estimate(estimate.memory * scale, estimate.seconds * scale, "joints", "joints")
+    if n_hidden:
+        estimate = estimate + budget.build(desc.n, desc.m, desc.p, n_hidden)
+    try:
+        budget.check(estimate, limits, f"verifying {desc.n} joints")  # type: ignore[arg-type]
+    except budget.BudgetError as exc:
+        message = str(exc)
+        for setting, option in (("joints:", "--robot"), ("N_h:", "--n-hidden")):
+            if message.startswith(setting):
+                message = f"{option} ({desc.n} joints):" if option == "--robot" else f"{option}:"
+                message += str(exc).removeprefix(setting)
+        raise ValueError(message) from None
 
 
 def _width(text: str) -> int:
@@ -784,6 +822,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--seed", type=int, default=DEFAULT_SEED, help=f"seed of all random samples (default: {DEFAULT_SEED})"
     )
+    from annsym.cli import add_limit_arguments
+
+    add_limit_arguments(parser)
 
 
 def _robots(args: argparse.Namespace) -> list[tuple[str, Callable[[], RobotModel]]]:
@@ -807,11 +848,18 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--samples must be >= 1, got {args.samples}")
     if args.n_hidden is not None and args.n_hidden < 1:
         raise ValueError(f"--n-hidden must be >= 1, got {args.n_hidden}")
+    from annsym.cli import limits_from_args
+    from codegen.progress import progress
+
+    limits = limits_from_args(args)
     failed = 0
     for label, build in _robots(args):
         start = time.perf_counter()
         robot = build()
-        results = run_checks(robot, args.samples, args.seed, args.n_hidden)
+        check_budget(robot.description, args.samples, args.n_hidden, limits)
+        total = N_CHECKS + (1 if args.n_hidden else 0)
+        with progress(total, f"verify {robot.name}", "check") as bar:
+            results = run_checks(robot, args.samples, args.seed, args.n_hidden, bar)
         m1, m2 = inertia_bounds(robot, workspace_samples(robot, args.samples, args.seed))
         bad = [r for r in results if r.status == "FAIL"]
         failed += len(bad)

@@ -21,9 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
+from annsym.cli import UserError, add_scenario_arguments, limits_from_args, scenario_from_args, staged_dir
 from sim.cli import write_outputs
-from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
+from sim.simulate import (
+    SimulationConfig,
+    SimulationDivergedError,
+    SimulationError,
+    SimulationResult,
+    check_work,
+    simulate,
+)
 
 #: What ``annsym run`` writes into its folder (an earlier run's set is replaced as a whole;
 #: ``simulate/``, the default folder of ``annsym simulate``, is kept).
@@ -90,6 +97,13 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.qemu_seconds) and args.qemu_seconds >= 0):
         raise UserError(f"--qemu-seconds: must be a finite number >= 0 (0: skip), got {args.qemu_seconds!r}")
     scenario = scenario_from_args(args)
+    limits = limits_from_args(args)
+    for mode, duration in (("continuous", args.duration), ("sampled", args.duration), ("sampled", args.qemu_seconds)):
+        if duration > 0:  # every run of the job within the limits, before any work (annsym.budget)
+            try:
+                check_work(scenario, SimulationConfig(mode=mode, duration=duration), limits)  # type: ignore[arg-type]
+            except SimulationError as exc:
+                raise UserError(str(exc)) from exc
     if scenario.sensing.active:  # type: ignore[attr-defined]
         raise UserError(
             "[sensing]: annsym run compares the backends with ideal sensors; "
