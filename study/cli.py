@@ -112,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
     from codegen.compile import CompileError
     from study import engine
 
+    timings: dict[str, float] = {}
     try:
         started = time.perf_counter()
         counts = runner.run_study(
@@ -123,10 +124,11 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             quiet=args.quiet,
             limits=limits,
+            timings=timings,
         )
     except (CompileError, engine.EngineError) as exc:
         raise UserError(f"the study engine failed: {exc}") from exc
-    wall = time.perf_counter() - started - counts.get("build_s", 0.0)  # the figure is simulations per minute
+    wall = time.perf_counter() - started - timings.get("build_s", 0.0)  # the figure is simulations per minute
     from study.table import write_parquet
 
     parquet = write_parquet(args.out / "study.csv", args.out / "study.parquet")

@@ -157,12 +157,14 @@ def run_study(
     scheduler: str | None = None,
     quiet: bool = False,
     limits: Limits | None = None,
+    timings: dict[str, float] | None = None,
 ) -> dict[str, int]:
     """Run every sample not yet in ``table`` (same index and input hash) and append its row;
     returns counts {"samples", "skipped", "run"}. ``workers``: local engine processes (default:
     the CPUs); ``scheduler``: a Dask scheduler address (then the cluster's workers run them).
     Before any work every sample's rate is checked and (locally) the study's time estimated
-    against ``limits`` (:mod:`annsym.budget`): a :class:`annsym.budget.BudgetError`."""
+    against ``limits`` (:mod:`annsym.budget`): a :class:`annsym.budget.BudgetError`. ``timings``
+    receives ``build_s``, the seconds spent building the engine."""
     cols = columns(samples)
     existing = read_rows(table, cols)
     digests = {s.index: s.digest for s in samples}
@@ -199,7 +201,9 @@ def run_study(
                     _run_local(base, groups, workers, quiet, done)
     finally:
         writer.finish()
-    return {"samples": len(samples), "skipped": len(kept), "run": len(todo), "build_s": build_s}
+    if timings is not None:
+        timings["build_s"] = build_s
+    return {"samples": len(samples), "skipped": len(kept), "run": len(todo)}
 
 
 Done = Callable[[list[tuple[Sample, np.ndarray, Scenario]], np.ndarray], None]
