@@ -33,7 +33,7 @@ DEFAULT_MAX_TRAJECTORY_ROWS = 100_000
 MAX_RATE_HZ = 1e6
 #: Lowest controller rate as a fraction of the sampled-stability limit (SPEC §8): between it
 #: and the limit a run is warned about (``ScenarioWarning``), below it refused.
-MIN_RATE_FRACTION = 0.1
+MIN_RATE_FRACTION = 0.01
 #: Most plant RK4 sub-steps per controller sample (they are unrolled in the compiled sample):
 #: with the default plant step of 0.1 ms, rates below 10 Hz.
 MAX_PLANT_SUBSTEPS = 1000
@@ -189,7 +189,7 @@ def check_rate(rate: float, stability_rate: float, plant_step: float, setting: s
     if rate < low:
         raise BudgetError(
             f"{setting}: {rate:g} Hz is below the lowest controller rate {low:.3g} Hz of {robot} with these gains "
-            f"(a tenth of the sampled-stability limit {stability_rate:.0f} Hz, SPEC §8, and at most "
+            f"(a hundredth of the sampled-stability limit {stability_rate:.0f} Hz, SPEC §8, and at most "
             f"{MAX_PLANT_SUBSTEPS} plant steps per sample)"
         )
 

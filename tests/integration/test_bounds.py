@@ -86,7 +86,7 @@ def test_a_million_hidden_neurons_are_refused(tmp_path):
 
 
 def test_a_rate_far_below_the_stability_limit_is_refused(tmp_path):
-    """Row c: ``--rate 1e-3`` (hung past 60 s): below a tenth of the sampled-stability limit."""
+    """Row c: ``--rate 1e-3`` (hung past 60 s): below a hundredth of the sampled-stability limit."""
     proc = annsym(tmp_path, *SIMULATE, "--mode", "sampled", "--rate", "1e-3", "--out", "o")
     assert_refused(proc, "--rate", "sampled-stability limit")
 
