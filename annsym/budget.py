@@ -194,6 +194,27 @@ def check_rate(rate: float, stability_rate: float, plant_step: float, setting: s
         )
 
 
+def trajectory_frequency(trajectory: object) -> float | None:
+    """The highest frequency [Hz] of a periodic reference (a circle's or a back-and-forth line's
+    1/period, a sum of sines' largest frequency), or None (a line, a sampled CSV)."""
+    frequencies = getattr(trajectory, "frequencies", None)
+    if frequencies:
+        return max(f for axis in frequencies for f in axis)
+    period = getattr(trajectory, "period", None)
+    return 1.0 / period if isinstance(period, int | float) and period > 0 else None
+
+
+def check_trajectory_rate(rate: float, trajectory: object, setting: str) -> None:
+    """Refuse a controller rate [Hz] below twice the reference's highest frequency (Nyquist):
+    the sampled controller could not even see the reference it is to follow."""
+    f = trajectory_frequency(trajectory)
+    if f is not None and rate < 2 * f:
+        raise BudgetError(
+            f"{setting}: {rate:g} Hz is below twice the highest frequency {f:.3g} Hz of the reference "
+            f"{getattr(trajectory, 'name', '')} (Nyquist): the sampled controller cannot follow it"
+        )
+
+
 # --- runs -------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class RunSize:
@@ -293,10 +314,12 @@ __all__ = [
     "chain",
     "check",
     "check_rate",
+    "check_trajectory_rate",
     "check_trajectory_rows",
     "min_rate",
     "read_limited",
     "run",
     "state_size",
     "study",
+    "trajectory_frequency",
 ]

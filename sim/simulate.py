@@ -291,6 +291,7 @@ def check_rate(scenario: Scenario, config: SimulationConfig) -> None:
         return
     rate, setting = (config.rate, "rate") if config.rate is not None else (scenario.sample_rate, "sample_rate")
     budget.check_rate(rate, scenario.stability_rate(), config.plant_step, setting, scenario.robot.name)
+    budget.check_trajectory_rate(rate, scenario.trajectory, setting)
 
 
 def check_work(scenario: Scenario, config: SimulationConfig, limits: Limits | None = None) -> None:

@@ -88,6 +88,7 @@ def _check_rate(base: Scenario, scenario: Scenario, index: int, plant_step: floa
     limit = defaults.stability_rate(base.model, K2, p.delta_M, p.epsilon, p.k_u)
     try:
         budget.check_rate(rate, limit, plant_step, "sample_rate", base.robot.name)
+        budget.check_trajectory_rate(rate, base.trajectory, "sample_rate")
     except budget.BudgetError as exc:
         raise budget.BudgetError(f"sample {index} of the set: {exc}") from None
 

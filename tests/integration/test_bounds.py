@@ -187,6 +187,10 @@ def test_the_api_applies_the_same_bounds():
         annsym.simulate(planar.with_params(N_h=3000), annsym.SimulationConfig(duration=0.5), quiet=True)
     with pytest.raises(ValueError, match="max_memory_gb"):
         budget.Limits(max_memory_gb=0)
+    # a reference faster than the rate can sample (Nyquist): a 1 kHz circle at 1.5 kHz
+    fast = annsym.Scenario(robot=planar.robot, trajectory=annsym.Circle(planar.trajectory.centre, 0.01, 1e-3))
+    with pytest.raises(ValueError, match=r"^rate:.*Nyquist"):
+        annsym.simulate(fast, annsym.SimulationConfig(mode="sampled", rate=1500.0, duration=0.5), quiet=True)
 
 
 def test_limits_from_the_environment(monkeypatch):
