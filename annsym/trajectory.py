@@ -271,7 +271,8 @@ def read_trajectory_csv(path: str | Path) -> SampledTrajectory:
     path = Path(path)
     try:
         raw = read_limited(path, "csv", "trajectory")
-        check_trajectory_rows(raw.count(b"\n") - 1, path)  # before any parsing: the header is one line
+        lines_in = max(raw.count(b"\n"), raw.count(b"\r"))  # before any parsing; the header is one line
+        check_trajectory_rows(lines_in - 1, path)
         lines = raw.decode("utf-8").splitlines()
     except OSError as exc:
         raise ValueError(f"trajectory: cannot read {path}: {exc.strerror or exc}") from exc
