@@ -291,3 +291,29 @@ def test_a_killed_study_leaves_no_engine(tmp_path):
     while _engines(CACHE[0]) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert _engines(CACHE[0]) == []
+
+
+# --- rows d and h: progress on the long single steps ----------------------------------------
+def test_long_steps_show_progress(tmp_path, monkeypatch, capsys):
+    """Rows d and h: the spline of a long CSV trajectory and annsym verify's checks show a
+    progress bar (forced on here, as on a terminal)."""
+    import numpy as np
+
+    from annsym.trajectory import SPLINE_PROGRESS_STAMPS, SampledTrajectory
+
+    monkeypatch.setenv("ANNSYM_PROGRESS", "1")
+    t = np.linspace(0.0, 1.0, SPLINE_PROGRESS_STAMPS)
+    SampledTrajectory(t=tuple(t), xd=np.c_[0.3 + 0.01 * t, 0.2 + 0.0 * t]).function()
+    assert "trajectory spline" in capsys.readouterr().err
+    proc = subprocess.run(
+        [sys.executable, "-m", "annsym.cli", "verify", "--robot", "planar2", "--samples", "20"],
+        cwd=tmp_path,
+        env=_env(tmp_path) | {"ANNSYM_PROGRESS": "1"},
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        preexec_fn=_limit,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "verify planar2" in proc.stderr
