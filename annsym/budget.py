@@ -8,7 +8,8 @@ with :class:`Limits`. A refusal is a :class:`BudgetError` (a ``ValueError``) of 
 the setting, the estimate, the limit and how to raise it. Rates outside
 [:func:`min_rate`, :data:`MAX_RATE_HZ`] are refused outright: below, the held torque is far past
 the sampled-stability limit (SPEC §8) and the plant sub-steps per sample explode; above, a sample
-is shorter than any controller step could take. Input files are read through :func:`read_limited`.
+is shorter than any controller step could take; so is a rate below twice the reference's highest
+frequency (:func:`check_trajectory_rate`). Input files are read through :func:`read_limited`.
 
 The estimates are rough (calibrated on the 2-CPU machine of the README, within a factor of about
 two) and err on the large side; their job is to tell a typo (``sample_rate = 1e9``, ``N_h =
@@ -56,7 +57,8 @@ CONTINUOUS_SECONDS_PER_STATE = 2.5e-8
 ENGINE_FACTOR = 0.4
 #: The symbolic dynamics and checks of a chain of CHAIN_REFERENCE joints (annsym verify, 1000
 #: samples): memory [bytes] and time [s], growing with the powers of the joint count below
-#: (measured at 10, 15, 20 and 30 joints: 0.05, 0.33, 1.1, 6 GB; 11, 27, 94, 315 s).
+#: (peak memory above the start-up and time at 10, 15, 20 joints: 0.05, 0.33, 1.1 GB; 11, 27, 94 s;
+#: at 30 joints 6 GB and 320 s, as issue 17 reported).
 CHAIN_REFERENCE, CHAIN_BYTES, CHAIN_MEMORY_EXPONENT = 20, 1.1e9, 4.2
 CHAIN_SECONDS, CHAIN_TIME_EXPONENT = 94.0, 3.5
 #: A study's sample held in memory (its draw, engine record and scenario) [bytes], and its preparation [s].
