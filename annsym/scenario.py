@@ -228,6 +228,16 @@ class Scenario:
         """A copy with ``changes`` (fields of Scenario) applied and re-resolved."""
         return replace(self, **changes)
 
+    def with_default_params(self) -> Scenario:
+        """A copy whose controller parameters are the robot's own (its preset's, else derived
+        from its model, as ``params=None`` resolves them) with this scenario's N_h: what every
+        tree a command generates or compiles for itself holds (bench, the study engine, the
+        firmware, soak, fuzz), so that its defaults are the scenario's, derived ones included."""
+        default = replace(self, params=None)
+        if default.params.N_h != self.params.N_h:
+            default = default.with_params(N_h=self.params.N_h)
+        return default
+
     def with_params(self, **changes: Any) -> Scenario:
         """A copy whose controller parameters have ``changes`` (paper key names) applied."""
         return replace(self, params=self.params.with_values(**changes))

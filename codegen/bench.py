@@ -43,6 +43,7 @@ from typing import Any
 
 import jinja2
 
+from annsym import strict_json
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
 from annsym.robots import DEFAULT_ROBOT
 from annsym.scenario import Scenario
@@ -331,7 +332,7 @@ def run(args: argparse.Namespace) -> int:
         "not included; MCU rate: 1 instruction per cycle assumed (an estimate)" + note
     )
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+        strict_json.write(args.json, rows, sort_keys=False)
     return 0
 
 

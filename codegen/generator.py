@@ -34,6 +34,7 @@ import jinja2
 import numpy as np
 
 import annsym
+from annsym import strict_json
 from annsym.closed_loop import log_columns
 from annsym.layout import (
     MEASUREMENT_INPUTS,
@@ -599,7 +600,7 @@ def _hash_files(files: dict[str, str]) -> tuple[dict[str, str], str]:
 
 
 def _manifest_text(data: dict[str, Any]) -> str:
-    return json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+    return strict_json.dumps(data, ensure_ascii=False)
 
 
 def _build_files(

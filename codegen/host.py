@@ -89,6 +89,13 @@ def tree_key(scenario: Scenario) -> dict:
     return scenario.structure() | {"q0": list(scenario.q0)}
 
 
+def tree_scenario(scenario: Scenario) -> Scenario:
+    """The scenario a cached tree of ``scenario`` is generated for: its structure and q(0), the
+    robot's default parameters with its N_h (:meth:`Scenario.with_default_params`: derived
+    defaults included, never the paper's gains on another arm) and disturbance gain 1."""
+    return scenario.with_default_params().with_values(disturbance_gain=1.0)
+
+
 def scenario_tree(scenario: Scenario) -> Path:
     """The generated tree of ``scenario``: the committed ``generated_c/`` when the scenario
     has its structure, else a tree generated once into ``$ANNSYM_CACHE/generated/<hash>``
@@ -101,10 +108,10 @@ def scenario_tree(scenario: Scenario) -> Path:
     if not (tree / "manifest.json").is_file():
         with tempfile.TemporaryDirectory(dir=root) as tmp:
             partial = Path(tmp) / "generated_c"
-            params = ControllerParams.for_robot(scenario.robot, N_h=scenario.n_hidden)
-            # default gains and disturbance gain 1: the runtime values reach the example on its
-            # command line, so one tree serves every value of them
-            generate_tree(partial, scenario=scenario.with_values(params=params, disturbance_gain=1.0))
+            # the robot's default parameters (derived ones included) and disturbance gain 1: the
+            # runtime values reach the example on its command line, so one tree serves every
+            # value of them
+            generate_tree(partial, scenario=tree_scenario(scenario))
             shutil.rmtree(tree, ignore_errors=True)
             os.replace(partial, tree)  # atomic: a concurrent run never sees half a tree
         trim(keep=root)
@@ -210,4 +217,5 @@ __all__ = [
     "run_closed_loop_c",
     "scenario_tree",
     "tree_key",
+    "tree_scenario",
 ]

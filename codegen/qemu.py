@@ -48,6 +48,7 @@ from codegen.embedded.build import BuildResult, build_cached
 from codegen.embedded.plant import params_vector
 from codegen.embedded.targets import DEFAULT_TARGET, embedded_target
 from codegen.embedded.toolchain import ToolchainError, disassemble, toolchain
+from codegen.host import tree_scenario
 from codegen.progress import run_counting_lines
 
 #: Bytes of an ``annsym_real`` per precision (the program prints its values as these bits).
@@ -408,12 +409,11 @@ def step_cost(elf: Path, run: ClosedLoopRun, target: str = DEFAULT_TARGET) -> St
 
 def build_scenario(scenario: Scenario | None = None) -> Scenario:
     """The scenario the closed-loop program is compiled for: the structure and q(0) of
-    ``scenario`` (None: the paper's) with the default parameters of its robot and N_h
-    (:meth:`ControllerParams.for_robot`) and disturbance gain 1. Gains, bounds and the gain
-    of τ_ed reach the program at run time, so changing them never recompiles it."""
-    scenario = scenario if scenario is not None else Scenario()
-    params = ControllerParams.for_robot(scenario.robot, N_h=scenario.n_hidden)
-    return scenario.with_values(params=params, disturbance_gain=1.0)
+    ``scenario`` (None: the paper's) with the default parameters of its robot and N_h, derived
+    ones included (:func:`codegen.host.tree_scenario`, as the host's trees), and disturbance
+    gain 1. Gains, bounds and the gain of τ_ed reach the program at run time, so changing them
+    never recompiles it."""
+    return tree_scenario(scenario if scenario is not None else Scenario())
 
 
 def firmware(

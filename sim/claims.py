@@ -23,7 +23,6 @@ paper's scenario, each a figure and a table in ``DIR/claims.md`` (numbers also i
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from annsym import strict_json
 from annsym.batch import evaluate
 from annsym.scenario import Scenario
 from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
@@ -366,7 +366,7 @@ def _write(args: argparse.Namespace) -> int:
             "excitation": claims.excitation,
             "init": claims.init,
         }
-        (tmp / "claims.json").write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+        strict_json.write(tmp / "claims.json", data)
         write_figures(claims, tmp)
     print(report(claims))
     print(f"wrote {args.out}/claims.md, claims.json and {len(FIGURES)} figures")

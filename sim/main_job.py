@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import shutil
 import sys
@@ -21,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from annsym import strict_json
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
 from sim.cli import write_outputs
 from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
@@ -210,7 +210,7 @@ def _run(args: argparse.Namespace, scenario: object, out: Path) -> int:
 
     print("[4/4] writing the report ...", flush=True)
     report["wall_time_s"] = time.perf_counter() - started
-    (out / "summary.json").write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")
+    strict_json.write(out / "summary.json", report)
     (out / "report.md").write_text(render_report(report))
     print((out / "report.md").read_text())
     ok = all(c["passes"] for c in checks.values())

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -10,6 +9,7 @@ from typing import Any
 import numpy as np
 
 import annsym
+from annsym import strict_json
 from sim.simulate import SimulationResult
 
 #: What ``annsym simulate`` writes into its folder (see :func:`annsym.cli.staged_dir`).
@@ -114,4 +114,4 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
 
 
 def write_summary(path: Path, data: dict[str, Any]) -> None:
-    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    strict_json.write(path, data)

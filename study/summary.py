@@ -3,13 +3,13 @@ markdown report (``summary.md``), from the table alone."""
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from annsym import strict_json
 from study.metrics import FIGURES, UNITS
 from study.table import read_table
 
@@ -48,7 +48,7 @@ def summarize(table: Path, info: dict[str, Any]) -> dict[str, Any]:
 
 def write(out_dir: Path, data: dict[str, Any]) -> None:
     """``summary.json`` (sorted keys) and ``summary.md``."""
-    (out_dir / "summary.json").write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    strict_json.write(out_dir / "summary.json", data)
     lines = [
         f"# Study: {data.get('scenario', '')}",
         "",

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from annsym import strict_json
 from codegen.embedded import LINKER_SCRIPT, SOURCE_DIR
 from codegen.embedded.plant import PlantSources, generate_plant
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
@@ -130,7 +131,7 @@ def _copy_controller(controller: ControllerSources, dest: Path) -> ControllerSou
         return tuple(Path(shutil.copy2(p, dest / p.name)) for p in paths)
 
     if controller.manifest:
-        (dest / "manifest.json").write_text(json.dumps(controller.manifest, indent=2, sort_keys=True) + "\n")
+        strict_json.write(dest / "manifest.json", controller.manifest)
     return ControllerSources(copy(controller.sources), copy(controller.headers), (dest,), controller.manifest)
 
 
@@ -304,7 +305,7 @@ def build(
         **measure(tc, library, objs, include_dir, obj_dir, program),
         "program": {"path": program.name, **asdict(section_sizes(tc, program))},
     }
-    (out_dir / "size.json").write_text(json.dumps(size, indent=2, sort_keys=True) + "\n")
+    strict_json.write(out_dir / "size.json", size)
     (out_dir / "build.log").write_text("\n".join(log) + "\n")
     return BuildResult(out_dir, target, precision, variant, library, include_dir, program, size)
 
