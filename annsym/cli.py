@@ -42,7 +42,8 @@ class UserError(Exception):
 
 def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -> None:
     """The options that choose a :class:`annsym.scenario.Scenario`, shared by every command:
-    the robot (``--robot``, ``--tip``, ``--base``, ``--uncertain``), ``--n-hidden`` and, with
+    the robot (``--robot``, ``--tip``, ``--base``, ``--uncertain``, ``--task-axes``),
+    ``--n-hidden`` and, with
     ``params``, the controller parameters (``--config``, ``--init``, ``--seed``)."""
     from annsym.robots import BUILTIN_ROBOTS, DEFAULT_ROBOT
 
@@ -65,6 +66,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         help="URDF: comma-separated uncertain translation components, e.g. elbow.origin.z "
         "(default auto: every one that moves the tip; all: every non-zero one on the chain)",
     )
+    add_task_axes_argument(g)
     g.add_argument("--n-hidden", type=int, default=None, metavar="N", help="hidden neurons N_h (default: 60)")
     if params:
         g.add_argument(
@@ -85,6 +87,17 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         )
 
 
+def add_task_axes_argument(g: argparse._ActionsContainer) -> None:
+    """``--task-axes``: the tip-position axes of the base frame (robot files and URDFs)."""
+    g.add_argument(
+        "--task-axes",
+        default=None,
+        metavar="AXES",
+        help="tip-position axes of the base frame, e.g. xz (default: xyz; for a URDF chain whose joint axes "
+        "are all parallel, the plane it moves in)",
+    )
+
+
 def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | None = None, **fields: object) -> object:
     """The :class:`annsym.scenario.Scenario` the options of :func:`add_scenario_arguments`
     describe, with ``fields`` (Scenario fields) on top; its sensing model is the ``[sensing]``
@@ -99,7 +112,9 @@ def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | No
     if uncertain not in ("auto", "all"):
         uncertain = [u.strip() for u in uncertain.split(",") if u.strip()]
     try:
-        robot = load_robot(args.robot, tip=args.tip, base=args.base, uncertain=uncertain)
+        robot = load_robot(
+            args.robot, tip=args.tip, base=args.base, uncertain=uncertain, task_axes=getattr(args, "task_axes", None)
+        )
         desc = robot.description
         config = getattr(args, "config", None)
         try:

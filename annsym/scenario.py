@@ -90,7 +90,8 @@ class Scenario:
         except SensingError as exc:
             raise ScenarioError(f"sensing.{exc}") from exc
         preset = PRESETS.get(desc.name)
-        derived: list[str] = []
+        # a planar chain's task axes are chosen by the loader (annsym.robots.urdf.planar_task_axes)
+        derived: list[str] = ["task_axes"] if getattr(desc, "task_axes_rule", "") else []
         params = self.params
         if params is None:
             params = ControllerParams.for_robot(desc)

@@ -771,6 +771,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="auto",
         help="URDF: uncertain parameters, comma-separated '<joint>.origin.<x|y|z>', or auto, all (default: auto)",
     )
+    from annsym.cli import add_task_axes_argument
+
+    add_task_axes_argument(parser)
     parser.add_argument(
         "--n-hidden",
         type=int,
@@ -790,11 +793,12 @@ def _robots(args: argparse.Namespace) -> list[tuple[str, Callable[[], RobotModel
     """(label, builder) of the robots that ``args`` select."""
     if args.robot == "all":
         return list(ROBOTS.items())
-    if args.robot in ROBOTS and args.tip is None and args.base is None and args.uncertain == "auto":
+    given = (args.tip, args.base, args.task_axes)
+    if args.robot in ROBOTS and given == (None, None, None) and args.uncertain == "auto":
         return [(args.robot, ROBOTS[args.robot])]
 
     def build() -> RobotModel:
-        return load_robot(args.robot, tip=args.tip, base=args.base, uncertain=args.uncertain)
+        return load_robot(args.robot, tip=args.tip, base=args.base, uncertain=args.uncertain, task_axes=args.task_axes)
 
     return [(args.robot, build)]
 
@@ -822,6 +826,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"  from {label}: {desc.reference}" if desc.reference else f"  from {label}")
             print(f"  joints: {', '.join(robot.joint_names)}")
             print(f"  uncertain φ_J: {', '.join(desc.phi_names)}")
+            rule = getattr(desc, "task_axes_rule", "")
+            print(f"  task axes: {''.join('xyz'[k] for k in desc.task_axes)}" + (f" ({rule})" if rule else ""))
         print(format_table(results))
         print(
             f"Property 2 over {args.samples} seeded joint samples: m1 = min λ_min(M) = {m1:.6g} kg m², "

@@ -64,11 +64,21 @@ def summary(result: SimulationResult) -> dict[str, Any]:
         "disturbance_gain": result.scenario.disturbance_gain,
         "friction": dict(result.scenario.friction.__dict__),
         "derived_defaults": list(result.scenario.derived),
+        **_task_axes(result.scenario.robot),
         "parameters": result.params.to_dict(),
     }
     if result.scenario.sensing.active:  # the simulated sensors (annsym.sensing)
         out["sensing"] = dict(result.scenario.sensing.__dict__) | {"description": result.scenario.sensing.describe()}
     out.update(result.extra)
+    return out
+
+
+def _task_axes(desc: Any) -> dict[str, str]:
+    """``task_axes`` (letters of the base axes) and, where the loader chose them for a planar
+    chain, ``task_axes_rule`` (why)."""
+    out = {"task_axes": "".join("xyz"[k] for k in desc.task_axes)}
+    if getattr(desc, "task_axes_rule", ""):
+        out["task_axes_rule"] = desc.task_axes_rule
     return out
 
 

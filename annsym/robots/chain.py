@@ -139,6 +139,8 @@ class ChainDescription:
     base_link: str = ""
     tip_link: str = ""
     reference: str = ""
+    #: why ``task_axes`` are what they are when the loader chose them (a planar chain), else ""
+    task_axes_rule: str = ""
 
     def __post_init__(self) -> None:
         if not self.joints:

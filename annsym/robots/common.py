@@ -160,7 +160,10 @@ def check_common(desc: ArmDescription, phi_used: set[str]) -> None:
     if not desc.task_axes:
         raise ValueError(f"{name}: task_axes must name at least one axis")
     if len(desc.task_axes) > n:
-        raise ValueError(f"{name}: task_axes: m = {len(desc.task_axes)} exceeds the n = {n} actuated joints")
+        raise ValueError(
+            f"{name}: task_axes: m = {len(desc.task_axes)} exceeds the n = {n} actuated joints; "
+            "choose at most n task axes (task_axes=, --task-axes, e.g. xz)"
+        )
     check_vector(name, "gravity", desc.gravity, 3)
     if desc.joint_ranges:
         if len(desc.joint_ranges) != n:

@@ -70,7 +70,7 @@ def load_description(
             uncertain=uncertain,
             phi_error=phi_error,
             phi_margin=phi_margin,
-            task_axes=(0, 1, 2) if task_axes is None else task_axes,
+            task_axes=task_axes,
         )
     if suffix == ".toml":
         if given:
@@ -107,7 +107,8 @@ def load_robot(
     (every non-zero component) — ``"none"`` is refused, the controller needs p >= 1.
     Files: ``phi_error`` (PHI_ERROR = 0.2) and ``phi_margin`` (PHI_MARGIN = 0.5) give the
     defaults φ̂(0) = (1 − phi_error) φ_true and box φ_true ∓ phi_margin |φ_true|;
-    ``task_axes`` ("xyz", "xy", or indices) overrides the task axes (default x, y, z).
+    ``task_axes`` ("xyz", "xy", or indices) overrides the task axes (default x, y, z; for a
+    URDF chain whose joint axes are all parallel, the plane it moves in).
     ``friction``: the plant's friction model (default :class:`~annsym.dynamics.FrictionModel`).
 
     Errors: :class:`RobotFileError` (a ``ValueError``), one line naming the file and key.

@@ -43,6 +43,9 @@ CONTINUOUS_RANGE = (-math.pi, math.pi)
 #: two unit vectors are parallel when their cross product is below this (a translation
 #: along every preceding joint axis never moves: its column of Y_J is zero)
 PARALLEL_ABS = 1e-12
+#: joint axes (unit vectors in the base frame at q = 0, from snapped rotations) count as
+#: parallel, or a prismatic axis as perpendicular, within this [-] (:func:`planar_task_axes`)
+PLANAR_AXIS_ABS = 1e-9
 #: values of ``uncertain`` other than a list of names
 UNCERTAIN_MODES = ("auto", "all", "none")
 
@@ -111,7 +114,7 @@ def chain_from_urdf(
     uncertain: str | Sequence[str] = "auto",
     phi_error: float = PHI_ERROR,
     phi_margin: float = PHI_MARGIN,
-    task_axes: str | Sequence[int | str] = (0, 1, 2),
+    task_axes: str | Sequence[int | str] | None = None,
 ) -> ChainDescription:
     """The serial chain of the URDF ``path`` from ``base`` to ``tip`` (module docstring).
 
@@ -126,7 +129,9 @@ def chain_from_urdf(
     - ``"none"``: refused, the controller needs p >= 1.
 
     Bounds and initial estimates: :func:`annsym.robots.common.phi_box` with ``phi_error``
-    and ``phi_margin``. ``task_axes``: tip-position axes of the base frame ("xyz" or indices).
+    and ``phi_margin``. ``task_axes``: tip-position axes of the base frame ("xyz" or indices);
+    None: x, y, z, or the plane of motion of a planar chain (:func:`planar_task_axes`; the
+    description's ``task_axes_rule`` then says so).
     """
     path = Path(path)
     robot = _load(path).robot
@@ -281,6 +286,9 @@ def chain_from_urdf(
         chain_joints.append(ChainJoint(joint.name, joint.type, xyz, rpy, tuple(float(a) for a in axis)))
 
     phi_true = tuple(values[name] for name in names)
+    rule = ""
+    if task_axes is None:
+        task_axes, rule = planar_task_axes(joints_geometry) or ((0, 1, 2), "")
     try:
         lo, hi, phi0 = phi_box(phi_true, phi_error, phi_margin)
         return ChainDescription(
@@ -301,11 +309,43 @@ def chain_from_urdf(
             base_link=base,
             tip_link=tip,
             reference=f"URDF {path.name}, chain {base} -> {tip}",
+            task_axes_rule=rule,
         )
     except RobotFileError:
         raise
     except ValueError as exc:
         raise RobotFileError(f"{path}: {exc}") from exc
+
+
+def planar_task_axes(joints_geometry: list) -> tuple[tuple[int, int], str] | None:
+    """The task axes of a planar chain and the rule that chose them, or None.
+
+    A chain whose revolute axes are all parallel to one direction a of the base frame (at
+    q = 0, hence at every q: a rotation about a keeps a fixed) and whose prismatic axes are all
+    perpendicular to it moves its tip in a plane normal to a: a third task axis would make J
+    rank-deficient everywhere. The task axes are then the two base axes left when the one
+    nearest a is dropped (e.g. x and z for axes along y).
+    """
+    R = np.eye(3)
+    revolute, prismatic = [], []
+    for joint, _, R_origin, _, axis in joints_geometry:
+        R = R @ R_origin  # the joint's motion is the identity at q = 0
+        if joint.type in ("revolute", "continuous"):
+            revolute.append(R @ axis)
+        elif joint.type == "prismatic":
+            prismatic.append(R @ axis)
+    if not revolute:
+        return None
+    a = revolute[0] / np.linalg.norm(revolute[0])
+    if any(np.linalg.norm(np.cross(a, v)) > PLANAR_AXIS_ABS for v in revolute[1:]):
+        return None
+    if any(abs(float(a @ v)) > PLANAR_AXIS_ABS for v in prismatic):
+        return None
+    dropped = int(np.argmax(np.abs(a)))
+    axes = tuple(k for k in range(3) if k != dropped)
+    names = "".join(AXES[k] for k in axes)
+    rule = f"every joint axis is parallel to {AXES[dropped]}: the tip moves in the {names} plane"
+    return axes, rule  # type: ignore[return-value]
 
 
 def _moves(name: str, joints_geometry: list) -> bool:
