@@ -14,7 +14,7 @@ from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, st
 from annsym.scenario import Scenario
 from codegen.embedded.targets import DEFAULT_TARGET
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
-from sim.outputs import SIMULATE_OUTPUTS, summary, write_csv, write_summary
+from sim.outputs import SIMULATE_OUTPUTS, summary, tracking_line, write_csv, write_summary
 from sim.simulate import (
     SimulationConfig,
     SimulationDivergedError,
@@ -309,12 +309,8 @@ def run(args: argparse.Namespace) -> int:
         s = summary(result)
         figures = not args.no_figures and len(result.rows) > 1
         print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if figures else ""))
-        if s["max_abs_e1_after_1s"] is not None:
-            print(
-                f"max |e1| for t >= 1 s: {1e3 * s['max_abs_e1_after_1s']:.3f} mm; "
-                f"final |e1|: {1e3 * s['final_e1_norm']:.3f} mm; max |tau|: {s['max_abs_tau']:.1f} N m; "
-                f"wall time {s['wall_time_s']:.2f} s"
-            )
+        if s["final_e1_norm"] is not None:
+            print(f"{tracking_line(s)}; max |tau|: {s['max_abs_tau']:.1f} N m; wall time {s['wall_time_s']:.2f} s")
     return status
 
 

@@ -23,6 +23,7 @@ import numpy as np
 from annsym import strict_json
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
 from sim.cli import write_outputs
+from sim.outputs import SETTLE_TIME_S
 from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
 
 #: What ``annsym run`` writes into its folder (an earlier run's set is replaced as a whole;
@@ -217,6 +218,10 @@ def _run(args: argparse.Namespace, scenario: object, out: Path) -> int:
     return 0 if ok else 1
 
 
+#: the window of the tracking figures (sim.outputs.metrics_window)
+WINDOW = f"t >= {SETTLE_TIME_S:g} s"
+
+
 def _mm(value: float | None) -> str:
     """A length [m] in mm, or "–" where the run was too short to have it."""
     return "–" if value is None else f"{1e3 * value:.3f}"
@@ -230,17 +235,29 @@ def render_report(report: dict) -> str:
         f"Scenario: {report['scenario']}"
         + (f" (derived from the model: {', '.join(report['derived_defaults'])})" if report["derived_defaults"] else ""),
         "",
-        "| run | simulated [s] | max abs e1, t >= 1 s [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
-        "|---|---|---|---|---|---|",
+        f"Tracking over the window {WINDOW} (to the end of each run): e1 as the largest |e1_i| over the "
+        "axes (per axis) and as its norm ‖e1‖; final: at the last row.",
+        "",
+        f"| run | simulated [s] | max abs e1 per axis, {WINDOW} [mm] | max norm e1, {WINDOW} [mm] "
+        "| final abs e1 per axis (max) [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
+    short = []
     for key in ("python_continuous", "python_sampled", "c_double", "c_float", "qemu_float"):
         if key not in s:
             continue
         r = s[key]
+        mark = ""
+        if r["metrics_window"]["too_short"]:
+            short.append(f"{key}: {r['metrics_window']['note']}")
+            mark = " *"
         lines.append(
-            f"| {key} | {r['duration_s']:.1f} | {_mm(r['max_abs_e1_after_1s'])} | "
-            f"{_mm(r['final_e1_norm'])} | {r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
+            f"| {key}{mark} | {r['duration_s']:.1f} | {_mm(r['max_abs_e1_after_1s'])} | "
+            f"{_mm(r['max_norm_e1_after_1s'])} | {_mm(r['final_max_abs_e1'])} | {_mm(r['final_e1_norm'])} | "
+            f"{r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
         )
+    if short:
+        lines += ["", "\\* too short for the window: " + "; ".join(short) + "."]
     lines += ["", "| check | tau max rel | e1 max rel | e1 max abs [m] | passes |", "|---|---|---|---|---|"]
     for name, c in report["checks"].items():
         lines.append(

@@ -15,15 +15,44 @@ from sim.simulate import SimulationResult
 #: What ``annsym simulate`` writes into its folder (see :func:`annsym.cli.staged_dir`).
 SIMULATE_OUTPUTS = ("trajectory.csv", "summary.json", "fig*.png")
 
-__all__ = ["SIMULATE_OUTPUTS", "read_csv", "summary", "write_csv", "write_summary"]
+__all__ = ["SIMULATE_OUTPUTS", "metrics_window", "read_csv", "summary", "tracking_line", "write_csv", "write_summary"]
 
 #: Tracking metrics are taken after the initial transient of Section 5.
 SETTLE_TIME_S = 1.0
+#: A window t ≥ SETTLE_TIME_S shorter than this [s] (as long as the transient it follows) is
+#: too short to judge the steady state: the summary and the report say so **(choice)**.
+MIN_WINDOW_S = SETTLE_TIME_S
+
+
+def metrics_window(t: np.ndarray) -> dict[str, Any]:
+    """The window the tracking metrics ``*_after_1s`` cover: t ≥ SETTLE_TIME_S up to the last
+    row [s], its number of rows, and whether it is shorter than MIN_WINDOW_S (``too_short``,
+    with a ``note`` saying why)."""
+    end = float(t[-1]) if len(t) else 0.0
+    rows = int(np.sum(t >= SETTLE_TIME_S - 1e-12))
+    length = max(0.0, end - SETTLE_TIME_S) if rows else 0.0
+    out: dict[str, Any] = {
+        "name": f"t >= {SETTLE_TIME_S:g} s",
+        "start_s": SETTLE_TIME_S,
+        "end_s": end,
+        "length_s": length,
+        "rows": rows,
+        "too_short": length < MIN_WINDOW_S - 1e-9,
+    }
+    if out["too_short"]:
+        out["note"] = (
+            f"the run ends at t = {end:g} s: the window t >= {SETTLE_TIME_S:g} s covers {length:g} s "
+            f"({rows} row{'s' if rows != 1 else ''}), less than the {MIN_WINDOW_S:g} s needed to judge the steady state"
+        )
+    return out
 
 
 def summary(result: SimulationResult) -> dict[str, Any]:
-    """Scalar facts of one run (SI units). ``rms_e1_after_1s`` is the RMS of ‖e1‖ over
-    t ≥ 1 s; ``max_abs_e1_after_1s`` the largest |e1_i| over t ≥ 1 s and all axes."""
+    """Scalar facts of one run (SI units). Tracking over the window ``metrics_window`` (t ≥ 1 s,
+    :func:`metrics_window`): ``max_abs_e1_after_1s`` the largest |e1_i| over the window and all
+    axes (per axis: ``max_abs_e1_after_1s_per_axis``), ``max_norm_e1_after_1s`` the largest
+    ‖e1‖, ``rms_e1_after_1s`` the RMS of ‖e1‖; at the last row ``final_e1_norm`` (‖e1‖) and
+    ``final_max_abs_e1`` (max_i |e1_i|)."""
     t = result.column("t")
     e1 = result.block("e1")
     tau = result.block("tau")
@@ -46,7 +75,10 @@ def summary(result: SimulationResult) -> dict[str, Any]:
         "rms_e1_after_1s": fin(np.sqrt(np.mean(np.sum(e1_late**2, axis=1)))) if len(e1_late) else None,
         "max_abs_e1_after_1s": fin(np.max(np.abs(e1_late))) if len(e1_late) else None,
         "max_abs_e1_after_1s_per_axis": np.max(np.abs(e1_late), axis=0).tolist() if len(e1_late) else None,
+        "max_norm_e1_after_1s": fin(np.max(np.linalg.norm(e1_late, axis=1))) if len(e1_late) else None,
+        "metrics_window": metrics_window(t),
         "final_e1_norm": fin(np.linalg.norm(e1[-1])) if len(t) else None,
+        "final_max_abs_e1": fin(np.max(np.abs(e1[-1]))) if len(t) else None,
         "max_abs_tau": fin(np.max(np.abs(tau))) if len(t) else None,
         "max_abs_tau_per_joint": np.max(np.abs(tau), axis=0).tolist() if len(t) else None,
         "max_abs_tau_after_1s_per_joint": np.max(np.abs(tau[late]), axis=0).tolist() if late.any() else None,
@@ -125,3 +157,21 @@ def read_csv(path: Path) -> tuple[list[str], np.ndarray]:
 
 def write_summary(path: Path, data: dict[str, Any]) -> None:
     strict_json.write(path, data)
+
+
+def tracking_line(data: dict[str, Any]) -> str:
+    """One line of a summary's tracking figures [mm], naming the window (and saying when the
+    run is too short for it)."""
+
+    def mm(value: float | None) -> str:
+        return "–" if value is None else f"{1e3 * value:.3f}"
+
+    window = data["metrics_window"]
+    line = (
+        f"e1 for {window['name']}: max per axis {mm(data['max_abs_e1_after_1s'])} mm, "
+        f"max norm {mm(data['max_norm_e1_after_1s'])} mm; final e1: max per axis "
+        f"{mm(data['final_max_abs_e1'])} mm, norm {mm(data['final_e1_norm'])} mm"
+    )
+    if window["too_short"]:
+        line += f" (too short for the window: {window['note']})"
+    return line

@@ -72,27 +72,52 @@ def _stop_workers() -> None:
 def figure_data(result: SimulationResult) -> dict[str, Any]:
     """What the figures show, down-sampled to :data:`MAX_POINTS` per curve (plain arrays and
     strings, so that the worker process receives them by pickle)."""
+    import numpy as np
+
+    from annsym.trajectory import Line
+    from sim.outputs import SETTLE_TIME_S
+
     k = max(1, len(result.rows) // MAX_POINTS)
     label = f"{result.backend}, {result.timing.mode}"
     if result.timing.mode == "sampled":
         label += f" {1 / result.timing.dt:.0f} Hz"
     scenario = result.scenario
     x = result.block("x")[::k]
-    from annsym.trajectory import Line
-
+    t = result.column("t")[::k]
     kind = "straight-line" if isinstance(scenario.trajectory, Line) else scenario.trajectory_name
+    limits = scenario.runtime_vectors()["tau_max"]
+    desc = scenario.robot
     return {
-        "t": result.column("t")[::k],
+        "t": t,
         "x": x,
         "xd": result.block("xd")[::k],
         "e1": result.block("e1")[::k],
         "tau": result.block("tau")[::k],
-        # the limits of SPEC §9, drawn in Fig. 4 when they acted (None: not drawn)
-        "tau_max": scenario.runtime_vectors()["tau_max"].tolist() if result.block("sat").any() else None,
+        # the torque limits of SPEC §9, drawn in Fig. 4 wherever one is set (None: no limit)
+        "tau_max": limits.tolist() if np.isfinite(limits).any() else None,
         "label": label,
         "kind": kind,
-        "axis_names": ["xyz"[a] for a in getattr(scenario.robot, "task_axes", range(x.shape[1]))],
+        "robot": desc.name,
+        "joint_names": list(getattr(desc, "joint_names", ())) or [f"joint {i + 1}" for i in range(desc.n)],
+        "axis_names": ["xyz"[a] for a in getattr(desc, "task_axes", range(x.shape[1]))],
+        "settle": SETTLE_TIME_S,
+        **_cycle(scenario, float(t[-1]) if len(t) else 0.0),
     }
+
+
+def _cycle(scenario: Any, end: float) -> dict[str, Any]:
+    """The trajectory's cycle (its period, or the length of a sampled one) when the run covers
+    less of it: ``cycle_s`` [s] and ``xd_cycle``, the desired path over the whole cycle, so
+    that Fig. 2 shows what the run covers against the whole."""
+    import numpy as np
+
+    traj = scenario.trajectory
+    cycle = getattr(traj, "period", None) or getattr(traj, "duration", None)
+    if not isinstance(cycle, int | float) or not end < cycle:
+        return {"cycle_s": None, "xd_cycle": None}
+    times = np.linspace(0.0, float(cycle), 400)
+    f = traj.function().map(len(times))
+    return {"cycle_s": float(cycle), "xd_cycle": np.asarray(f(times.reshape(1, -1))[0]).T}
 
 
 def write_figures(result: SimulationResult, out_dir: Path) -> list[Path]:
@@ -143,6 +168,16 @@ def draw(data: dict[str, Any], out_dir: Path, which: tuple[str, ...] = tuple(FIG
     return paths
 
 
+def _covered(data: dict[str, Any]) -> str:
+    """A second title line, "the run covers T s of the trajectory's P s cycle (F %)", when the
+    run covers part of the cycle."""
+    cycle = data.get("cycle_s")
+    if not cycle:
+        return ""
+    end = float(data["t"][-1])
+    return f"\nthe run covers {end:g} s of the trajectory's {cycle:g} s cycle ({100 * end / cycle:.0f} %)"
+
+
 def _fig2(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     t, x, xd = data["t"], data["x"], data["xd"]
     label, kind, axis_names = data["label"], data["kind"], data["axis_names"]
@@ -154,59 +189,116 @@ def _fig2(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     else:
         ax = fig.add_subplot()
         ax.set_aspect("equal" if m == 2 else "auto")
+    cycle = data.get("xd_cycle")
     if m == 1:
         ax.plot(t, xd[:, 0], "k--", lw=1.5, label="desired $x_d$")
         ax.plot(t, x[:, 0], "C0", lw=1.2, label="end effector $x$")
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{axis_names[0]} [m]")
     else:
-        ax.plot(*xd.T, "k--", lw=1.5, label="desired $x_d$")
+        if cycle is not None:
+            ax.plot(*cycle.T, color="0.55", ls=":", lw=1.5, label="$x_d$, the whole cycle (not all run)")
+        ax.plot(*xd.T, "k--", lw=1.5, label="desired $x_d$ (run)")
         ax.plot(*x.T, "C0", lw=1.2, label="end effector $x$")
         ax.scatter(*x[0], color="C3", s=20, label="$x(0)$")
         ax.set_xlabel(f"{axis_names[0]} [m]")
         ax.set_ylabel(f"{axis_names[1]} [m]")
-    ax.set_title(f"Fig. 2 — {kind} tracking ({label})")
+    ax.set_title(f"Fig. 2 — {data['robot']}: {kind} tracking ({label}){_covered(data)}", fontsize=9)
     ax.legend(loc="upper left", fontsize=8)
     return _save(fig, out_dir / FIGURES["fig2"])
+
+
+def _late(data: dict[str, Any]) -> Any:
+    """The rows after the transient (t ≥ settle), or None when fewer than two."""
+    late = data["t"] >= data["settle"] - 1e-12
+    return late if late.sum() >= 2 else None
+
+
+def _panels(Figure: Any, rows: int, data: dict[str, Any], height: float) -> tuple[Any, Any, Any]:
+    """A figure of ``rows`` panels of the whole run and, when the run extends past the
+    transient, a second column of the same signals after it (their own y-limits, so the
+    start's peaks hide nothing). Returns (figure, axes, late rows or None)."""
+    late = _late(data)
+    cols = 1 if late is None else 2
+    fig = Figure(figsize=(6.4 if cols == 1 else 10.0, height))
+    axes = fig.subplots(rows, cols, sharex="col", squeeze=False)
+    return fig, axes, late
+
+
+def _zoom(ax: Any, t: Any, y: Any, color: str, lw: float) -> None:
+    """Plot ``y`` against ``t`` on ``ax`` with y-limits fitted to these values (5 % margin)."""
+    ax.plot(t, y, color, lw=lw)
+    lo, hi = float(y.min()), float(y.max())
+    pad = 0.05 * (hi - lo) or 0.05 * max(abs(hi), 1e-12)
+    ax.set_ylim(lo - pad, hi + pad)
 
 
 def _fig3(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     t, e1, label, axis_names = data["t"], data["e1"], data["label"], data["axis_names"]
     m = e1.shape[1]
-    fig = Figure(figsize=(6.4, 2.0 * m))
-    axes = fig.subplots(m, 1, sharex=True, squeeze=False)
-    for i, ax in enumerate(axes[:, 0]):
+    fig, axes, late = _panels(Figure, m, data, max(3.0, 2.0 * m))
+    for i in range(m):
+        ax = axes[i, 0]
         ax.plot(t, 1e3 * e1[:, i], f"C{i}")
         ax.axhline(0, color="0.6", lw=0.6)
         ax.set_ylabel(f"$e_{{1,{axis_names[i]}}}$ [mm]")
         ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("t [s]")
-    axes[0, 0].set_title(f"Fig. 3 — tracking errors ({label})")
+        if late is not None:
+            _zoom(axes[i, 1], t[late], 1e3 * e1[late, i], f"C{i}", 1.0)
+            axes[i, 1].grid(alpha=0.3)
+    _column_titles(axes, data, late)
+    fig.suptitle(f"Fig. 3 — {data['robot']}: tracking errors ({label})", fontsize=10)
     return _save(fig, out_dir / FIGURES["fig3"])
 
 
+def _column_titles(axes: Any, data: dict[str, Any], late: Any) -> None:
+    """ "whole run" / "after the transient" over the columns, t [s] under them."""
+    for col in range(axes.shape[1]):
+        axes[-1, col].set_xlabel("t [s]")
+    if late is not None:
+        axes[0, 0].set_title("whole run", fontsize=9)
+        axes[0, 1].set_title(f"after the transient, t ≥ {data['settle']:g} s (own scale)", fontsize=9)
+
+
+def _limit_lines(ax: Any, limit: float, *, keep_scale: bool) -> None:
+    """±τ_max on ``ax`` (a finite ``limit`` only); with ``keep_scale`` only where it falls inside
+    the panel's y-range (the late panel's scale stays the signal's)."""
+    if limit == float("inf"):
+        return
+    lo, hi = ax.get_ylim()
+    if keep_scale and not (lo <= limit <= hi or lo <= -limit <= hi):
+        return
+    for sign in (1, -1):
+        ax.axhline(sign * limit, color="0.4", ls="--", lw=0.7, label="$\\pm\\tau_{max}$" if sign > 0 else None)
+    if keep_scale:
+        ax.set_ylim(lo, hi)
+    ax.legend(loc="upper right", fontsize=7)
+
+
 def _fig4(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
-    t, tau, label = data["t"], data["tau"], data["label"]
+    t, tau, label, names = data["t"], data["tau"], data["label"], data["joint_names"]
     n = tau.shape[1]
-    fig = Figure(figsize=(6.4, max(6.0, 1.5 * n)))
-    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
-    for i, ax in enumerate(axes[:, 0]):
+    fig, axes, late = _panels(Figure, n, data, max(6.0, 1.5 * n))
+    limits = data.get("tau_max") or [float("inf")] * n
+    for i in range(n):
+        ax = axes[i, 0]
         ax.plot(t, tau[:, i], f"C{i % 10}", lw=0.8)
-        limit = (data.get("tau_max") or [float("inf")] * n)[i]
-        if limit != float("inf"):
-            for sign in (1, -1):
-                ax.axhline(sign * limit, color="0.4", ls="--", lw=0.7, label="$\\pm\\tau_{max}$" if sign > 0 else None)
-            ax.legend(loc="upper right", fontsize=7)
-        ax.set_ylabel(f"$\\tau_{i + 1}$ [N m]")
-        ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("t [s]")
-    axes[0, 0].set_title(f"Fig. 4 — joint torques ({label})")
+        ax.set_ylabel("$\\tau$ [N m]")
+        ax.text(0.01, 0.95, names[i], transform=ax.transAxes, fontsize=8, va="top")
+        if late is not None:
+            _zoom(axes[i, 1], t[late], tau[late, i], f"C{i % 10}", 0.8)
+        for col in range(axes.shape[1]):
+            axes[i, col].grid(alpha=0.3)
+            _limit_lines(axes[i, col], limits[i], keep_scale=col > 0)
+    _column_titles(axes, data, late)
+    fig.suptitle(f"Fig. 4 — {data['robot']}: joint torques ({label})", fontsize=10)
     return _save(fig, out_dir / FIGURES["fig4"])
 
 
 def _save(fig, path: Path) -> Path:  # noqa: ANN001 (matplotlib figure)
     # Fixed margins: tight_layout would cost as much as drawing the figure.
-    fig.subplots_adjust(left=0.13, right=0.97, top=0.94, bottom=0.08, hspace=0.12)
+    top = 1.0 - 0.6 / fig.get_figheight()  # 0.6 in for the title lines, whatever the height
+    fig.subplots_adjust(left=0.13, right=0.97, top=top, bottom=0.08, hspace=0.15, wspace=0.25)
     # zlib level 1: a third faster than the default, the same pixels
     fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
     return path
