@@ -287,9 +287,10 @@ def run(args: argparse.Namespace) -> int:
     for msg in scenario_warnings(scenario, config):
         if not args.quiet:
             print(msg, file=sys.stderr)
-    if not args.no_figures:
-        from sim.plots import prestart
+    from sim.plots import figures_enabled, prestart
 
+    figures = figures_enabled(not args.no_figures, quiet=args.quiet)
+    if figures:
         prestart()  # matplotlib is imported by a worker while the simulation runs
     status = 0
     with staged_dir(args.out, SIMULATE_OUTPUTS) as tmp:
@@ -299,26 +300,28 @@ def run(args: argparse.Namespace) -> int:
             result, status = exc.result, 1
             t_last = f" (last row t = {result.rows[-1, 0]:.4f} s)" if len(result.rows) else ""
             print(f"annsym: {exc}; wrote the {len(result.rows)} rows computed before{t_last}", file=sys.stderr)
-        write_outputs(result, tmp, figures=not args.no_figures)
-        if args.plant == "mujoco" and not args.no_figures:
+        write_outputs(result, tmp, figures=figures)
+        if args.plant == "mujoco" and figures:
             from sim.mujoco_frames import write_frame_strip
 
             write_frame_strip(result, tmp, quiet=args.quiet)  # where an offscreen renderer works
     out = args.out
     if not args.quiet:
         s = summary(result)
-        figures = not args.no_figures and len(result.rows) > 1
-        print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if figures else ""))
+        drawn = figures and len(result.rows) > 1
+        print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if drawn else ""))
         if s["final_e1_norm"] is not None:
             print(f"{tracking_line(s)}; max |tau|: {s['max_abs_tau']:.1f} N m; wall time {s['wall_time_s']:.2f} s")
     return status
 
 
 def write_outputs(result: SimulationResult, out: Path, *, figures: bool = True) -> dict:
-    """Write trajectory.csv, summary.json and (optionally) the figures into ``out``; the figure
-    worker draws while the CSV is written."""
+    """Write trajectory.csv, summary.json and (optionally, where matplotlib is installed) the
+    figures into ``out``; the figure worker draws while the CSV is written."""
+    from sim.plots import figures_enabled
+
     wait = None
-    if figures and len(result.rows) > 1:
+    if figures_enabled(figures) and len(result.rows) > 1:
         from sim.plots import send_figures
 
         wait = send_figures(result, out)

@@ -11,6 +11,7 @@ drawn here.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import pickle
 import subprocess
@@ -32,12 +33,36 @@ WORKER_FIGURES = (("fig2", "fig3", "fig4"),)
 
 _workers: list[subprocess.Popen] = []
 
+#: the one line printed instead of the figures where matplotlib is not installed (a plain
+#: ``pip install annsym``: matplotlib comes with the ``figures`` extra)
+FIGURES_SKIPPED = "figures skipped: install annsym[figures]"
+_told_skipped = False
+
+
+def available() -> bool:
+    """Whether matplotlib can be imported (without importing it)."""
+    return importlib.util.find_spec("matplotlib") is not None
+
+
+def figures_enabled(requested: bool, *, quiet: bool = False) -> bool:
+    """``requested`` and matplotlib installed; where it is not, print :data:`FIGURES_SKIPPED`
+    once (unless ``quiet``) and return False, so that the command writes everything else."""
+    global _told_skipped
+    if not requested:
+        return False
+    if available():
+        return True
+    if not (quiet or _told_skipped):
+        print(f"annsym: {FIGURES_SKIPPED}", file=sys.stderr)
+        _told_skipped = True
+    return False
+
 
 def prestart() -> None:
     """Start the figure workers now (they import matplotlib while the caller simulates); the
     next :func:`write_figures` uses them. Harmless if the figures are never written: a worker
     exits when its input closes, at the latest when this process ends."""
-    if _workers:
+    if _workers or not available():
         return
     root = str(Path(__file__).resolve().parents[1])
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, *filter(None, [os.environ.get("PYTHONPATH")])]))

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
+from sim.plots import figures_enabled
 
 #: what ``annsym study`` writes into its folder (a rerun resumes from study.csv)
 STUDY_OUTPUTS = ("study.csv", "study.parquet", "summary.json", "summary.md", "fig_*.png", "study.csv.*.tmp", "sample-*")
@@ -138,7 +139,8 @@ def run(args: argparse.Namespace) -> int:
         "keys": {k.name: {"dist": k.dist, **k.params, "grid": k.grid} for k in uset.keys},
     }
     data = summary.summarize(args.out / "study.csv", info)
-    if not args.no_figures:
+    figures = figures_enabled(not args.no_figures, quiet=args.quiet)
+    if figures:
         from study import plots
 
         plots.distributions(args.out / "study.csv", args.out)
@@ -150,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"study: {counts['samples']} samples ({counts['skipped']} already in the table, {counts['run']} run in "
             f"{wall:.1f} s: {rate:.0f} simulations/min); diverged: {len(data['diverged'])}; wrote {args.out}/{files}"
-            + ("" if args.no_figures else " and figures"),
+            + (" and figures" if figures else ""),
         )
         s = data["figures"]["max_abs_e1_after"]
         if s is not None:
@@ -173,9 +175,10 @@ def _one_sample(base, samples, settings, args: argparse.Namespace) -> int:  # no
     out = args.out / f"sample-{args.sample}"
     out.mkdir(exist_ok=True)
     result = simulate(scenario_for(base, found[0].values), settings.config(), quiet=args.quiet)
-    write_outputs(result, out, figures=not args.no_figures)
+    figures = figures_enabled(not args.no_figures, quiet=args.quiet)
+    write_outputs(result, out, figures=figures)
     if not args.quiet:
-        print(f"wrote {out}/trajectory.csv, summary.json" + ("" if args.no_figures else " and 3 figures"))
+        print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if figures else ""))
     return 0
 
 
