@@ -124,10 +124,22 @@ def figure_data(result: SimulationResult) -> dict[str, Any]:
         "kind": kind,
         "robot": desc.name,
         "joint_names": list(getattr(desc, "joint_names", ())) or [f"joint {i + 1}" for i in range(desc.n)],
+        "joint_units": _effort_units(desc),
         "axis_names": ["xyz"[a] for a in getattr(desc, "task_axes", range(x.shape[1]))],
         "settle": SETTLE_TIME_S,
         **_cycle(scenario, float(t[-1]) if len(t) else 0.0),
     }
+
+
+def _effort_units(desc: Any) -> list[str]:
+    """The unit of each joint's τ: N m, or N for a prismatic joint (URDF chain or DH rows)."""
+    if hasattr(desc, "actuated_joints"):
+        prismatic = [not j.revolute for j in desc.actuated_joints]
+    elif hasattr(desc, "dh"):
+        prismatic = [row.prismatic for row in desc.dh[: desc.n]]
+    else:
+        prismatic = [False] * desc.n
+    return ["N" if p else "N m" for p in prismatic]
 
 
 def _cycle(scenario: Any, end: float) -> dict[str, Any]:
@@ -308,7 +320,7 @@ def _fig4(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     for i in range(n):
         ax = axes[i, 0]
         ax.plot(t, tau[:, i], f"C{i % 10}", lw=0.8)
-        ax.set_ylabel("$\\tau$ [N m]")
+        ax.set_ylabel(f"$\\tau$ [{data['joint_units'][i]}]")
         ax.text(0.01, 0.95, names[i], transform=ax.transAxes, fontsize=8, va="top")
         if late is not None:
             _zoom(axes[i, 1], t[late], tau[late, i], f"C{i % 10}", 0.8)
