@@ -75,6 +75,7 @@ def scenario_options(args: argparse.Namespace) -> list[str]:
         ("--tip", "tip", None),
         ("--base", "base", None),
         ("--uncertain", "uncertain", "auto"),
+        ("--task-axes", "task_axes", None),
         ("--n-hidden", "n_hidden", None),
         ("--config", "config", None),
         ("--init", "init", None),
