@@ -50,7 +50,9 @@ M4_INSN_PER_CYCLE = 1.0
 #: The closed loop timed on QEMU: long enough for the adaptive weights to be non-zero and
 #: the projections to be exercised, short enough for a benchmark run.
 BENCH_DURATION_S = 0.2
-BENCH_RATE_HZ = 4000.0
+#: the closed loop's rate: None, the scenario's sample rate (4 kHz for the paper's; a derived
+#: rate for another arm, so the loop measured is the one its defaults make stable)
+BENCH_RATE_HZ: float | None = None
 
 #: (target, precision, variants) of ``annsym bench``'s embedded rows: the paper's Cortex-M4F
 #: float build in both variants, the Cortex-M7 in double (its FPU's) and float, RISC-V float.
@@ -82,7 +84,7 @@ def embedded_rows(
     precision: str = "float",
     *,
     duration: float = BENCH_DURATION_S,
-    rate: float = BENCH_RATE_HZ,
+    rate: float | None = BENCH_RATE_HZ,
     workdir: Path | None = None,
     scenario: Scenario | None = None,
     target: str = DEFAULT_TARGET,
@@ -93,6 +95,7 @@ def embedded_rows(
     spec = embedded_target(target)
     scenario = scenario if scenario is not None else Scenario()
     compiled = build_scenario(scenario)
+    rate = compiled.params.sample_rate if rate is None else rate
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(workdir) if workdir is not None else Path(tmp)
