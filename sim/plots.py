@@ -235,7 +235,7 @@ def _fig2(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     else:
         if cycle is not None:
             ax.plot(*cycle.T, color="0.55", ls=":", lw=1.5, label="$x_d$, the whole cycle (not all run)")
-        ax.plot(*xd.T, "k--", lw=1.5, label="desired $x_d$ (run)")
+        ax.plot(*xd.T, "k--", lw=1.5, label="desired $x_d$" + (" (run)" if cycle is not None else ""))
         ax.plot(*x.T, "C0", lw=1.2, label="end effector $x$")
         ax.scatter(*x[0], color="C3", s=20, label="$x(0)$")
         ax.set_xlabel(f"{axis_names[0]} [m]")
@@ -334,8 +334,8 @@ def _fig4(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
 
 def _save(fig, path: Path) -> Path:  # noqa: ANN001 (matplotlib figure)
     # Fixed margins: tight_layout would cost as much as drawing the figure.
-    top = 1.0 - 0.6 / fig.get_figheight()  # 0.6 in for the title lines, whatever the height
-    fig.subplots_adjust(left=0.13, right=0.97, top=top, bottom=0.08, hspace=0.15, wspace=0.25)
+    height = fig.get_figheight()  # 0.6 in for the title lines and 0.55 in for the t axis, whatever the height
+    fig.subplots_adjust(left=0.13, right=0.97, top=1.0 - 0.6 / height, bottom=0.55 / height, hspace=0.15, wspace=0.25)
     # zlib level 1: a third faster than the default, the same pixels
     fig.savefig(path, dpi=100, pil_kwargs={"compress_level": 1})
     return path
