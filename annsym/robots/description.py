@@ -13,6 +13,7 @@ Units: metres, radians, kilograms, kg·m², N·m, N·m·s/rad, seconds.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -157,6 +158,8 @@ class RobotDescription:
     joint_names: tuple[str, ...] = ()
     effort_limits: tuple[float, ...] = ()
     velocity_limits: tuple[float, ...] = ()
+    #: why ``task_axes`` are what they are when the loader chose them (a planar arm), else ""
+    task_axes_rule: str = ""
 
     def __post_init__(self) -> None:
         n_links = len(self.dh)
@@ -186,3 +189,21 @@ class RobotDescription:
     def p(self) -> int:
         """Number of uncertain kinematic parameters p."""
         return len(self.phi_names)
+
+
+#: a DH twist α counts as 0 or ±π (consecutive joint axes parallel) within this [rad]
+PLANAR_TWIST_ABS = 1e-9
+
+
+def planar_dh_task_axes(rows: tuple[DHLink, ...]) -> tuple[tuple[int, int], str] | None:
+    """The task axes of a planar DH arm and the rule that chose them, or None: when every
+    actuated row is revolute and every twist α before the last of them is 0 or ±π, all joint
+    axes are parallel to the base z axis and the tip moves in a plane parallel to x, y (a third
+    task axis would make J rank-deficient everywhere)."""
+    if any(row.prismatic for row in rows):
+        return None
+    for row in rows[:-1]:
+        twist = math.remainder(float(row.alpha), math.pi)
+        if abs(twist) > PLANAR_TWIST_ABS:
+            return None
+    return (0, 1), "every joint axis is parallel to z: the tip moves in the xy plane"

@@ -78,7 +78,7 @@ def load_description(
         desc = dh_from_file(path, phi_error=phi_error, phi_margin=phi_margin)
         if task_axes is not None:
             try:
-                desc = dataclasses.replace(desc, task_axes=parse_task_axes(task_axes))
+                desc = dataclasses.replace(desc, task_axes=parse_task_axes(task_axes), task_axes_rule="")
             except ValueError as exc:
                 raise RobotFileError(f"{path}: task_axes: {exc}") from exc
         return desc

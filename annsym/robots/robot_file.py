@@ -4,7 +4,8 @@ Format (units: m, rad, kg, kg m², N m, N m s/rad; ``#`` comments)::
 
     name = "scara"                 # required
     reference = "where the data come from"
-    task_axes = "xyz"              # tip-position axes of the base frame (default "xyz")
+    task_axes = "xyz"              # tip-position axes of the base frame (default "xyz"; "xy"
+                                   # for a planar arm: revolute joints, every twist 0 or π)
     gravity = [0.0, 0.0, -9.81]    # [m/s²] in the base frame (default)
     n_actuated = 4                 # joints that move (default: every link); the rest are
                                    # locked at q = 0 and ride on the last actuated link
@@ -49,7 +50,14 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from annsym.robots.common import GRAVITY, PHI_ERROR, PHI_MARGIN, RobotFileError, parse_task_axes
-from annsym.robots.description import DH_JOINT_TYPES, DHLink, JointDrive, LinkInertia, RobotDescription
+from annsym.robots.description import (
+    DH_JOINT_TYPES,
+    DHLink,
+    JointDrive,
+    LinkInertia,
+    RobotDescription,
+    planar_dh_task_axes,
+)
 
 TOP_KEYS = {"name", "reference", "task_axes", "gravity", "n_actuated", "link", "phi"}
 LINK_KEYS = {
@@ -245,7 +253,11 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
     if not phi_names:
         top.fail("phi", "no uncertain parameter (p = 0); the controller needs at least one")
 
-    task_axes = _checked(path, "task_axes", parse_task_axes, data.get("task_axes", "xyz"))
+    rule = ""
+    if "task_axes" in data:
+        task_axes = _checked(path, "task_axes", parse_task_axes, data["task_axes"])
+    else:
+        task_axes, rule = planar_dh_task_axes(tuple(dh[:n_actuated])) or ((0, 1, 2), "")
     return _checked(
         path,
         "(robot)",
@@ -267,4 +279,5 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
         joint_names=tuple(names),
         effort_limits=tuple(efforts),
         velocity_limits=tuple(velocities),
+        task_axes_rule=rule,
     )

@@ -126,6 +126,39 @@ def test_planar_chain_gets_its_plane():
     assert explicit.task_axes_rule == ""
 
 
+#: a planar two-link arm as a DH robot data file without task_axes (every twist 0)
+PLANAR_DH = """name = "planar_rr"
+[[link]]
+a = "l1"
+mass = 1.0
+com = [-0.2, 0.0, 0.0]
+inertia = [0.01, 0.01, 0.01]
+[[link]]
+a = "l2"
+mass = 1.0
+com = [-0.2, 0.0, 0.0]
+inertia = [0.01, 0.01, 0.01]
+[phi.l1]
+true = 0.4
+[phi.l2]
+true = 0.3
+"""
+
+
+def test_planar_robot_file_gets_its_plane(tmp_path):
+    """A DH data file of revolute joints with every twist 0 or π and no task_axes key moves in
+    the base's xy plane: task axes x, y with their rule; task_axes in the file, or the option,
+    overrides it; the SCARA's prismatic row keeps x, y, z."""
+    path = tmp_path / "planar_rr.toml"
+    path.write_text(PLANAR_DH)
+    desc = load_robot(path).description
+    assert desc.task_axes == (0, 1) and "parallel to z" in desc.task_axes_rule
+    assert load_robot(path, task_axes="x").description.task_axes_rule == ""
+    path.write_text('task_axes = "x"\n' + PLANAR_DH)
+    assert load_robot(path).description.task_axes == (0,)
+    assert load_robot(DATA / "scara_dh.toml").description.task_axes == (0, 1, 2)
+
+
 def test_verify_runs_on_the_double_pendulum(capsys):
     """The issue's command: ``annsym verify`` on the 2-joint double pendulum passes every check
     and names the task axes it chose."""

@@ -71,8 +71,9 @@ def test_scara_file_loads_with_its_prismatic_joint() -> None:
 
 def test_defaults_of_a_minimal_file(tmp_path: Path) -> None:
     """Only name, links (mass, com, inertia) and φ are required; the rest has defaults:
-    all links actuated, revolute, joints "joint<i>", no drives, no limits, task x y z,
-    gravity 9.81 m/s² along −z."""
+    all links actuated, revolute, joints "joint<i>", no drives, no limits, gravity 9.81 m/s²
+    along −z, task axes x y z — here x y: three revolute rows with twist 0 are a planar arm
+    (annsym.robots.description.planar_dh_task_axes)."""
     path = tmp_path / "min.toml"
     path.write_text(
         'name = "m"\n'
@@ -84,7 +85,7 @@ def test_defaults_of_a_minimal_file(tmp_path: Path) -> None:
     assert (desc.n, desc.joint_names, desc.task_axes, desc.gravity) == (
         3,
         ("joint1", "joint2", "joint3"),
-        (0, 1, 2),
+        (0, 1),
         (0.0, 0.0, -9.81),
     )
     assert desc.joint_ranges == () and desc.effort_limits == () and desc.drives[0].gear_ratio == 1.0
