@@ -43,8 +43,8 @@ class UserError(Exception):
 def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -> None:
     """The options that choose a :class:`annsym.scenario.Scenario`, shared by every command:
     the robot (``--robot``, ``--tip``, ``--base``, ``--uncertain``, ``--task-axes``),
-    ``--n-hidden`` and, with
-    ``params``, the controller parameters (``--config``, ``--init``, ``--seed``)."""
+    ``--n-hidden`` and, with ``params``, the controller parameters (``--config``, ``--init``,
+    ``--seed``)."""
     from annsym.robots import BUILTIN_ROBOTS, DEFAULT_ROBOT
 
     g = p.add_argument_group("scenario")
@@ -93,8 +93,8 @@ def add_task_axes_argument(g: argparse._ActionsContainer) -> None:
         "--task-axes",
         default=None,
         metavar="AXES",
-        help="tip-position axes of the base frame, e.g. xz (default: xyz; for a URDF chain whose joint axes "
-        "are all parallel, the plane it moves in)",
+        help="tip-position axes of the base frame, e.g. xz (default: xyz; for an arm whose joint axes are all "
+        "parallel, the plane it moves in)",
     )
 
 
