@@ -134,7 +134,8 @@ def test_the_venv_has_no_matplotlib(venv, tmp_path):
 
 def test_plain_install_simulates_without_figures(venv, tmp_path):
     """``annsym simulate`` from a plain install: exit 0, one line saying the figures were
-    skipped and how to get them, the CSV and the summary written, no traceback."""
+    skipped and how to get them, the CSV and the summary written, no traceback; ``annsym
+    verify`` passes."""
     proc = run_outside(venv, tmp_path / "user", "annsym", "simulate", "--mode", "sampled", "--duration", "1")
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
@@ -144,6 +145,8 @@ def test_plain_install_simulates_without_figures(venv, tmp_path):
     out = tmp_path / "user" / "out" / "simulate"
     assert (out / "trajectory.csv").is_file() and (out / "summary.json").is_file()
     assert not list(out.glob("*.png"))
+    proc = run_outside(venv, tmp_path / "user", "annsym", "verify", "--samples", "20")
+    assert proc.returncode == 0 and "all checks passed" in proc.stdout, proc.stdout + proc.stderr
 
 
 def test_plain_install_runs_the_readme_python_example(venv, tmp_path):
