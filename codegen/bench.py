@@ -151,8 +151,15 @@ def build_bench(tree: Path, build: str, work: Path, manifest: dict) -> tuple[Pat
 
 
 def time_per_step(exe: Path, steps: int, runs: int) -> tuple[float, list[float]]:
-    """Median ns per step over ``runs`` runs, and every run."""
-    proc = subprocess.run([str(exe), "time", str(steps), str(runs)], capture_output=True, text=True, check=True)
+    """Median ns per step over ``runs`` runs, and every run. A driver whose recorded closed
+    loop fails (the scenario's loop diverges) is a :class:`UserError` saying so."""
+    proc = subprocess.run([str(exe), "time", str(steps), str(runs)], capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        said = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit status {proc.returncode}"
+        raise UserError(
+            f"bench: {said}; the run it times is the scenario's own (annsym simulate --mode sampled with the "
+            "same options shows where it fails)"
+        )
     values = [float(x) for x in proc.stdout.split()]
     return statistics.median(values), values
 

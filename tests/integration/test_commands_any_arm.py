@@ -171,3 +171,16 @@ def test_too_many_task_axes_say_how_to_choose(capsys):
     argv = ["verify", "--robot", double_pendulum(), "--tip", DOUBLE_PENDULUM[1], "--task-axes", "xyz"]
     assert main(argv) == 2
     assert "--task-axes" in capsys.readouterr().err
+
+
+def test_bench_says_when_its_recorded_loop_fails(tmp_path):
+    """A bench driver whose recorded closed loop stops (exit status 3, the reason on stderr) is
+    one user error naming the reason, not a CalledProcessError traceback."""
+    from annsym.cli import UserError
+    from codegen.bench import time_per_step
+
+    exe = tmp_path / "bench"
+    exe.write_text("#!/bin/sh\necho 'the recorded closed loop stopped: annsym_step returned an error' >&2\nexit 3\n")
+    exe.chmod(0o755)
+    with pytest.raises(UserError, match=r"bench: the recorded closed loop stopped.*annsym simulate --mode sampled"):
+        time_per_step(exe, 10, 1)
