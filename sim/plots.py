@@ -297,9 +297,10 @@ def _column_titles(axes: Any, data: dict[str, Any], late: Any) -> None:
         axes[0, 1].set_title(f"after the transient, t ≥ {data['settle']:g} s (own scale)", fontsize=9)
 
 
-def _limit_lines(ax: Any, limit: float, *, keep_scale: bool) -> None:
+def _limit_lines(ax: Any, limit: float, *, keep_scale: bool, legend: bool) -> None:
     """±τ_max on ``ax`` (a finite ``limit`` only); with ``keep_scale`` only where it falls inside
-    the panel's y-range (the late panel's scale stays the signal's)."""
+    the panel's y-range (the late panel's scale stays the signal's); with ``legend``, a legend
+    saying what the dashed lines are (the top panel only: it would cover data on every one)."""
     if limit == float("inf"):
         return
     lo, hi = ax.get_ylim()
@@ -309,7 +310,8 @@ def _limit_lines(ax: Any, limit: float, *, keep_scale: bool) -> None:
         ax.axhline(sign * limit, color="0.4", ls="--", lw=0.7, label="$\\pm\\tau_{max}$" if sign > 0 else None)
     if keep_scale:
         ax.set_ylim(lo, hi)
-    ax.legend(loc="upper right", fontsize=7)
+    if legend:
+        ax.legend(loc="upper right", fontsize=7)
 
 
 def _fig4(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
@@ -320,13 +322,12 @@ def _fig4(Figure: Any, data: dict[str, Any], out_dir: Path) -> Path:
     for i in range(n):
         ax = axes[i, 0]
         ax.plot(t, tau[:, i], f"C{i % 10}", lw=0.8)
-        ax.set_ylabel(f"$\\tau$ [{data['joint_units'][i]}]")
-        ax.text(0.01, 0.95, names[i], transform=ax.transAxes, fontsize=8, va="top")
+        ax.set_ylabel(f"{names[i]}\n$\\tau$ [{data['joint_units'][i]}]", fontsize=8)  # beside, hiding no data
         if late is not None:
             _zoom(axes[i, 1], t[late], tau[late, i], f"C{i % 10}", 0.8)
         for col in range(axes.shape[1]):
             axes[i, col].grid(alpha=0.3)
-            _limit_lines(axes[i, col], limits[i], keep_scale=col > 0)
+            _limit_lines(axes[i, col], limits[i], keep_scale=col > 0, legend=i == 0)
     _column_titles(axes, data, late)
     fig.suptitle(f"Fig. 4 — {data['robot']}: joint torques ({label})", fontsize=10)
     return _save(fig, out_dir / FIGURES["fig4"])

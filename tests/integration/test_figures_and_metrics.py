@@ -88,9 +88,9 @@ def test_figures_name_the_robot_and_the_joints(drawn, scara_run):
     assert name in drawn[plots.FIGURES["fig2"]].axes[0].get_title()
     for key in ("fig3", "fig4"):
         assert name in drawn[plots.FIGURES[key]]._suptitle.get_text()
-    texts = [t.get_text() for ax in drawn[plots.FIGURES["fig4"]].axes for t in ax.texts]
-    assert texts == SCARA_JOINTS
-    units = [ax.get_ylabel() for ax in drawn[plots.FIGURES["fig4"]].axes[::2]]
+    labels = [ax.get_ylabel().split("\n") for ax in drawn[plots.FIGURES["fig4"]].axes[::2]]
+    assert [name for name, _ in labels] == SCARA_JOINTS
+    units = [unit for _, unit in labels]
     assert units == ["$\\tau$ [N m]", "$\\tau$ [N m]", "$\\tau$ [N]", "$\\tau$ [N m]"]  # the quill is prismatic
 
 
