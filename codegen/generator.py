@@ -171,6 +171,14 @@ SCENARIO = {"duration": 10.0, "log_period": 1e-3, "disturbance_gain": 1.0, "n_su
 
 REAL_SIZE = {"double": 8, "float": 4}
 
+
+def log_period(rate: float) -> float:
+    """The example's default log period [s]: SCENARIO's, rounded to a whole number of samples
+    at ``rate`` [Hz] (at least one; 1 ms at the paper's 4 kHz; a derived rate such as 4.5 kHz
+    would otherwise make the example refuse its own defaults)."""
+    return max(1, round(SCENARIO["log_period"] * rate)) / rate
+
+
 #: Smallest dls_threshold and dls_damping annsym_step accepts, per precision: 16 √ε. The
 #: normalised manipulability w of the singularity policy is computed from det(ĴĴᵀ) with a
 #: rounding error of about √ε (a singular Ĵ gives w ≈ 1e-8 in double, 3e-4 in float): a
@@ -503,6 +511,7 @@ def context(
         "errors": [{"name": n, "value": v, "message": msg} for n, v, msg in ERRORS],
         "scenario": dict(SCENARIO)
         | {
+            "log_period": log_period(float(params.sample_rate)),
             "q0": list(scenario.q0),
             "disturbance_gain": scenario.disturbance_gain,
             "description": scenario.description,

@@ -9,6 +9,7 @@ the example runs clean under AddressSanitizer and UBSan."""
 
 from __future__ import annotations
 
+import json
 import math
 import shutil
 import subprocess
@@ -253,11 +254,13 @@ def test_annsym_c_compiles_with_clang(workdir, robot, n_hidden):
 @pytest.mark.parametrize(("robot", "n_hidden", "build"), [("planar2", 10, "speed_double"), ("arm7", 7, "size_float")])
 def test_example_runs_clean_under_sanitizers_any_nh(workdir, robot, n_hidden, build):
     """The closed-loop example of N_h = 10 (remainder 2) and N_h = 7 (remainder 3, odd) built
-    with -fsanitize=address,undefined runs 0.05 s without a report (any report aborts)."""
+    with -fsanitize=address,undefined runs 0.05 s without a report (any report aborts), one row
+    per default log period of its tree (1 ms, rounded to whole samples of the tree's rate)."""
     san = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"]
     tree = scenario_tree(scenario(robot, n_hidden))
     exe = build_example(tree, build, workdir / "san", [*STRICT_FLAGS, "-O1", "-g", *san], ["-O1", *san])
     proc = subprocess.run([str(exe), "--duration", "0.05"], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr[-4000:]
     assert "runtime error" not in proc.stderr and "AddressSanitizer" not in proc.stderr
-    assert len(proc.stdout.splitlines()) == 1 + 51
+    period = json.loads((tree / "manifest.json").read_text())["scenario"]["log_period"]
+    assert len(proc.stdout.splitlines()) == 1 + round(0.05 / period) + 1

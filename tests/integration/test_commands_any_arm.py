@@ -63,6 +63,9 @@ def test_bench_tree_holds_the_scenario_parameters(robot):
         assert {"K2", "epsilon", "sample_rate"} <= set(scenario.derived)
     assert tree_parameters(tree) == scenario_parameters(scenario)
     assert build_scenario(scenario).params == scenario.params
+    # the example's default log period is a whole number of samples at the tree's rate
+    samples = json.loads((tree / "manifest.json").read_text())["scenario"]["log_period"] * scenario.sample_rate
+    assert samples == pytest.approx(round(samples), rel=1e-12) and samples >= 1
 
 
 def test_bench_runs_on_a_urdf_arm(tmp_path, capsys):
