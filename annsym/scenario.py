@@ -136,7 +136,8 @@ class Scenario:
         except SensingError as exc:
             raise ScenarioError(f"sensing.{exc}") from exc
         preset = PRESETS.get(desc.name)
-        derived: list[str] = []
+        # a planar chain's task axes are chosen by the loader (annsym.robots.urdf.planar_task_axes)
+        derived: list[str] = ["task_axes"] if getattr(desc, "task_axes_rule", "") else []
         params = self.params
         if params is None:
             params = ControllerParams.for_robot(desc)
@@ -278,6 +279,16 @@ class Scenario:
     def with_values(self, **changes: Any) -> Scenario:
         """A copy with ``changes`` (fields of Scenario) applied and re-resolved."""
         return replace(self, **changes)
+
+    def with_default_params(self) -> Scenario:
+        """A copy whose controller parameters are the robot's own (its preset's, else derived
+        from its model, as ``params=None`` resolves them) with this scenario's N_h: what every
+        tree a command generates or compiles for itself holds (bench, the study engine, the
+        firmware, soak, fuzz), so that its defaults are the scenario's, derived ones included."""
+        default = replace(self, params=None)
+        if default.params.N_h != self.params.N_h:
+            default = default.with_params(N_h=self.params.N_h)
+        return default
 
     def with_params(self, **changes: Any) -> Scenario:
         """A copy whose controller parameters have ``changes`` (paper key names) applied."""

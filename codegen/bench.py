@@ -43,6 +43,7 @@ from typing import Any
 
 import jinja2
 
+from annsym import strict_json
 from annsym.cli import UserError, add_scenario_arguments, scenario_from_args
 from annsym.robots import DEFAULT_ROBOT
 from annsym.scenario import Scenario
@@ -150,8 +151,15 @@ def build_bench(tree: Path, build: str, work: Path, manifest: dict) -> tuple[Pat
 
 
 def time_per_step(exe: Path, steps: int, runs: int) -> tuple[float, list[float]]:
-    """Median ns per step over ``runs`` runs, and every run."""
-    proc = subprocess.run([str(exe), "time", str(steps), str(runs)], capture_output=True, text=True, check=True)
+    """Median ns per step over ``runs`` runs, and every run. A driver whose recorded closed
+    loop fails (the scenario's loop diverges) is a :class:`UserError` saying so."""
+    proc = subprocess.run([str(exe), "time", str(steps), str(runs)], capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        said = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit status {proc.returncode}"
+        raise UserError(
+            f"bench: {said}; the run it times is the scenario's own (annsym simulate --mode sampled with the "
+            "same options shows where it fails)"
+        )
     values = [float(x) for x in proc.stdout.split()]
     return statistics.median(values), values
 
@@ -331,7 +339,7 @@ def run(args: argparse.Namespace) -> int:
         "not included; MCU rate: 1 instruction per cycle assumed (an estimate)" + note
     )
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=2) + "\n")
+        strict_json.write(args.json, rows, sort_keys=False)
     return 0
 
 

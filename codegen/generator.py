@@ -34,6 +34,7 @@ import jinja2
 import numpy as np
 
 import annsym
+from annsym import strict_json
 from annsym.closed_loop import log_columns
 from annsym.layout import (
     MEASUREMENT_INPUTS,
@@ -169,6 +170,14 @@ DIRECT_IO = {"speed": True, "size": True}
 SCENARIO = {"duration": 10.0, "log_period": 1e-3, "disturbance_gain": 1.0, "n_sub": 1}
 
 REAL_SIZE = {"double": 8, "float": 4}
+
+
+def log_period(rate: float) -> float:
+    """The example's default log period [s]: SCENARIO's, rounded to a whole number of samples
+    at ``rate`` [Hz] (at least one; 1 ms at the paper's 4 kHz; a derived rate such as 4.5 kHz
+    would otherwise make the example refuse its own defaults)."""
+    return max(1, round(SCENARIO["log_period"] * rate)) / rate
+
 
 #: Smallest dls_threshold and dls_damping annsym_step accepts, per precision: 16 √ε. The
 #: normalised manipulability w of the singularity policy is computed from det(ĴĴᵀ) with a
@@ -502,6 +511,7 @@ def context(
         "errors": [{"name": n, "value": v, "message": msg} for n, v, msg in ERRORS],
         "scenario": dict(SCENARIO)
         | {
+            "log_period": log_period(float(params.sample_rate)),
             "q0": list(scenario.q0),
             "disturbance_gain": scenario.disturbance_gain,
             "description": scenario.description,
@@ -599,7 +609,7 @@ def _hash_files(files: dict[str, str]) -> tuple[dict[str, str], str]:
 
 
 def _manifest_text(data: dict[str, Any]) -> str:
-    return json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+    return strict_json.dumps(data, ensure_ascii=False)
 
 
 def _build_files(

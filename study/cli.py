@@ -22,6 +22,7 @@ from annsym.cli import (
     scenario_from_args,
     staged_dir,
 )
+from sim.plots import figures_enabled
 
 if TYPE_CHECKING:
     from codegen.outdir import OutputFolder
@@ -171,7 +172,8 @@ def run(args: argparse.Namespace) -> int:
         "keys": keys,
     }
     data = summary.summarize(args.out / "study.csv", info)
-    if not args.no_figures:
+    figures = figures_enabled(not args.no_figures, quiet=args.quiet)
+    if figures:
         from study import plots
 
         plots.distributions(args.out / "study.csv", args.out)
@@ -184,7 +186,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"study: {counts['samples']} samples ({counts['skipped']} already in the table, {counts['run']} run in "
             f"{wall:.1f} s: {rate:.0f} simulations/min); diverged: {len(data['diverged'])}; wrote {args.out}/{files}"
-            + ("" if args.no_figures else " and figures"),
+            + (" and figures" if figures else ""),
         )
         s = data["figures"]["max_abs_e1_after"]
         if s is not None:
@@ -206,10 +208,11 @@ def _one_sample(base, samples, settings, args: argparse.Namespace) -> int:  # no
         raise UserError(f"--sample: {args.sample} is not a sample of this study (0..{len(samples) - 1})")
     out = args.out / f"sample-{args.sample}"
     result = simulate(scenario_for(base, found[0].values), settings.config(), quiet=args.quiet)
+    figures = figures_enabled(not args.no_figures, quiet=args.quiet)
     with staged_dir(out, "annsym study --sample", option="--sample", force=args.force) as tmp:
-        write_outputs(result, tmp, figures=not args.no_figures)
+        write_outputs(result, tmp, figures=figures)
     if not args.quiet:
-        print(f"wrote {out}/trajectory.csv, summary.json" + ("" if args.no_figures else " and 3 figures"))
+        print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if figures else ""))
     return 0
 
 
