@@ -9,13 +9,12 @@ line (``annsym: error: ...``) with exit status 2; ``--debug`` shows the tracebac
 from __future__ import annotations
 
 import argparse
-import fnmatch
 import importlib
 import os
-import shutil
+import signal
+import subprocess
 import sys
-import tempfile
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -43,8 +42,9 @@ class UserError(Exception):
 
 def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -> None:
     """The options that choose a :class:`annsym.scenario.Scenario`, shared by every command:
-    the robot (``--robot``, ``--tip``, ``--base``, ``--uncertain``), ``--n-hidden`` and, with
-    ``params``, the controller parameters (``--config``, ``--init``, ``--seed``)."""
+    the robot (``--robot``, ``--tip``, ``--base``, ``--uncertain``, ``--task-axes``),
+    ``--n-hidden`` and, with ``params``, the controller parameters (``--config``, ``--init``,
+    ``--seed``)."""
     from annsym.robots import BUILTIN_ROBOTS, DEFAULT_ROBOT
 
     g = p.add_argument_group("scenario")
@@ -66,7 +66,9 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         help="URDF: comma-separated uncertain translation components, e.g. elbow.origin.z "
         "(default auto: every one that moves the tip; all: every non-zero one on the chain)",
     )
+    add_task_axes_argument(g)
     g.add_argument("--n-hidden", type=int, default=None, metavar="N", help="hidden neurons N_h (default: 60)")
+    add_limit_arguments(p)
     if params:
         g.add_argument(
             "--config",
@@ -86,6 +88,74 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, params: bool = True) -
         )
 
 
+def add_limit_arguments(p: argparse.ArgumentParser) -> None:
+    """``--max-memory-gb`` and ``--max-hours``: the limits of the work a command's settings ask
+    for, estimated before any work (:mod:`annsym.budget`)."""
+    from annsym import budget
+
+    g = p.add_argument_group("limits (the work the settings ask for is estimated before any work)")
+    g.add_argument(
+        "--max-memory-gb",
+        type=float,
+        default=None,
+        metavar="GB",
+        help=f"refuse a run whose memory estimate exceeds GB (default ${{ANNSYM_MAX_MEMORY_GB}} or "
+        f"{budget.DEFAULT_MAX_MEMORY_GB:g})",
+    )
+    g.add_argument(
+        "--max-hours",
+        type=float,
+        default=None,
+        metavar="H",
+        help=f"refuse a run whose time estimate exceeds H hours (default ${{ANNSYM_MAX_HOURS}} or "
+        f"{budget.DEFAULT_MAX_HOURS:g})",
+    )
+
+
+def limits_from_args(args: argparse.Namespace) -> object:
+    """The :class:`annsym.budget.Limits` of ``--max-memory-gb``, ``--max-hours`` and the
+    environment; a bad value is :class:`UserError`."""
+    from annsym import budget
+
+    for option in ("max_memory_gb", "max_hours"):
+        value = getattr(args, option, None)
+        if value is not None and not (value > 0 and value != float("inf")):
+            raise UserError(f"--{option.replace('_', '-')}: must be a number > 0, got {value!r}")
+    try:
+        return budget.Limits.from_env(getattr(args, "max_memory_gb", None), getattr(args, "max_hours", None))
+    except budget.BudgetError as exc:
+        raise UserError(str(exc)) from exc
+
+
+def check_build(desc: object, n_hidden: int | None, limits: object) -> None:
+    """Refuse (:class:`UserError`) a robot and N_h whose symbolic build is estimated past
+    ``limits`` (:func:`annsym.budget.build`; without ``n_hidden``, the chain's dynamics only)."""
+    from annsym import budget
+
+    n, m, p = desc.n, desc.m, desc.p  # type: ignore[attr-defined]
+    estimate = budget.chain(n) if n_hidden is None else budget.build(n, m, p, n_hidden)
+    try:
+        budget.check(estimate, limits, f"building the model of {n} joints" if n_hidden is None else "this build")
+    except budget.BudgetError as exc:
+        message = str(exc)
+        if message.startswith("N_h:"):
+            message = "--n-hidden (N_h):" + message.removeprefix("N_h:")
+        elif message.startswith("joints:"):
+            message = f"--robot ({n} joints):" + message.removeprefix("joints:")
+        raise UserError(message) from exc
+
+
+def add_task_axes_argument(g: argparse._ActionsContainer) -> None:
+    """``--task-axes``: the tip-position axes of the base frame (robot files and URDFs)."""
+    g.add_argument(
+        "--task-axes",
+        default=None,
+        metavar="AXES",
+        help="tip-position axes of the base frame, e.g. xz (default: xyz; for an arm whose joint axes are all "
+        "parallel, the plane it moves in)",
+    )
+
+
 def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | None = None, **fields: object) -> object:
     """The :class:`annsym.scenario.Scenario` the options of :func:`add_scenario_arguments`
     describe, with ``fields`` (Scenario fields) on top; its sensing model is the ``[sensing]``
@@ -100,8 +170,12 @@ def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | No
     if uncertain not in ("auto", "all"):
         uncertain = [u.strip() for u in uncertain.split(",") if u.strip()]
     try:
-        robot = load_robot(args.robot, tip=args.tip, base=args.base, uncertain=uncertain)
+        robot = load_robot(
+            args.robot, tip=args.tip, base=args.base, uncertain=uncertain, task_axes=getattr(args, "task_axes", None)
+        )
         desc = robot.description
+        limits = limits_from_args(args)
+        check_build(desc, None, limits)
         config = getattr(args, "config", None)
         try:
             table = SensingModel.from_toml(config, desc) if config else None
@@ -127,6 +201,7 @@ def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | No
                     params = params.with_values(**{key: value})
                 except ParameterError as exc:
                     raise UserError(f"{option}: {str(exc).removeprefix(key + ': ')}") from exc
+        check_build(desc, params.N_h, limits)
         if getattr(args, "seed", None) is not None and params.init != "random":
             raise UserError('--seed: only used with --init random (or init = "random" in --config)')
         if params == default.params:
@@ -136,69 +211,39 @@ def scenario_from_args(args: argparse.Namespace, sensing: dict[str, object] | No
         raise UserError(str(exc)) from exc
 
 
+def add_force_argument(p: argparse.ArgumentParser) -> None:
+    """``--force``: write into an output folder annsym did not write (:mod:`codegen.outdir`)."""
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="also write into a folder annsym did not write (no .annsym-output marker) or that holds another "
+        "run: files of the names this command writes are replaced, every other file is left alone",
+    )
+
+
 @contextmanager
 def staged_dir(
     path: Path,
-    allowed: Iterable[str] = (),
+    command: str,
     *,
     option: str = "--out",
-    keep: Iterable[str] = (),
+    force: bool = False,
+    identity: str | None = None,
 ) -> Iterator[Path]:
-    """A fresh temporary sibling of ``path`` to write one run's outputs into; when the block
-    ends (normally, or by a handled divergence inside it) the sibling replaces ``path``, so the
-    folder always holds one run's complete set: no empty folder after a failed run, no old
-    figures beside a new CSV. On an exception the sibling is removed and ``path`` is untouched.
+    """A fresh staging folder to write one run of ``command`` (e.g. ``annsym simulate``) into;
+    when the block ends normally (or by a handled divergence inside it) its files are moved into
+    ``path`` and the files of the earlier run that this one did not write are removed, so the
+    folder holds one run's complete set. On an exception ``path`` is untouched and no empty
+    folder is left. ``path`` must be new, empty or written by ``command`` (its marker), else it
+    is refused unless ``force`` (:func:`codegen.outdir.staged`); no file annsym did not write is
+    ever removed. Errors are :class:`UserError` naming ``option``."""
+    from codegen.outdir import OutputFolderError, staged
 
-    ``path`` must be a new folder, an empty one, or one holding only names matching
-    ``allowed`` (glob patterns: an earlier run's outputs), so that a mistyped ``--out`` never
-    replaces a folder of other files; entries of ``keep`` present in the old folder and not
-    written by this run are carried over. Errors are :class:`UserError` naming ``option``."""
-    path = Path(path)
-    allowed = tuple(allowed)
-    if path.exists() and not path.is_dir():
-        raise UserError(f"{option}: {path} is not a directory")
-    if path.is_dir():
-        try:
-            names = sorted(p.name for p in path.iterdir())
-        except OSError as exc:
-            raise UserError(f"{option}: cannot read {path}: {exc.strerror or exc}") from exc
-        foreign = [n for n in names if not any(fnmatch.fnmatchcase(n, pat) for pat in allowed)]
-        if foreign:
-            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
-            raise UserError(
-                f"{option}: {path} holds files this command does not write ({shown}); "
-                "choose a new or empty folder, or one of an earlier run"
-            )
-    parent = path.absolute().parent
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=parent))
-        umask = os.umask(0)
-        os.umask(umask)
-        tmp.chmod(0o777 & ~umask)
-    except OSError as exc:
-        raise UserError(f"{option}: cannot write to {path}: {exc.strerror or exc}") from exc
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    try:
-        if path.is_dir():
-            for name in keep:
-                if (path / name).exists() and not (tmp / name).exists():
-                    os.rename(path / name, tmp / name)
-            old = tmp.with_suffix(".old")
-            os.rename(path, old)
-        os.rename(tmp, path)
-    except OSError as exc:
-        if old is not None and not path.exists():
-            os.rename(old, path)
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise UserError(f"{option}: cannot replace {path}: {exc.strerror or exc}") from exc
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        with staged(path, command, force=force, label=option, identity=identity) as tmp:
+            yield tmp
+    except OutputFolderError as exc:
+        raise UserError(str(exc)) from exc
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
@@ -208,6 +253,11 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.Argument
     subparsers = {}
     for name, (_, help_text) in SUBCOMMANDS.items():
         subparsers[name] = sub.add_parser(name, help=help_text, description=help_text)
+        # also after the command (``annsym build ... --debug``); SUPPRESS: not given here
+        # leaves the value of ``annsym --debug build`` alone
+        subparsers[name].add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks on errors"
+        )
     return parser, subparsers
 
 
@@ -225,17 +275,60 @@ def main(argv: Sequence[str] | None = None) -> int:
     if module is None:
         parser.print_help()
         return 2
+    from codegen.compile import CompileError  # a failed compiler is one line, like a user error
+
+    previous = _terminate_as_exception()
     try:
         return int(module.run(args) or 0)
     except KeyboardInterrupt:
         print("annsym: interrupted", file=sys.stderr)
         return 130
-    except (UserError, ValueError, OSError) as exc:
+    except Terminated:
+        print("annsym: terminated", file=sys.stderr)
+        return 143
+    except (UserError, ValueError, OSError, CompileError, subprocess.CalledProcessError) as exc:
         if args.debug:
             raise
-        message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
+        if isinstance(exc, subprocess.CalledProcessError):
+            message = one_line(describe_process_error(exc))
+        else:
+            message = describe_os_error(exc) if isinstance(exc, OSError) else one_line(exc)
         print(f"annsym: error: {message}", file=sys.stderr)
         return 2
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that a command cleans up as on Ctrl-C (a study
+    kills its engines, staged output folders are removed) before the exit status 143."""
+
+
+def _terminate_as_exception() -> object | None:
+    """Make SIGTERM raise :class:`Terminated` in the main thread; returns the handler it
+    replaced (None when not in the main thread, where handlers cannot be set)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: object) -> None:
+        raise Terminated
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def describe_process_error(exc: subprocess.CalledProcessError) -> str:
+    """A failed helper program (a compiler, a built executable) as the message of
+    :func:`codegen.compile.compiler_failure`: its command, exit status and first error."""
+    from codegen.compile import compiler_failure
+
+    output = exc.stderr or exc.output or ""
+    if isinstance(output, bytes):
+        output = output.decode("utf-8", "replace")
+    cmd = [exc.cmd] if isinstance(exc.cmd, str | os.PathLike) else list(exc.cmd)
+    return compiler_failure(cmd, exc.returncode, output)
 
 
 def describe_os_error(exc: OSError) -> str:
@@ -244,9 +337,12 @@ def describe_os_error(exc: OSError) -> str:
     if exc.filename is None or exc.strerror is None:
         return one_line(exc)
     path = Path(exc.filename)
-    from codegen.cache import cache_root
+    from codegen.cache import CacheError, cache_root
 
-    root = cache_root()
+    try:
+        root = cache_root()
+    except CacheError:
+        return f"{path}: {exc.strerror}"
     if path == root or root in path.parents:
         return f"ANNSYM_CACHE: cannot use {path}: {exc.strerror}"
     return f"{path}: {exc.strerror}"

@@ -25,16 +25,52 @@ import numpy as np
 
 from annsym import defaults
 from annsym.dynamics import FrictionModel
+from annsym.kinematics import has_kinematics
 from annsym.params import ControllerParams, ParameterError
 from annsym.robot import RobotModel
 from annsym.robots import DEFAULT_ROBOT
+from annsym.robots.chain import ChainDescription
+from annsym.robots.description import RobotDescription
 from annsym.robots.presets import PRESETS
 from annsym.sensing import SensingError, SensingModel
-from annsym.trajectory import Trajectory, read_trajectory_csv
+from annsym.trajectory import Trajectory, read_trajectory_csv, trajectory_key
 
 
 class ScenarioError(ValueError):
     """An invalid scenario: the message names the field and the rule."""
+
+
+#: the description types of annsym: frozen dataclasses whose repr lists every field, whose
+#: model is built by annsym's own code (which every cache key hashes)
+DESCRIPTION_TYPES = (RobotDescription, ChainDescription)
+#: what every description offers (:class:`annsym.robots.common.ArmDescription`)
+DESCRIPTION_ATTRIBUTES = (
+    *("n", "m", "p", "name", "phi_names", "phi_true", "phi_lo", "phi_hi", "phi0", "task_axes", "gravity"),
+    *("joint_ranges", "effort_limits", "velocity_limits", "joint_names", "drives", "links"),
+)
+#: the model Functions that a description of another type is keyed on: together they fix
+#: everything compiled from the robot (forward dynamics: M, V q̇, G, F)
+KEYED_FUNCTIONS = ("fk", "jacobian", "regressor", "forward_dynamics")
+
+
+def robot_key(desc: Any, friction: FrictionModel) -> str:
+    """What identifies the model of ``desc`` in a cache key: the SHA-256 of its repr for the
+    types of :data:`DESCRIPTION_TYPES` (exactly), else of the serialized Functions
+    :data:`KEYED_FUNCTIONS` of its model (another description type registers its own
+    kinematics, and its repr is whatever its author wrote). ScenarioError if they cannot be
+    serialized."""
+    if type(desc) in DESCRIPTION_TYPES:
+        return hashlib.sha256(repr(desc).encode()).hexdigest()
+    model = robot_model(desc, friction)
+    h = hashlib.sha256(type(desc).__qualname__.encode())
+    for name in KEYED_FUNCTIONS:
+        try:
+            h.update(getattr(model, name).serialize().encode())
+        except TypeError as exc:  # no kinematics registered for the type
+            raise ScenarioError(f"robot: {type(desc).__name__} has no model ({exc}); use annsym.load_robot") from exc
+        except RuntimeError as exc:
+            raise ScenarioError(f"robot: its {name} Function cannot be serialized, so the cache cannot key it") from exc
+    return h.hexdigest()
 
 
 @cache
@@ -52,8 +88,10 @@ class Scenario:
     - ``params``: :class:`annsym.params.ControllerParams` (None: the paper's gains sized for
       the robot, φ box and φ̂(0) from its data);
     - ``trajectory``: a name among :meth:`trajectories` (None: the first, the robot's
-      default), a CSV file (``*.csv``, :func:`annsym.trajectory.read_trajectory_csv`) or a
-      :class:`annsym.trajectory.Trajectory`;
+      default), a CSV file (``*.csv``, :func:`annsym.trajectory.read_trajectory_csv`), a
+      :class:`annsym.trajectory.Trajectory`, or any object whose ``function()`` returns a
+      ``casadi.Function`` ``(t) -> (xd, xd_dot, xd_ddot)`` that can be serialized (it keys
+      the compile cache: :func:`annsym.trajectory.trajectory_key`);
     - ``q0`` [rad]: initial joint configuration (q̇(0) = 0);
     - ``disturbance_gain`` [-]: multiplies τ_ed(t) (1 = the paper's; 0 = none);
     - ``friction``: the plant's friction model (:class:`annsym.dynamics.FrictionModel`);
@@ -75,12 +113,20 @@ class Scenario:
     #: names of the fields that were derived from the model (filled in by __post_init__)
     derived: tuple[str, ...] = field(default=(), compare=False, init=False)
     trajectory_name: str = field(default="", compare=False, init=False)
+    #: what identifies the trajectory's Function in cache keys (:func:`annsym.trajectory.trajectory_key`)
+    trajectory_key: str = field(default="", compare=False, init=False, repr=False)
+    #: what identifies the robot's model in cache keys (:func:`robot_key`)
+    robot_key: str = field(default="", compare=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
         desc = self.robot
-        for attr in ("n", "m", "p", "name", "phi_true"):
+        for attr in DESCRIPTION_ATTRIBUTES:
             if not hasattr(desc, attr):
                 raise ScenarioError(f"robot: not a robot description (no {attr!r}); use annsym.load_robot")
+        if not has_kinematics(desc):
+            raise ScenarioError(
+                f"robot: no kinematics registered for {type(desc).__name__} (annsym.kinematics); use annsym.load_robot"
+            )
         if not isinstance(self.friction, FrictionModel):
             raise ScenarioError(f"friction: must be a FrictionModel, got {type(self.friction).__name__}")
         gain = self.disturbance_gain
@@ -94,7 +140,8 @@ class Scenario:
         except SensingError as exc:
             raise ScenarioError(f"sensing.{exc}") from exc
         preset = PRESETS.get(desc.name)
-        derived: list[str] = []
+        # a planar chain's task axes are chosen by the loader (annsym.robots.urdf.planar_task_axes)
+        derived: list[str] = ["task_axes"] if getattr(desc, "task_axes_rule", "") else []
         params = self.params
         if params is None:
             params = ControllerParams.for_robot(desc)
@@ -135,9 +182,14 @@ class Scenario:
             object.__setattr__(self, "trajectory_name", name)
             traj = named[name]
         else:
-            object.__setattr__(self, "trajectory_name", getattr(traj, "name", "custom"))
-        if getattr(traj, "m", desc.m) != desc.m:
+            object.__setattr__(self, "trajectory_name", str(getattr(traj, "name", "custom")))
+        if isinstance(getattr(traj, "m", None), int) and traj.m != desc.m:
             raise ScenarioError(f"trajectory: has {traj.m} axes, {desc.name} has m = {desc.m} task axes")
+        try:
+            object.__setattr__(self, "trajectory_key", trajectory_key(traj, desc.m))
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from exc
+        object.__setattr__(self, "robot_key", robot_key(desc, self.friction))
         object.__setattr__(self, "trajectory", traj)
         if self.disturbance is not None:
             scale = tuple(float(v) for v in np.ravel(np.asarray(self.disturbance, dtype=float)))
@@ -237,9 +289,9 @@ class Scenario:
         :meth:`annsym.sensing.SensingModel.structure` to its own key)."""
         return {
             "robot": self.robot.name,
-            "robot_digest": hashlib.sha256(repr(self.robot).encode()).hexdigest(),
+            "robot_digest": self.robot_key,
             "friction": repr(self.friction),
-            "trajectory": repr(self.trajectory),
+            "trajectory": self.trajectory_key,
             "disturbance_scale": self.disturbance_scale,
             "N_h": self.params.N_h,
         }
@@ -247,6 +299,16 @@ class Scenario:
     def with_values(self, **changes: Any) -> Scenario:
         """A copy with ``changes`` (fields of Scenario) applied and re-resolved."""
         return replace(self, **changes)
+
+    def with_default_params(self) -> Scenario:
+        """A copy whose controller parameters are the robot's own (its preset's, else derived
+        from its model, as ``params=None`` resolves them) with this scenario's N_h: what every
+        tree a command generates or compiles for itself holds (bench, the study engine, the
+        firmware, soak, fuzz), so that its defaults are the scenario's, derived ones included."""
+        default = replace(self, params=None)
+        if default.params.N_h != self.params.N_h:
+            default = default.with_params(N_h=self.params.N_h)
+        return default
 
     def with_params(self, **changes: Any) -> Scenario:
         """A copy whose controller parameters have ``changes`` (paper key names) applied."""

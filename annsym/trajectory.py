@@ -170,6 +170,10 @@ class SumOfSines:
         return _from_position(self.name, t, ca.vertcat(*axes))
 
 
+#: Stamps from which :meth:`SampledTrajectory.function` shows a progress bar of its splines.
+SPLINE_PROGRESS_STAMPS = 20_000
+
+
 @dataclass(frozen=True)
 class SampledTrajectory:
     """x_d given at time stamps (e.g. read from a CSV file by :func:`read_trajectory_csv`).
@@ -224,16 +228,27 @@ class SampledTrajectory:
         return ca.interpolant(f"{key}_{k + 1}", "bspline", [list(self.t)], data.tolist())
 
     def function(self) -> ca.Function:
-        t = ca.SX.sym("t")
-        # clamped with if_else: the derivative of fmin/fmax at the end stamps would be ½
-        tc = ca.if_else(t < self.t[0], self.t[0], ca.if_else(t > self.t[-1], self.t[-1], t))
-        xd = ca.vertcat(*[self._spline("xd", k)(tc) for k in range(self.m)])
-        v = ca.jacobian(xd, t)
-        if self.xd_dot is not None:
-            v = ca.vertcat(*[self._spline("xd_dot", k)(tc) for k in range(self.m)])
-        a = ca.jacobian(v, t)
-        if self.xd_ddot is not None:
-            a = ca.vertcat(*[self._spline("xd_ddot", k)(tc) for k in range(self.m)])
+        """``sampled(t) -> xd, xd_dot, xd_ddot``; its splines' fit grows with the square of the
+        stamps (10^5: about 10 s), so a long one shows a progress bar (on a terminal)."""
+        from codegen.progress import NullBar, progress
+
+        keys = [k for k in ("xd", "xd_dot", "xd_ddot") if getattr(self, k) is not None]
+        long = len(self.t) >= SPLINE_PROGRESS_STAMPS
+        with progress(len(keys) * self.m, "trajectory spline", "axis") if long else NullBar() as bar:
+
+            def splines(key: str, tc: ca.SX) -> ca.SX:
+                out = []
+                for k in range(self.m):
+                    out.append(self._spline(key, k)(tc))
+                    bar.update(1)
+                return ca.vertcat(*out)
+
+            t = ca.SX.sym("t")
+            # clamped with if_else: the derivative of fmin/fmax at the end stamps would be ½
+            tc = ca.if_else(t < self.t[0], self.t[0], ca.if_else(t > self.t[-1], self.t[-1], t))
+            xd = splines("xd", tc)
+            v = ca.jacobian(xd, t) if self.xd_dot is None else splines("xd_dot", tc)
+            a = ca.jacobian(v, t) if self.xd_ddot is None else splines("xd_ddot", tc)
         return ca.Function(self.name, [t], [xd, v, a], ["t"], ["xd", "xd_dot", "xd_ddot"])
 
     @property
@@ -251,9 +266,15 @@ def read_trajectory_csv(path: str | Path) -> SampledTrajectory:
     ``xd_1 … xd_m`` [m], optionally followed by ``xd_dot_1 … xd_dot_m`` [m/s] and then
     ``xd_ddot_1 … xd_ddot_m`` [m/s²]; one row per time stamp [s]. Errors name the file (and the
     line)."""
+    from annsym.budget import check_trajectory_rows, read_limited
+
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        raw = read_limited(path, "csv", "trajectory")
+        lines_in = max(raw.count(b"\n"), raw.count(b"\r"))  # before any parsing; the header is one line
+        check_trajectory_rows(lines_in - 1, path)
+        # utf-8-sig: a byte-order mark (what spreadsheets write) is not part of the header
+        lines = raw.decode("utf-8-sig").splitlines()
     except OSError as exc:
         raise ValueError(f"trajectory: cannot read {path}: {exc.strerror or exc}") from exc
     except UnicodeDecodeError as exc:
@@ -292,6 +313,49 @@ def read_trajectory_csv(path: str | Path) -> SampledTrajectory:
 
 
 Trajectory = Line | BackAndForthLine | Circle | SumOfSines | SampledTrajectory
+
+#: the trajectory types of this module: frozen dataclasses whose repr lists every field (a
+#: SampledTrajectory's: the digest of its data) and whose code is annsym's own, which every
+#: cache key hashes; their repr therefore identifies the Function they build
+TRAJECTORY_TYPES = (Line, BackAndForthLine, Circle, SumOfSines, SampledTrajectory)
+
+
+def trajectory_key(traj: object, m: int) -> str:
+    """What identifies the Function of the trajectory ``traj`` (``m`` task axes) in a cache
+    key, after checking that ``traj`` is one.
+
+    One of :data:`TRAJECTORY_TYPES` (exactly, not a subclass): its repr, without building the
+    Function. Any other object must have ``function()`` returning a ``casadi.Function``
+    ``(t) -> (xd, xd_dot, xd_ddot)`` of m entries each; its key is the SHA-256 of the serialized
+    Function — never the object's repr, which a user class may write as it likes. A Function
+    that cannot be serialized (e.g. one loaded from a compiled library) is refused: the cache
+    could not tell two of them apart. Errors are ValueError naming ``trajectory``.
+    """
+    if type(traj) in TRAJECTORY_TYPES:
+        return repr(traj)
+    build = getattr(traj, "function", None)
+    if not callable(build):
+        raise ValueError(
+            "trajectory: must be a trajectory name, a .csv file or a trajectory object with a "
+            f".function() method returning a casadi.Function, got {type(traj).__name__} {traj!r:.60}"
+        )
+    fn = build()
+    if not isinstance(fn, ca.Function):
+        raise ValueError(f"trajectory: .function() must return a casadi.Function, got {type(fn).__name__}")
+    if fn.n_in() != 1 or fn.numel_in(0) != 1 or fn.n_out() != 3 or any(fn.numel_out(i) != m for i in range(3)):
+        raise ValueError(
+            f"trajectory: .function() must map t (1 value) to xd, xd_dot, xd_ddot ({m} values each), "
+            f"got {fn.n_in()} input(s) and outputs of sizes {[fn.numel_out(i) for i in range(fn.n_out())]}"
+        )
+    try:
+        blob = fn.serialize()
+    except RuntimeError as exc:
+        raise ValueError(
+            f"trajectory: the Function {fn.name()!r} cannot be serialized, so the compile cache cannot key it "
+            "(build it from CasADi expressions)"
+        ) from exc
+    return f"{type(traj).__qualname__} sha256={hashlib.sha256(blob.encode()).hexdigest()}"
+
 
 #: The paper's line of Section 5, x_d(t) = (0.01t + 0.4021, 0.03t − 0.2001, 0.02t + 0.3818) [m].
 PAPER_LINE = Line(start=(0.4021, -0.2001, 0.3818), velocity=(0.01, 0.03, 0.02))

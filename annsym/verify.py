@@ -39,7 +39,7 @@ from annsym.batch import evaluate
 from annsym.dynamics import FrictionModel
 from annsym.robot import Planar2Link, Puma560, RobotModel
 from annsym.robots.chain import ChainDescription
-from annsym.robots.common import ArmDescription
+from annsym.robots.common import ArmDescription, inertia_note
 from annsym.robots.description import RobotDescription
 from annsym.robots.loader import load_robot
 
@@ -149,8 +149,11 @@ def sample_phi(robot: RobotModel, rng: np.random.Generator, count: int) -> np.nd
 
 
 def _rel(err: np.ndarray, scale: np.ndarray) -> float:
-    """max |err| / max |scale| over all samples and entries."""
-    return float(np.max(np.abs(err)) / np.max(np.abs(scale)))
+    """max |err| / max |scale| over all samples and entries; where the reference is zero
+    everywhere (a quantity that vanishes identically, e.g. G of an arm that gravity does not
+    load) the error is compared absolutely, max |err|, rather than as 0/0."""
+    worst, top = float(np.max(np.abs(err))), float(np.max(np.abs(scale)))
+    return worst / top if top > 0 else worst
 
 
 # --- kinematics: h, J, Y_J (eqs. 1–3) --------------------------------------------------
@@ -412,7 +415,8 @@ def check_gravity_fd(robot: RobotModel, q: np.ndarray) -> CheckResult:
         (Pp,) = evaluate(robot.potential_energy, q + step)
         (Pm,) = evaluate(robot.potential_energy, q - step)
         G_fd[:, j, 0] = (Pp[:, 0, 0] - Pm[:, 0, 0]) / (2 * FD_STEP)
-    return _result("G vs FD of P (rel.)", "G = ∂P/∂q (4)", _rel(G - G_fd, G), GRAVITY_FD_REL, len(q))
+    note = "G ≡ 0 (gravity does not load the arm): compared absolutely [N m]" if not np.any(G) else ""
+    return _result("G vs FD of P (rel.)", "G = ∂P/∂q (4)", _rel(G - G_fd, G), GRAVITY_FD_REL, len(q), note)
 
 
 # --- closed forms derived by hand ----------------------------------------------------------
@@ -679,20 +683,25 @@ def check_staged_step(robot: RobotModel, n_hidden: int, rng: np.random.Generator
         r = ref.call({k: p[k] for k in ref.name_in()})
         for name in ref.name_out():
             x, y = np.array(a[name]), np.array(r[name])
-            worst = max(worst, float(np.max(np.abs(x - y))) / max(float(np.max(np.abs(y))), 1e-300))
+            worst = max(worst, _rel(x - y, y))
     return _result(
         f"staged step vs one graph, N_h = {n_hidden} [-]", "sampled (25)–(29), SPEC §7", worst, STAGED_STEP_REL, count
     )
 
 
 def run_checks(
-    robot: RobotModel, samples: int = DEFAULT_SAMPLES, seed: int = DEFAULT_SEED, n_hidden: int | None = None
+    robot: RobotModel,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = DEFAULT_SEED,
+    n_hidden: int | None = None,
+    bar: object | None = None,
 ) -> list[CheckResult]:
     """Every check for ``robot``, random parts with ``samples`` points from ``seed``; with
     ``n_hidden``, also the exported controller step for that N_h (:func:`check_staged_step`).
 
     Each random check draws from its own generator ``default_rng([seed, k])``, so adding a
-    check does not change the samples of the others.
+    check does not change the samples of the others. ``bar`` (a progress bar,
+    :func:`codegen.progress.progress`) advances by one per check.
     """
 
     def rng(k: int) -> np.random.Generator:
@@ -700,27 +709,60 @@ def run_checks(
 
     joints = workspace_samples(robot, samples, seed)
     closed_form_q = np.vstack([np.zeros(robot.n), robot.sample_joints(rng(9), max(1, min(samples, 20)))])
-    return [
-        check_fk_zero(robot),
-        check_fk_dh(robot, rng(1), samples),
-        check_jacobian_fd(robot, rng(2), samples),
-        check_regressor(robot, rng(3), samples),
-        check_regressor_structure(robot),
-        check_fk_linear(robot),
-        check_mass_symmetric(robot, joints),
-        check_mass_positive_definite(robot, joints),
-        check_motor_inertia(robot, joints),
-        check_mdot_fd(robot, rng(4), samples),
-        check_skew(robot, rng(5), samples),
-        check_coriolis_lagrange(robot, rng(6), samples),
-        check_velocity_product(robot, rng(11), samples),
-        check_gravity_fd(robot, joints),
-        *check_closed_form(robot, closed_form_q),
-        check_literature_gravity(robot),
-        check_energy_conservation(robot, rng(7)),
-        check_energy_dissipation(robot, rng(8)),
-        *([check_staged_step(robot, n_hidden, rng(10), max(1, min(samples, 10)))] if n_hidden else []),
+    checks: list[Callable[[], CheckResult | list[CheckResult]]] = [
+        lambda: check_fk_zero(robot),
+        lambda: check_fk_dh(robot, rng(1), samples),
+        lambda: check_jacobian_fd(robot, rng(2), samples),
+        lambda: check_regressor(robot, rng(3), samples),
+        lambda: check_regressor_structure(robot),
+        lambda: check_fk_linear(robot),
+        lambda: check_mass_symmetric(robot, joints),
+        lambda: check_mass_positive_definite(robot, joints),
+        lambda: check_motor_inertia(robot, joints),
+        lambda: check_mdot_fd(robot, rng(4), samples),
+        lambda: check_skew(robot, rng(5), samples),
+        lambda: check_coriolis_lagrange(robot, rng(6), samples),
+        lambda: check_velocity_product(robot, rng(11), samples),
+        lambda: check_gravity_fd(robot, joints),
+        lambda: check_closed_form(robot, closed_form_q),
+        lambda: check_literature_gravity(robot),
+        lambda: check_energy_conservation(robot, rng(7)),
+        lambda: check_energy_dissipation(robot, rng(8)),
     ]
+    if n_hidden:
+        checks.append(lambda: check_staged_step(robot, n_hidden, rng(10), max(1, min(samples, 10))))
+    results: list[CheckResult] = []
+    for check in checks:
+        out = check()
+        results += out if isinstance(out, list) else [out]
+        if bar is not None:
+            bar.update(1)  # type: ignore[attr-defined]
+    return results
+
+
+#: checks :func:`run_checks` runs (without the staged step of ``n_hidden``): the progress total
+N_CHECKS = 18
+
+
+def check_budget(desc: ArmDescription, samples: int, n_hidden: int | None, limits: object) -> None:
+    """Refuse, before any work, a verification whose memory or time (:mod:`annsym.budget`: the
+    chain's symbolic dynamics, the samples, the staged step of ``n_hidden``) exceeds ``limits``."""
+    from annsym import budget
+
+    estimate = budget.chain(desc.n) + budget.Estimate(budget.BASE_BYTES, 0.0, "joints", "joints")
+    scale = max(1.0, samples / DEFAULT_SAMPLES)  # the chain's figures are for the default samples
+    estimate = budget.Estimate(estimate.memory * scale, estimate.seconds * scale, "joints", "joints")
+    if n_hidden:
+        estimate = estimate + budget.build(desc.n, desc.m, desc.p, n_hidden)
+    try:
+        budget.check(estimate, limits, f"verifying {desc.n} joints")  # type: ignore[arg-type]
+    except budget.BudgetError as exc:
+        message = str(exc)
+        for setting, option in (("joints:", "--robot"), ("N_h:", "--n-hidden")):
+            if message.startswith(setting):
+                message = f"{option} ({desc.n} joints):" if option == "--robot" else f"{option}:"
+                message += str(exc).removeprefix(setting)
+        raise ValueError(message) from None
 
 
 def _width(text: str) -> int:
@@ -771,6 +813,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="auto",
         help="URDF: uncertain parameters, comma-separated '<joint>.origin.<x|y|z>', or auto, all (default: auto)",
     )
+    from annsym.cli import add_task_axes_argument
+
+    add_task_axes_argument(parser)
     parser.add_argument(
         "--n-hidden",
         type=int,
@@ -784,17 +829,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--seed", type=int, default=DEFAULT_SEED, help=f"seed of all random samples (default: {DEFAULT_SEED})"
     )
+    from annsym.cli import add_limit_arguments
+
+    add_limit_arguments(parser)
 
 
 def _robots(args: argparse.Namespace) -> list[tuple[str, Callable[[], RobotModel]]]:
     """(label, builder) of the robots that ``args`` select."""
     if args.robot == "all":
         return list(ROBOTS.items())
-    if args.robot in ROBOTS and args.tip is None and args.base is None and args.uncertain == "auto":
+    given = (args.tip, args.base, args.task_axes)
+    if args.robot in ROBOTS and given == (None, None, None) and args.uncertain == "auto":
         return [(args.robot, ROBOTS[args.robot])]
 
     def build() -> RobotModel:
-        return load_robot(args.robot, tip=args.tip, base=args.base, uncertain=args.uncertain)
+        return load_robot(args.robot, tip=args.tip, base=args.base, uncertain=args.uncertain, task_axes=args.task_axes)
 
     return [(args.robot, build)]
 
@@ -807,11 +856,18 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--samples must be >= 1, got {args.samples}")
     if args.n_hidden is not None and args.n_hidden < 1:
         raise ValueError(f"--n-hidden must be >= 1, got {args.n_hidden}")
+    from annsym.cli import limits_from_args
+    from codegen.progress import progress
+
+    limits = limits_from_args(args)
     failed = 0
     for label, build in _robots(args):
         start = time.perf_counter()
         robot = build()
-        results = run_checks(robot, args.samples, args.seed, args.n_hidden)
+        check_budget(robot.description, args.samples, args.n_hidden, limits)
+        total = N_CHECKS + (1 if args.n_hidden else 0)
+        with progress(total, f"verify {robot.name}", "check") as bar:
+            results = run_checks(robot, args.samples, args.seed, args.n_hidden, bar)
         m1, m2 = inertia_bounds(robot, workspace_samples(robot, args.samples, args.seed))
         bad = [r for r in results if r.status == "FAIL"]
         failed += len(bad)
@@ -822,11 +878,16 @@ def run(args: argparse.Namespace) -> int:
             print(f"  from {label}: {desc.reference}" if desc.reference else f"  from {label}")
             print(f"  joints: {', '.join(robot.joint_names)}")
             print(f"  uncertain φ_J: {', '.join(desc.phi_names)}")
+            rule = getattr(desc, "task_axes_rule", "")
+            print(f"  task axes: {''.join('xyz'[k] for k in desc.task_axes)}" + (f" ({rule})" if rule else ""))
         print(format_table(results))
         print(
             f"Property 2 over {args.samples} seeded joint samples: m1 = min λ_min(M) = {m1:.6g} kg m², "
             f"m2 = max λ_max(M) = {m2:.6g} kg m²"
         )
+        note = inertia_note(robot.description)
+        if note:
+            print(f"note: {note}")
         verdict = "all checks passed" if not bad else f"{len(bad)} check(s) FAILED: " + ", ".join(r.check for r in bad)
         print(f"{verdict} ({time.perf_counter() - start:.1f} s)\n")
     return 1 if failed else 0

@@ -9,6 +9,7 @@ entries are evicted when a new one is written.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from codegen import cache
 
@@ -16,7 +17,9 @@ from codegen import cache
 def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--info", action="store_true", help="location, entries, total size and limit (the default)")
-    g.add_argument("--clear", action="store_true", help="remove every cached artefact")
+    g.add_argument(
+        "--clear", action="store_true", help="remove every cached artefact (only what the cache recorded writing)"
+    )
 
 
 def _mb(n: int) -> str:
@@ -28,7 +31,9 @@ def run(args: argparse.Namespace) -> int:
         root = cache.cache_root()
         n = len(cache.entries(root))
         freed = cache.clear(root)
-        print(f"cleared {root}: {n} entries, {_mb(freed)}")
+        others = cache.unrecorded(root)
+        note = f"; left alone, not written by the cache: {', '.join(others[:5])}" + (", ..." if len(others) > 5 else "")
+        print(f"cleared {root}: {n} entries, {_mb(freed)}" + (note if others else ""))
         return 0
     data = cache.info()
     limit = "none (ANNSYM_CACHE_MAX_MB=0)" if data["limit"] is None else _mb(data["limit"])
@@ -36,4 +41,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"entries:  {data['entries']}")
     print(f"size:     {_mb(data['bytes'])}")
     print(f"limit:    {limit} (ANNSYM_CACHE_MAX_MB; least recently used entries are evicted)")
+    others = cache.unrecorded(Path(data["location"]))
+    if others:
+        shown = ", ".join(others[:5]) + (", ..." if len(others) > 5 else "")
+        print(f"other:    {len(others)} name(s) the cache did not record writing, never touched: {shown}")
     return 0

@@ -34,6 +34,7 @@ import jinja2
 import numpy as np
 
 import annsym
+from annsym import strict_json
 from annsym.closed_loop import log_columns
 from annsym.layout import (
     MEASUREMENT_INPUTS,
@@ -48,7 +49,7 @@ from annsym.layout import (
 from annsym.registry import VARIANTS, registry
 from annsym.scenario import Scenario
 from annsym.sensing import sensing_columns
-from codegen import casadi_export
+from codegen import casadi_export, outdir
 from codegen.float32 import float_literal
 
 PRECISIONS = ("double", "float")
@@ -169,6 +170,14 @@ DIRECT_IO = {"speed": True, "size": True}
 SCENARIO = {"duration": 10.0, "log_period": 1e-3, "disturbance_gain": 1.0, "n_sub": 1}
 
 REAL_SIZE = {"double": 8, "float": 4}
+
+
+def log_period(rate: float) -> float:
+    """The example's default log period [s]: SCENARIO's, rounded to a whole number of samples
+    at ``rate`` [Hz] (at least one; 1 ms at the paper's 4 kHz; a derived rate such as 4.5 kHz
+    would otherwise make the example refuse its own defaults)."""
+    return max(1, round(SCENARIO["log_period"] * rate)) / rate
+
 
 #: Smallest dls_threshold and dls_damping annsym_step accepts, per precision: 16 √ε. The
 #: normalised manipulability w of the singularity policy is computed from det(ĴĴᵀ) with a
@@ -502,6 +511,7 @@ def context(
         "errors": [{"name": n, "value": v, "message": msg} for n, v, msg in ERRORS],
         "scenario": dict(SCENARIO)
         | {
+            "log_period": log_period(float(params.sample_rate)),
             "q0": list(scenario.q0),
             "disturbance_gain": scenario.disturbance_gain,
             "description": scenario.description,
@@ -599,7 +609,7 @@ def _hash_files(files: dict[str, str]) -> tuple[dict[str, str], str]:
 
 
 def _manifest_text(data: dict[str, Any]) -> str:
-    return json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+    return strict_json.dumps(data, ensure_ascii=False)
 
 
 def _build_files(
@@ -629,25 +639,18 @@ def _host_files(env: jinja2.Environment, ctx: dict[str, Any], texts: dict[str, s
     return {rel: files[rel] for rel in ctx["host"]["files"]}
 
 
-def _write(out_dir: Path, files: dict[str, str], manifest: dict[str, Any]) -> None:
-    """Write ``files`` (relative path -> text) and the manifest; remove files that an
-    earlier manifest in ``out_dir`` listed and this generation no longer writes."""
-    old_manifest = out_dir / "manifest.json"
-    if old_manifest.is_file():
-        try:
-            old = json.loads(old_manifest.read_text()).get("files", {})
-        except (json.JSONDecodeError, AttributeError):
-            old = {}
-        for rel in sorted(set(old) - set(files)):
-            stale = out_dir / rel
-            if stale.is_file():
-                stale.unlink()
+def _write(folder: outdir.OutputFolder, files: dict[str, str], manifest: dict[str, Any]) -> None:
+    """Write ``files`` (relative path -> text) and the manifest into the output folder
+    ``folder`` (:mod:`codegen.outdir`'s rules: marked, never another's folder); remove the
+    files that an earlier generation listed in its marker and this one no longer writes."""
+    written = [*files, "manifest.json"]
+    folder.begin(written)
+    for rel in written:  # every path checked (no link on its way) before the first is written
+        folder.target(rel)
     for rel, text in files.items():
-        path = out_dir / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if not path.is_file() or path.read_text() != text:
-            path.write_text(text)
-    (out_dir / "manifest.json").write_text(_manifest_text(manifest))
+        folder.write_text(rel, text)
+    folder.write_text("manifest.json", _manifest_text(manifest))
+    folder.finish(written)
 
 
 def generate(
@@ -656,15 +659,19 @@ def generate(
     variant: str = "speed",
     command: str | None = None,
     scenario: Scenario | None = None,
+    *,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Write one self-contained controller build (C API + CasADi ``controller_step``) into
     ``out_dir``; returns its manifest (also written as ``out_dir/manifest.json``).
 
     ``precision`` "double" or "float" (float: single-precision arithmetic only);
-    ``variant`` "speed" (unrolled SX) or "size" (MX with loops).
+    ``variant`` "speed" (unrolled SX) or "size" (MX with loops). ``out_dir`` must be new, empty
+    or written by annsym (:mod:`codegen.outdir`); ``force``: write into another folder too,
+    leaving its other files alone.
     """
-    out_dir = Path(out_dir)
     cmd = command or f"{COMMAND} --precision {precision} --variant {variant}"
+    folder = outdir.claim(out_dir, cmd, force=force)  # refused before the work, not after
     texts: dict[str, str] = {}
     ctx = context([(variant, precision)], cmd, texts, host=False, scenario=scenario)
     build = ctx["builds"][0]
@@ -672,7 +679,7 @@ def generate(
     hashes, total = _hash_files(files)
     manifest = {**{k: v for k, v in ctx.items() if k != "builds"}, "build": build}
     manifest.update({"files": hashes, "content_hash": total})
-    _write(out_dir, files, manifest)
+    _write(folder, files, manifest)
     return manifest
 
 
@@ -681,10 +688,14 @@ def generate_tree(
     builds: Iterable[tuple[str, str]] = TREE_BUILDS,
     command: str = COMMAND,
     scenario: Scenario | None = None,
+    *,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Write the whole tree of ``scenario`` (None: the paper's; every build in ``builds``,
-    ``host/``, build files, README and manifest) into ``out_dir``; returns the manifest dict."""
-    out_dir = Path(out_dir)
+    ``host/``, build files, README and manifest) into ``out_dir``; returns the manifest dict.
+    ``out_dir`` must be new, empty or written by annsym (:mod:`codegen.outdir`); ``force``:
+    write into another folder too, leaving its other files alone."""
+    folder = outdir.claim(out_dir, command, force=force)  # refused before the work, not after
     texts: dict[str, str] = {}
     ctx = context(tuple(builds), command, texts, scenario=scenario)
     env = _environment()
@@ -700,7 +711,7 @@ def generate_tree(
     files["README.md"] = _render(env, "README.md.j2", ctx, banner=_banner("md", command))
     hashes, total = _hash_files(files)
     manifest = {**ctx, "files": hashes, "content_hash": total}
-    _write(out_dir, files, manifest)
+    _write(folder, files, manifest)
     return manifest
 
 

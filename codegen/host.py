@@ -19,7 +19,8 @@ import numpy as np
 from annsym import closed_loop
 from annsym.params import ControllerParams
 from annsym.scenario import Scenario
-from codegen.cache import cache_dir, source_digest, touch, trim
+from codegen import outdir
+from codegen.cache import CacheError, cache_dir, record, source_digest, touch, trim
 from codegen.compile import OPT_FLAGS, STRICT_FLAGS, build_example
 from codegen.generator import DEFAULT_OUT, generate_tree
 from codegen.progress import run_counting_lines
@@ -89,6 +90,23 @@ def tree_key(scenario: Scenario) -> dict:
     return scenario.structure() | {"q0": list(scenario.q0)}
 
 
+def _remove_tree(tree: Path) -> None:
+    """Remove an unfinished generated tree of the cache (no manifest) before its replacement:
+    only one annsym marked (:mod:`codegen.outdir`); any other folder there raises CacheError."""
+    if not (tree.exists() or tree.is_symlink()):
+        return
+    if tree.is_symlink() or not tree.is_dir() or outdir.read_marker(tree) is None:
+        raise CacheError(f"ANNSYM_CACHE: {tree} is not a tree annsym generated; remove it")
+    shutil.rmtree(tree, ignore_errors=True)
+
+
+def tree_scenario(scenario: Scenario) -> Scenario:
+    """The scenario a cached tree of ``scenario`` is generated for: its structure and q(0), the
+    robot's default parameters with its N_h (:meth:`Scenario.with_default_params`: derived
+    defaults included, never the paper's gains on another arm) and disturbance gain 1."""
+    return scenario.with_default_params().with_values(disturbance_gain=1.0)
+
+
 def scenario_tree(scenario: Scenario) -> Path:
     """The generated tree of ``scenario``: the committed ``generated_c/`` when the scenario
     has its structure, else a tree generated once into ``$ANNSYM_CACHE/generated/<hash>``
@@ -101,11 +119,11 @@ def scenario_tree(scenario: Scenario) -> Path:
     if not (tree / "manifest.json").is_file():
         with tempfile.TemporaryDirectory(dir=root) as tmp:
             partial = Path(tmp) / "generated_c"
-            params = ControllerParams.for_robot(scenario.robot, N_h=scenario.n_hidden)
-            # default gains and disturbance gain 1: the runtime values reach the example on its
-            # command line, so one tree serves every value of them
-            generate_tree(partial, scenario=scenario.with_values(params=params, disturbance_gain=1.0))
-            shutil.rmtree(tree, ignore_errors=True)
+            # the robot's default parameters (derived ones included) and disturbance gain 1: the
+            # runtime values reach the example on its command line, so one tree serves every
+            # value of them
+            generate_tree(partial, scenario=tree_scenario(scenario))
+            _remove_tree(tree)
             os.replace(partial, tree)  # atomic: a concurrent run never sees half a tree
         trim(keep=root)
     else:
@@ -159,6 +177,8 @@ def run_closed_loop_c(
     tree = Path(source) if source is not None else scenario_tree(scenario)
     build_dir = cache_dir("c-build") if source is None else workdir / "c-build"
     exe = build_example(tree, f"{variant}_{precision}", build_dir, STRICT_FLAGS + OPT_FLAGS)
+    if source is None:
+        record(build_dir)  # the cache's: its objects and executables are entries of their own
     touch(exe)
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))
@@ -210,4 +230,5 @@ __all__ = [
     "run_closed_loop_c",
     "scenario_tree",
     "tree_key",
+    "tree_scenario",
 ]

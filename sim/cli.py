@@ -10,17 +10,25 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
+from annsym.cli import (
+    UserError,
+    add_force_argument,
+    add_scenario_arguments,
+    limits_from_args,
+    scenario_from_args,
+    staged_dir,
+)
 from annsym.scenario import Scenario
 from codegen.embedded.targets import DEFAULT_TARGET
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
-from sim.outputs import SIMULATE_OUTPUTS, summary, write_csv, write_summary
+from sim.outputs import summary, tracking_line, write_csv, write_summary
 from sim.simulate import (
     SimulationConfig,
     SimulationDivergedError,
     SimulationError,
     SimulationResult,
     check_log_size,
+    check_work,
     scenario_warnings,
     simulate,
 )
@@ -92,9 +100,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("out/simulate"),
         metavar="DIR",
-        help="output folder: trajectory.csv, summary.json, figures; replaced as a whole by each run "
-        "(default out/simulate)",
+        help="output folder: trajectory.csv, summary.json, figures (default out/simulate); a new or empty folder, "
+        "or one of an earlier simulate, whose files this run replaces (no other file is touched)",
     )
+    add_force_argument(p)
     add_sensing_arguments(p)
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress or messages")
@@ -284,45 +293,49 @@ def run(args: argparse.Namespace) -> int:
             "symbolic plant (the Cortex-M4 firmware and the MuJoCo plant have ideal sensors)"
         )
     check_log_size(scenario, config)  # refuse a log that would not fit in memory, before any work
+    try:  # and a rate out of range, or a run estimated past the limits (annsym.budget)
+        check_work(scenario, config, limits_from_args(args))
+    except SimulationError as exc:
+        setting = str(exc).split(":", 1)[0]
+        raise UserError(f"--{exc}" if setting in ("rate", "duration") else str(exc)) from exc
     for msg in scenario_warnings(scenario, config):
         if not args.quiet:
             print(msg, file=sys.stderr)
-    if not args.no_figures:
-        from sim.plots import prestart
+    from sim.plots import figures_enabled, prestart
 
+    figures = figures_enabled(not args.no_figures, quiet=args.quiet)
+    if figures:
         prestart()  # matplotlib is imported by a worker while the simulation runs
     status = 0
-    with staged_dir(args.out, SIMULATE_OUTPUTS) as tmp:
+    with staged_dir(args.out, "annsym simulate", force=args.force) as tmp:
         try:
             result = run_backend(args, config, scenario)
         except SimulationDivergedError as exc:
             result, status = exc.result, 1
             t_last = f" (last row t = {result.rows[-1, 0]:.4f} s)" if len(result.rows) else ""
             print(f"annsym: {exc}; wrote the {len(result.rows)} rows computed before{t_last}", file=sys.stderr)
-        write_outputs(result, tmp, figures=not args.no_figures)
-        if args.plant == "mujoco" and not args.no_figures:
+        write_outputs(result, tmp, figures=figures)
+        if args.plant == "mujoco" and figures:
             from sim.mujoco_frames import write_frame_strip
 
             write_frame_strip(result, tmp, quiet=args.quiet)  # where an offscreen renderer works
     out = args.out
     if not args.quiet:
         s = summary(result)
-        figures = not args.no_figures and len(result.rows) > 1
-        print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if figures else ""))
-        if s["max_abs_e1_after_1s"] is not None:
-            print(
-                f"max |e1| for t >= 1 s: {1e3 * s['max_abs_e1_after_1s']:.3f} mm; "
-                f"final |e1|: {1e3 * s['final_e1_norm']:.3f} mm; max |tau|: {s['max_abs_tau']:.1f} N m; "
-                f"wall time {s['wall_time_s']:.2f} s"
-            )
+        drawn = figures and len(result.rows) > 1
+        print(f"wrote {out}/trajectory.csv, summary.json" + (" and 3 figures" if drawn else ""))
+        if s["final_e1_norm"] is not None:
+            print(f"{tracking_line(s)}; max |tau|: {s['max_abs_tau']:.1f} N m; wall time {s['wall_time_s']:.2f} s")
     return status
 
 
 def write_outputs(result: SimulationResult, out: Path, *, figures: bool = True) -> dict:
-    """Write trajectory.csv, summary.json and (optionally) the figures into ``out``; the figure
-    worker draws while the CSV is written."""
+    """Write trajectory.csv, summary.json and (optionally, where matplotlib is installed) the
+    figures into ``out``; the figure worker draws while the CSV is written."""
+    from sim.plots import figures_enabled
+
     wait = None
-    if figures and len(result.rows) > 1:
+    if figures_enabled(figures) and len(result.rows) > 1:
         from sim.plots import send_figures
 
         wait = send_figures(result, out)

@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import shutil
 import sys
@@ -21,22 +20,24 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.cli import UserError, add_scenario_arguments, scenario_from_args, staged_dir
+from annsym import strict_json
+from annsym.cli import (
+    UserError,
+    add_force_argument,
+    add_scenario_arguments,
+    limits_from_args,
+    scenario_from_args,
+    staged_dir,
+)
 from sim.cli import write_outputs
-from sim.simulate import SimulationConfig, SimulationDivergedError, SimulationResult, simulate
-
-#: What ``annsym run`` writes into its folder (an earlier run's set is replaced as a whole;
-#: ``simulate/``, the default folder of ``annsym simulate``, is kept).
-RUN_OUTPUTS = (
-    "generated_c",
-    "python-continuous",
-    "python-sampled",
-    "c-double",
-    "c-float",
-    "qemu",
-    "summary.json",
-    "report.md",
-    "simulate",
+from sim.outputs import SETTLE_TIME_S
+from sim.simulate import (
+    SimulationConfig,
+    SimulationDivergedError,
+    SimulationError,
+    SimulationResult,
+    check_work,
+    simulate,
 )
 
 #: The bounds below are the test suite's (tests/tolerances.py), applied to the full run.
@@ -56,8 +57,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=Path,
         default=Path("out"),
         metavar="DIR",
-        help="output folder, replaced as a whole by each run (default out/; its simulate/ is kept)",
+        help="output folder (default out/): a new or empty folder, or one of an earlier run, whose files this run "
+        "replaces; no other file (e.g. annsym simulate's out/simulate/) is touched",
     )
+    add_force_argument(p)
     p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated time [s] (default 10)")
     p.add_argument(
         "--qemu-seconds",
@@ -90,12 +93,19 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.qemu_seconds) and args.qemu_seconds >= 0):
         raise UserError(f"--qemu-seconds: must be a finite number >= 0 (0: skip), got {args.qemu_seconds!r}")
     scenario = scenario_from_args(args)
+    limits = limits_from_args(args)
+    for mode, duration in (("continuous", args.duration), ("sampled", args.duration), ("sampled", args.qemu_seconds)):
+        if duration > 0:  # every run of the job within the limits, before any work (annsym.budget)
+            try:
+                check_work(scenario, SimulationConfig(mode=mode, duration=duration), limits)  # type: ignore[arg-type]
+            except SimulationError as exc:
+                raise UserError(str(exc)) from exc
     if scenario.sensing.active:  # type: ignore[attr-defined]
         raise UserError(
             "[sensing]: annsym run compares the backends with ideal sensors; "
             "use annsym simulate --mode sampled for the sensing options"
         )
-    with staged_dir(args.out, RUN_OUTPUTS, keep=("simulate",)) as out:
+    with staged_dir(args.out, "annsym run", force=args.force) as out:
         try:
             return _run(args, scenario, out)
         except SimulationDivergedError as exc:
@@ -125,10 +135,7 @@ def _run(args: argparse.Namespace, scenario: object, out: Path) -> int:
     print("[1/4] generating C ...", flush=True)
     from codegen.generator import generate_all
 
-    gen_dir = out / "generated_c"
-    if gen_dir.exists():
-        shutil.rmtree(gen_dir)
-    manifest = generate_all(gen_dir, scenario=scenario)
+    manifest = generate_all(out / "generated_c", scenario=scenario)
     report["steps"]["generate"] = {"out": str(args.out / "generated_c"), "content_hash": manifest.get("content_hash")}
 
     print(f"[2/4] simulating {scenario.description} in Python (continuous, sampled) ...", flush=True)
@@ -210,11 +217,15 @@ def _run(args: argparse.Namespace, scenario: object, out: Path) -> int:
 
     print("[4/4] writing the report ...", flush=True)
     report["wall_time_s"] = time.perf_counter() - started
-    (out / "summary.json").write_text(json.dumps(report, indent=2, sort_keys=True) + "\n")
+    strict_json.write(out / "summary.json", report)
     (out / "report.md").write_text(render_report(report))
     print((out / "report.md").read_text())
     ok = all(c["passes"] for c in checks.values())
     return 0 if ok else 1
+
+
+#: the window of the tracking figures (sim.outputs.metrics_window)
+WINDOW = f"t >= {SETTLE_TIME_S:g} s"
 
 
 def _mm(value: float | None) -> str:
@@ -230,17 +241,29 @@ def render_report(report: dict) -> str:
         f"Scenario: {report['scenario']}"
         + (f" (derived from the model: {', '.join(report['derived_defaults'])})" if report["derived_defaults"] else ""),
         "",
-        "| run | simulated [s] | max abs e1, t >= 1 s [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
-        "|---|---|---|---|---|---|",
+        f"Tracking over the window {WINDOW} (to the end of each run): e1 as the largest |e1_i| over the "
+        "axes (per axis) and as its norm ‖e1‖; final: at the last row.",
+        "",
+        f"| run | simulated [s] | max abs e1 per axis, {WINDOW} [mm] | max norm e1, {WINDOW} [mm] "
+        "| final abs e1 per axis (max) [mm] | final norm e1 [mm] | max abs tau [N m] | wall [s] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
+    short = []
     for key in ("python_continuous", "python_sampled", "c_double", "c_float", "qemu_float"):
         if key not in s:
             continue
         r = s[key]
+        mark = ""
+        if r["metrics_window"]["too_short"]:
+            short.append(f"{key}: {r['metrics_window']['note']}")
+            mark = " *"
         lines.append(
-            f"| {key} | {r['duration_s']:.1f} | {_mm(r['max_abs_e1_after_1s'])} | "
-            f"{_mm(r['final_e1_norm'])} | {r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
+            f"| {key}{mark} | {r['duration_s']:.1f} | {_mm(r['max_abs_e1_after_1s'])} | "
+            f"{_mm(r['max_norm_e1_after_1s'])} | {_mm(r['final_max_abs_e1'])} | {_mm(r['final_e1_norm'])} | "
+            f"{r['max_abs_tau']:.1f} | {r['wall_time_s']:.2f} |"
         )
+    if short:
+        lines += ["", "\\* too short for the window: " + "; ".join(short) + "."]
     lines += ["", "| check | tau max rel | e1 max rel | e1 max abs [m] | passes |", "|---|---|---|---|---|"]
     for name, c in report["checks"].items():
         lines.append(

@@ -4,7 +4,8 @@ Format (units: m, rad, kg, kg m², N m, N m s/rad; ``#`` comments)::
 
     name = "scara"                 # required
     reference = "where the data come from"
-    task_axes = "xyz"              # tip-position axes of the base frame (default "xyz")
+    task_axes = "xyz"              # tip-position axes of the base frame (default "xyz"; "xy"
+                                   # for a planar arm: revolute joints, every twist 0 or π)
     gravity = [0.0, 0.0, -9.81]    # [m/s²] in the base frame (default)
     n_actuated = 4                 # joints that move (default: every link); the rest are
                                    # locked at q = 0 and ride on the last actuated link
@@ -23,6 +24,9 @@ Format (units: m, rad, kg, kg m², N m, N m s/rad; ``#`` comments)::
     com = [-0.2, 0.0, 0.05]        #   centre of mass in the link's DH frame [m]
     inertia = [0.01, 0.06, 0.06]   #   Ixx, Iyy, Izz about the centre of mass [kg m²]
     products = [0.0, 0.0, 0.0]     #   Ixy, Ixz, Iyz (default 0: principal axes)
+    published = "..."              #   only for published data whose inertia breaks the
+                                   #   triangle inequality A + B >= C: the source, to keep
+                                   #   it as is (else such an inertia is refused)
     [link.drive]                   #   actuated links only; every key optional:
     motor_inertia = 1e-4           #   Jm [kg m²], motor side     (default 0)
     gear_ratio = 50.0              #   G [-], signed              (default 1)
@@ -49,7 +53,14 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from annsym.robots.common import GRAVITY, PHI_ERROR, PHI_MARGIN, RobotFileError, parse_task_axes
-from annsym.robots.description import DH_JOINT_TYPES, DHLink, JointDrive, LinkInertia, RobotDescription
+from annsym.robots.description import (
+    DH_JOINT_TYPES,
+    DHLink,
+    JointDrive,
+    LinkInertia,
+    RobotDescription,
+    planar_dh_task_axes,
+)
 
 TOP_KEYS = {"name", "reference", "task_axes", "gravity", "n_actuated", "link", "phi"}
 LINK_KEYS = {
@@ -66,6 +77,7 @@ LINK_KEYS = {
     "com",
     "inertia",
     "products",
+    "published",
     "drive",
 }
 DRIVE_KEYS = {"motor_inertia", "gear_ratio", "viscous", "coulomb_pos", "coulomb_neg"}
@@ -145,8 +157,12 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
     path = Path(path)
     if not path.is_file():
         raise RobotFileError(f"{path}: no such file")
+    from annsym.budget import BudgetError, read_limited
+
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_limited(path, "toml").decode("utf-8"))
+    except BudgetError as exc:
+        raise RobotFileError(str(exc)) from exc
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise RobotFileError(f"{path}: not valid TOML ({exc})") from exc
     top = _Reader(path, data, "", TOP_KEYS)
@@ -192,6 +208,7 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
                 r.vector("com", 3),
                 r.vector("inertia", 3),
                 r.vector("products", 3, (0.0, 0.0, 0.0)),
+                r.string("published", "") if "published" in row else "",
             )
         )
         if not actuated:
@@ -245,7 +262,11 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
     if not phi_names:
         top.fail("phi", "no uncertain parameter (p = 0); the controller needs at least one")
 
-    task_axes = _checked(path, "task_axes", parse_task_axes, data.get("task_axes", "xyz"))
+    rule = ""
+    if "task_axes" in data:
+        task_axes = _checked(path, "task_axes", parse_task_axes, data["task_axes"])
+    else:
+        task_axes, rule = planar_dh_task_axes(tuple(dh[:n_actuated])) or ((0, 1, 2), "")
     return _checked(
         path,
         "(robot)",
@@ -267,4 +288,5 @@ def dh_from_file(path: str | Path, *, phi_error: float = PHI_ERROR, phi_margin: 
         joint_names=tuple(names),
         effort_limits=tuple(efforts),
         velocity_limits=tuple(velocities),
+        task_axes_rule=rule,
     )

@@ -43,6 +43,9 @@ CONTINUOUS_RANGE = (-math.pi, math.pi)
 #: two unit vectors are parallel when their cross product is below this (a translation
 #: along every preceding joint axis never moves: its column of Y_J is zero)
 PARALLEL_ABS = 1e-12
+#: joint axes (unit vectors in the base frame at q = 0, from snapped rotations) count as
+#: parallel, or a prismatic axis as perpendicular, within this [-] (:func:`planar_task_axes`)
+PLANAR_AXIS_ABS = 1e-9
 #: values of ``uncertain`` other than a list of names
 UNCERTAIN_MODES = ("auto", "all", "none")
 
@@ -51,13 +54,20 @@ def _load(path: Path) -> yourdfpy.URDF:
     import yourdfpy  # lazily: it takes a second to import, and only URDF users need it
     from lxml import etree  # yourdfpy's XML parser
 
+    from annsym.budget import BudgetError, read_limited
+
     if not path.is_file():
         raise RobotFileError(f"{path}: no such file")
     try:
+        read_limited(path, "urdf")
+    except BudgetError as exc:
+        raise RobotFileError(str(exc)) from exc
+    try:
         # Well-formed XML first: yourdfpy would otherwise "recover" a broken file silently.
-        etree.parse(str(path))
+        tree = etree.parse(str(path))
     except etree.XMLSyntaxError as exc:
         raise RobotFileError(f"{path}: not well-formed XML ({exc})") from exc
+    _check_numbers(path, tree.getroot())
     try:
         return yourdfpy.URDF.load(
             str(path),
@@ -68,6 +78,70 @@ def _load(path: Path) -> yourdfpy.URDF:
         )
     except Exception as exc:  # yourdfpy/lxml raise many types for a broken file
         raise RobotFileError(f"{path}: not a readable URDF ({type(exc).__name__}: {exc})") from exc
+
+
+#: numeric attributes of the elements of a <link> or <joint> that the chain reads, by tag:
+#: (attribute, number of values)
+NUMERIC_ATTRIBUTES = {
+    "mass": (("value", 1),),
+    "inertia": tuple((k, 1) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),
+    "origin": (("xyz", 3), ("rpy", 3)),
+    "axis": (("xyz", 3),),
+    "limit": (("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)),
+    "dynamics": (("damping", 1), ("friction", 1)),
+}
+
+
+def _check_numbers(path: Path, root: object) -> None:
+    """Every numeric attribute of the links and joints (:data:`NUMERIC_ATTRIBUTES`) holds
+    finite numbers; RobotFileError naming the file, the link or joint, the element and the
+    value as written."""
+    for owner in root.iter("link", "joint"):  # type: ignore[attr-defined]
+        kind, name = owner.tag, owner.get("name", "?")
+        for element in owner.iter(*NUMERIC_ATTRIBUTES):
+            for attr, size in NUMERIC_ATTRIBUTES[element.tag]:
+                written = element.get(attr)
+                if written is None:
+                    continue
+                parts = written.split()
+                try:
+                    values = [float(v) for v in parts]
+                except ValueError:
+                    values = []
+                if len(values) != size or not all(math.isfinite(v) for v in values):
+                    want = "a finite number" if size == 1 else f"{size} finite numbers"
+                    raise RobotFileError(f"{path}: {kind} {name!r}: <{element.tag} {attr}={written!r}>: must be {want}")
+
+
+def _check_link(path: Path, link: yourdfpy.Link) -> None:
+    """The link's own inertial (before any merging) is a rigid body's: mass >= 0, a positive
+    semidefinite tensor obeying the triangle inequality (the rules of LinkInertia);
+    RobotFileError naming the file, the link and the values as written."""
+    inertial = link.inertial
+    if inertial is None or inertial.mass is None:
+        return
+    tensor = np.zeros((3, 3)) if inertial.inertia is None else np.asarray(inertial.inertia, dtype=float)
+    try:  # the tensor as written (in the inertial's own axes: the rules do not depend on them)
+        LinkInertia.from_tensor(float(inertial.mass), (0.0, 0.0, 0.0), tensor)
+    except ValueError as exc:
+        raise RobotFileError(f"{path}: link {link.name!r}: {str(exc).removeprefix('LinkInertia: ')}") from exc
+
+
+def _drive(path: Path, joint: yourdfpy.Joint) -> JointDrive:
+    """The drive of an actuated joint from its <dynamics damping friction> (the rules of
+    JointDrive); RobotFileError naming the file, the joint and the value."""
+    dyn = joint.dynamics
+    damping = _number(dyn.damping if dyn else None)
+    friction = _number(dyn.friction if dyn else None)
+    if friction < 0:
+        raise RobotFileError(f"{path}: joint {joint.name!r}: <dynamics friction>: must be >= 0, got {friction!r}")
+    try:
+        return JointDrive(
+            motor_inertia=0.0, gear_ratio=1.0, viscous=damping, coulomb_pos=friction, coulomb_neg=-friction
+        )
+    except ValueError as exc:
+        message = str(exc).removeprefix("JointDrive: ").replace("viscous", "<dynamics damping> (viscous)")
+        raise RobotFileError(f"{path}: joint {joint.name!r}: {message}") from exc
 
 
 def _origin(matrix: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float]]:
@@ -111,7 +185,7 @@ def chain_from_urdf(
     uncertain: str | Sequence[str] = "auto",
     phi_error: float = PHI_ERROR,
     phi_margin: float = PHI_MARGIN,
-    task_axes: str | Sequence[int | str] = (0, 1, 2),
+    task_axes: str | Sequence[int | str] | None = None,
 ) -> ChainDescription:
     """The serial chain of the URDF ``path`` from ``base`` to ``tip`` (module docstring).
 
@@ -126,7 +200,9 @@ def chain_from_urdf(
     - ``"none"``: refused, the controller needs p >= 1.
 
     Bounds and initial estimates: :func:`annsym.robots.common.phi_box` with ``phi_error``
-    and ``phi_margin``. ``task_axes``: tip-position axes of the base frame ("xyz" or indices).
+    and ``phi_margin``. ``task_axes``: tip-position axes of the base frame ("xyz" or indices);
+    None: x, y, z, or the plane of motion of a planar chain (:func:`planar_task_axes`; the
+    description's ``task_axes_rule`` then says so).
     """
     path = Path(path)
     robot = _load(path).robot
@@ -204,6 +280,8 @@ def chain_from_urdf(
             parts += [_transform_part(part, R, t) for part in subtree(joint.child)]
         return parts
 
+    for name in below:  # every link that moves with the chain, as written
+        _check_link(path, links[name])
     inertias = []
     for joint in chain:
         mass, com, tensor = merge_inertias(subtree(joint.child))
@@ -211,12 +289,7 @@ def chain_from_urdf(
 
     drives, ranges, efforts, velocities = [], [], [], []
     for joint in actuated:
-        dyn = joint.dynamics
-        damping = _number(dyn.damping if dyn else None)
-        friction = _number(dyn.friction if dyn else None)
-        drives.append(
-            JointDrive(motor_inertia=0.0, gear_ratio=1.0, viscous=damping, coulomb_pos=friction, coulomb_neg=-friction)
-        )
+        drives.append(_drive(path, joint))
         limit = joint.limit
         lower = None if limit is None else limit.lower
         upper = None if limit is None else limit.upper
@@ -262,11 +335,6 @@ def chain_from_urdf(
             if name not in values:
                 valid = ", ".join(n for n, _ in components)
                 raise RobotFileError(f"{path}: uncertain parameter {name!r} is not on the chain; valid: {valid}")
-            if values[name] == 0.0:
-                raise RobotFileError(
-                    f"{path}: uncertain parameter {name!r} is 0 in the URDF: the box "
-                    f"φ ± {phi_margin}·|φ| would be empty; name non-zero components only"
-                )
         if len(set(names)) != len(names):
             raise RobotFileError(f"{path}: uncertain parameters are named twice: {names}")
     if not names:
@@ -281,6 +349,9 @@ def chain_from_urdf(
         chain_joints.append(ChainJoint(joint.name, joint.type, xyz, rpy, tuple(float(a) for a in axis)))
 
     phi_true = tuple(values[name] for name in names)
+    rule = ""
+    if task_axes is None:
+        task_axes, rule = planar_task_axes(joints_geometry) or ((0, 1, 2), "")
     try:
         lo, hi, phi0 = phi_box(phi_true, phi_error, phi_margin)
         return ChainDescription(
@@ -301,11 +372,43 @@ def chain_from_urdf(
             base_link=base,
             tip_link=tip,
             reference=f"URDF {path.name}, chain {base} -> {tip}",
+            task_axes_rule=rule,
         )
     except RobotFileError:
         raise
     except ValueError as exc:
         raise RobotFileError(f"{path}: {exc}") from exc
+
+
+def planar_task_axes(joints_geometry: list) -> tuple[tuple[int, int], str] | None:
+    """The task axes of a planar chain and the rule that chose them, or None.
+
+    A chain whose revolute axes are all parallel to one direction a of the base frame (at
+    q = 0, hence at every q: a rotation about a keeps a fixed) and whose prismatic axes are all
+    perpendicular to it moves its tip in a plane normal to a: a third task axis would make J
+    rank-deficient everywhere. The task axes are then the two base axes left when the one
+    nearest a is dropped (e.g. x and z for axes along y).
+    """
+    R = np.eye(3)
+    revolute, prismatic = [], []
+    for joint, _, R_origin, _, axis in joints_geometry:
+        R = R @ R_origin  # the joint's motion is the identity at q = 0
+        if joint.type in ("revolute", "continuous"):
+            revolute.append(R @ axis)
+        elif joint.type == "prismatic":
+            prismatic.append(R @ axis)
+    if not revolute:
+        return None
+    a = revolute[0] / np.linalg.norm(revolute[0])
+    if any(np.linalg.norm(np.cross(a, v)) > PLANAR_AXIS_ABS for v in revolute[1:]):
+        return None
+    if any(abs(float(a @ v)) > PLANAR_AXIS_ABS for v in prismatic):
+        return None
+    dropped = int(np.argmax(np.abs(a)))
+    axes = tuple(k for k in range(3) if k != dropped)
+    names = "".join(AXES[k] for k in axes)
+    rule = f"every joint axis is parallel to {AXES[dropped]}: the tip moves in the {names} plane"
+    return axes, rule  # type: ignore[return-value]
 
 
 def _moves(name: str, joints_geometry: list) -> bool:

@@ -71,8 +71,9 @@ def test_scara_file_loads_with_its_prismatic_joint() -> None:
 
 def test_defaults_of_a_minimal_file(tmp_path: Path) -> None:
     """Only name, links (mass, com, inertia) and φ are required; the rest has defaults:
-    all links actuated, revolute, joints "joint<i>", no drives, no limits, task x y z,
-    gravity 9.81 m/s² along −z."""
+    all links actuated, revolute, joints "joint<i>", no drives, no limits, gravity 9.81 m/s²
+    along −z, task axes x y z — here x y: three revolute rows with twist 0 are a planar arm
+    (annsym.robots.description.planar_dh_task_axes)."""
     path = tmp_path / "min.toml"
     path.write_text(
         'name = "m"\n'
@@ -84,7 +85,7 @@ def test_defaults_of_a_minimal_file(tmp_path: Path) -> None:
     assert (desc.n, desc.joint_names, desc.task_axes, desc.gravity) == (
         3,
         ("joint1", "joint2", "joint3"),
-        (0, 1, 2),
+        (0, 1),
         (0.0, 0.0, -9.81),
     )
     assert desc.joint_ranges == () and desc.effort_limits == () and desc.drives[0].gear_ratio == 1.0
@@ -100,7 +101,7 @@ EDITS = [
         r"link\[3\]\.d: a prismatic joint needs a numeric offset",
     ),
     ('joint = "prismatic"', 'joint = "helical"', r"link\[3\]\.joint: must be one of revolute, prismatic"),
-    ("mass = 4.2", "mass = -4.2", r"link\[1\]: LinkInertia.mass must be >= 0"),
+    ("mass = 4.2", "mass = -4.2", r"link\[1\]: LinkInertia: mass must be a finite number >= 0 \[kg\], got -4.2"),
     ("mass = 4.2", 'mass = "heavy"', r"link\[1\]\.mass: must be a finite number"),
     ("com = [-0.16, 0.005, 0.02]", "com = [-0.16, 0.005]", r"link\[1\]\.com: must be a list of 3 numbers"),
     ("products = [-0.00953157,", "products = [-0.9,", r"link\[2\]: .*positive semidefinite"),
@@ -109,7 +110,7 @@ EDITS = [
     ("[phi.a2]\n", "[phi.zz]\ntrue = 1.0\n[phi.a2]\n", r"phi\.zz: no link uses this parameter"),
     ("initial = 0.30", "initial = 0.50", r"\(robot\): scara_dh: phi0 must lie in \[phi_lo, phi_hi\]"),
     ("gear_ratio = 80.0", "gear = 80.0", r"link\[1\]\.drive\.gear: unknown key"),
-    ("coulomb_pos = 0.012", "coulomb_pos = -0.012", r"link\[1\]\.drive: JointDrive: Coulomb friction"),
+    ("coulomb_pos = 0.012", "coulomb_pos = -0.012", r"link\[1\]\.drive: JointDrive: coulomb_pos must be >= 0"),
     ('task_axes = "xyz"', 'task_axes = "xyzw"', r"task_axes: task_axes: 'w' is not one of"),
     ('name = "scara_dh"', 'name = "scara_dh"\nn_actuated = 7', r"n_actuated: must be an integer in 1\.\.4"),
     ('name = "scara_dh"', "", r"name: must be a non-empty string"),
