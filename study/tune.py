@@ -51,6 +51,9 @@ LOG2_GAIN_BOUNDS = (-3.0, 1.0)
 MAX_SATURATED_FRACTION = 0.01
 SATURATION_PENALTY = 1000.0
 DIVERGED_COST = 1e3
+#: candidates of the shortest search: the start, the initial population (popsize 4 × 2
+#: variables) and one generation; their work is checked against annsym.budget's limits first
+LEAST_CANDIDATES = 17
 #: the percentile of the cost [%]
 PERCENTILE = 95.0
 #: the first line of every file tune writes (the output-file rule: overwrite only these)
@@ -324,7 +327,9 @@ def run(args: argparse.Namespace) -> int:
         )
     from codegen.compile import CompileError
     from study import engine
+    from study.run import check_count
 
+    check_count(base, LEAST_CANDIDATES * count, settings, workers)  # annsym.budget's limits, before any work
     try:
         objective = Objective(base, samples, settings, workers)
         if not args.quiet:
@@ -338,6 +343,9 @@ def run(args: argparse.Namespace) -> int:
         after = optimise(objective, [LOG2_K1_BOUNDS, (LOG2_GAIN_BOUNDS[0], b_max)], budget, args.quiet, started)
     except (CompileError, engine.EngineError) as exc:
         raise UserError(f"the study engine failed: {exc}") from exc
+    except KeyboardInterrupt:
+        engine.stop_all()  # the running engines end now; nothing is written
+        raise
     tuned = candidate(base, after.x)
     write_config(args.out, tuned, before, after, reach)
     if not args.quiet:
