@@ -155,3 +155,14 @@ def test_derived_defaults_meet_the_tracking_goal(source, tip):
     p, vec = s.params, s.runtime_vectors()
     limit = defaults.coupled_stability_rate(s.model, vec["K2"], p.delta_M, p.epsilon, p.k_u)
     assert p.sample_rate >= defaults.RATE_MARGIN * limit
+
+
+def test_a_given_disturbance_scale_is_kept_and_checked():
+    """``Scenario(disturbance=...)`` keeps a per-joint scale (a study's sample keeps its base's
+    on a changed robot) instead of deriving one, and refuses a wrong size or a negative scale."""
+    desc = annsym.load_robot("planar2").description
+    s = annsym.Scenario(robot=desc, disturbance=(0.5, 0.25))
+    assert s.disturbance_scale == (0.5, 0.25) and "disturbance" not in s.derived
+    for bad in ((1.0,), (1.0, -1.0), (1.0, math.nan)):
+        with pytest.raises(annsym.ScenarioError, match="disturbance"):
+            annsym.Scenario(robot=desc, disturbance=bad)
