@@ -21,8 +21,10 @@ from dataclasses import dataclass
 
 from annsym.params import ControllerParams
 
-#: W_m, V_m of the projecting regime: the traces reach them within the first samples
-PROJECTING_BOUNDS = (1e-2, 1e-3)
+#: W_m, V_m of the projecting regime: the traces reach them within the first samples, also
+#: where high derived gains (annsym.defaults) keep e2, and so the growth of Ŵ1 and V̂1, small
+#: (planar2: 1.4e-4 and 1.8e-9 after 1 ms; it stayed below 1e-2, 1e-3 for 2000 steps)
+PROJECTING_BOUNDS = (1e-4, 1e-9)
 
 #: dls_threshold of the damped regime (> 1 ≥ every normalised manipulability)
 DAMPED_THRESHOLD = 2.0

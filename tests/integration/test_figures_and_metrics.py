@@ -20,8 +20,9 @@ pytestmark = pytest.mark.needs_tool("gcc")
 
 #: the SCARA's actuated joints, as its URDF names them
 SCARA_JOINTS = ["shoulder", "elbow", "quill", "wrist"]
-#: torque limits far above what the run needs: set, never reached
-LIMITS = (500.0, 400.0, 300.0, 200.0)
+#: torque limits far above what the run needs: set, never reached (the derived gains ask for
+#: 681 N m of the shoulder at the first sample, 5.8 % of the reach off the reference)
+LIMITS = (2000.0, 400.0, 300.0, 200.0)
 
 
 @pytest.fixture(scope="module")
