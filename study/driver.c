@@ -16,7 +16,17 @@
  * The sampled semantics and the log rows are those of annsym.closed_loop (SPEC §7): rows at
  * t = 0, per_log Ts, ..., each holding the state before its sample and the torque the sample
  * produced; t advances by t + Ts, the plant by n_sub RK4 steps of Ts / n_sub from t + k h.
+ *
+ * On Linux the engine dies with the process that started it (PR_SET_PDEATHSIG, set here rather
+ * than between fork and exec in the parent, which is unsafe in a threaded parent): the parent
+ * passes its pid in ANNSYM_STUDY_PARENT, and an engine whose parent is already gone exits.
  */
+#if defined(__linux__)
+#define _POSIX_C_SOURCE 200809L
+#include <signal.h>
+#include <sys/prctl.h>
+#include <unistd.h>
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -156,9 +166,21 @@ static void run_sample(const double *in, double *out)
     }
 }
 
+/* Be killed when the parent ends; exit at once if it has ended already (between the fork and
+ * this call the engine may have been adopted by another process). */
+static void die_with_parent(void)
+{
+#if defined(__linux__)
+    const char *parent = getenv("ANNSYM_STUDY_PARENT");
+    if (prctl(PR_SET_PDEATHSIG, SIGKILL) != 0) return;
+    if (parent != NULL && strtol(parent, NULL, 10) != (long)getppid()) exit(1);
+#endif
+}
+
 int main(void)
 {
     static double in[STUDY_IN], out[STUDY_OUT];
+    die_with_parent();
     while (fread(in, sizeof in[0], STUDY_IN, stdin) == STUDY_IN) {
         run_sample(in, out);
         if (fwrite(out, sizeof out[0], STUDY_OUT, stdout) != STUDY_OUT) return 1;

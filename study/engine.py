@@ -11,10 +11,9 @@ disturbance gain, initial weights, θ) comes in the record.
 
 from __future__ import annotations
 
-import ctypes
 import hashlib
 import json
-import signal
+import os
 import subprocess
 import sys
 import tempfile
@@ -128,7 +127,6 @@ def _build(scenario: Scenario, key: str, quiet: bool) -> Path:
     if exe.is_file():
         touch(root)
         return exe
-    import sys
 
     from codegen.casadi_export import export
     from codegen.host import scenario_tree
@@ -174,29 +172,6 @@ _LOCK = threading.Lock()
 _STOPPED = threading.Event()
 
 
-#: prctl's option number (linux/prctl.h)
-PR_SET_PDEATHSIG = 1
-
-
-def _libc_prctl() -> object | None:
-    """libc's ``prctl``, resolved in the parent (the child only calls it); None off Linux."""
-    if not sys.platform.startswith("linux"):
-        return None
-    try:
-        return ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
-        return None
-
-
-_PRCTL = _libc_prctl()
-
-
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
-    """In the engine process: be killed when the thread that started it ends (Linux
-    PR_SET_PDEATHSIG), so a killed study leaves no engine behind."""
-    _PRCTL(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)  # type: ignore[misc]
-
-
 def start_all() -> None:
     """Allow engine processes to start again (after :func:`stop_all`)."""
     _STOPPED.clear()
@@ -222,13 +197,12 @@ def run_records(exe: Path, lay: Layout, records: np.ndarray) -> np.ndarray:
     records = np.ascontiguousarray(records, dtype="<f8").reshape(-1, lay.n_in)
     if _STOPPED.is_set():
         raise EngineStoppedError("study engine: stopped")
-    preexec = _die_with_parent if _PRCTL is not None else None
     with subprocess.Popen(
         [str(exe)],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        preexec_fn=preexec,
+        env={**os.environ, "ANNSYM_STUDY_PARENT": str(os.getpid())},  # driver.c: die with the parent
         process_group=0,
     ) as proc:
         with _LOCK:
