@@ -331,6 +331,7 @@ def run(args: argparse.Namespace) -> int:
         "not included; MCU rate: 1 instruction per cycle assumed (an estimate)" + note
     )
     if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=2) + "\n")
     return 0
 

@@ -22,7 +22,7 @@ from annsym.robot import RobotModel
 from annsym.robots import BUILTIN_ROBOTS, load_robot
 from sim.mujoco_model import TIP_SITE, import_mujoco, joint_terms, mujoco_model
 from tests import tolerances as tol
-from tests.arms import ARMS, DATA, urdf_path
+from tests.arms import ARMS, DATA, ORACLE_ARMS, urdf_path
 
 try:
     mujoco = import_mujoco()  # before any other import of mujoco: it picks the offscreen renderer
@@ -33,7 +33,7 @@ except ImportError as exc:
 SAMPLES = 25
 SEED = 20261215
 #: the arms: built-in robots, a robot data file and the URDFs of tests/arms.py
-CASES = ("puma560", "planar2", "planar3", "scara_dh", *ARMS)
+CASES = ("puma560", "planar2", "planar3", "scara_dh", *ORACLE_ARMS)
 
 
 @cache

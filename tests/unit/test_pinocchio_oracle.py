@@ -24,7 +24,7 @@ from annsym import verify
 from annsym.robot import RobotModel
 from annsym.robots import load_robot
 from tests import tolerances as tol
-from tests.arms import ARMS, urdf_path
+from tests.arms import ARMS, ORACLE_ARMS, urdf_path
 
 pin = pytest.importorskip("pinocchio")
 
@@ -64,7 +64,7 @@ def rel_error(ours: np.ndarray, ref: np.ndarray) -> float:
     return float(np.max(np.abs(ours - ref)) / np.max(np.abs(ref)))
 
 
-@pytest.fixture(scope="module", params=list(ARMS))
+@pytest.fixture(scope="module", params=list(ORACLE_ARMS))
 def arm(request: pytest.FixtureRequest) -> str:
     return request.param
 

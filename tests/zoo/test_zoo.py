@@ -1,0 +1,172 @@
+"""The quick part of the zoo (issue 18): a few arms through the commands the README prints, with
+short runs (tests.zoo.runner.QUICK), as a user types them in a scratch folder: exit status 0 and
+no traceback, strict JSON, the C closed loop equal to the Python one, the firmware close to it,
+and the derived defaults' tracking figure. ``make zoo`` runs every arm and command."""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Callable
+
+import pytest
+
+from tests.arms import robot_source
+from tests.zoo.runner import (
+    C_DOUBLE_REL,
+    COMMANDS,
+    QEMU_TAU_REL,
+    QUICK,
+    TRACKING_GOAL_PERCENT,
+    Cell,
+    run_cell,
+)
+
+#: the arms of the quick part and their commands: a built-in planar arm through every command,
+#: a URDF arm and a URDF planar arm (task axes) through the Python and C runs
+QUICK_CELLS: dict[str, tuple[str, ...]] = {
+    "planar2": COMMANDS,
+    "ur5": ("verify", "simulate", "simulate-c"),
+    "double_pendulum": ("verify", "simulate", "simulate-c"),
+}
+
+#: what the other branches of issue 18 fix, by reason
+TASK_AXES = "issue 18 item 3: no --task-axes option yet"
+STRICT_JSON = "issue 18 item 4: Infinity written for 'no limit' (tau_max, dtau_max)"
+RELATIVE_OUT = "issue 18 item 1: build with a relative --out"
+DEFAULTS = "issue 18: the derived defaults do not track to 0.5 % of the reach yet"
+
+
+def _keys(arm: str, keys: tuple[str, ...], reason: str) -> dict[tuple[str, str], str]:
+    """{(arm, key): reason} for each of ``keys``."""
+    return {(arm, key): reason for key in keys}
+
+
+#: (arm, "run:COMMAND" | "json:COMMAND" | check) -> why it fails today (the fix is on another
+#: branch of issue 18); un-mark once it is merged
+XFAIL: dict[tuple[str, str], str] = {
+    **_keys("planar2", ("json:simulate", "json:simulate-c", "json:simulate-qemu", "json:generate"), STRICT_JSON),
+    **_keys("planar2", ("json:mujoco",), STRICT_JSON),
+    **_keys("planar2", ("run:build-m4", "json:build-m4"), RELATIVE_OUT),
+    **_keys("ur5", ("json:simulate", "json:simulate-c"), STRICT_JSON),
+    **_keys("ur5", ("tracking",), DEFAULTS),
+    **_keys("double_pendulum", ("run:verify", "run:simulate", "run:simulate-c"), TASK_AXES),
+    **_keys("double_pendulum", ("json:simulate", "json:simulate-c", "c≡python", "tracking"), TASK_AXES),
+}
+
+#: the tools each command needs beyond Python (skipped with the install command without them)
+TOOLS: dict[str, tuple[str, ...]] = {
+    "simulate-c": ("gcc",),
+    "simulate-qemu": ("arm-none-eabi-gcc", "qemu-system-arm"),
+    "build-m4": ("arm-none-eabi-gcc",),
+    "bench": ("gcc",),
+}
+#: the commands that write JSON (verify prints a table only)
+JSON_COMMANDS = tuple(c for c in COMMANDS if c != "verify")
+
+
+def _marks(arm: str, key: str, commands: tuple[str, ...]) -> list[pytest.MarkDecorator]:
+    """xfail where XFAIL names (arm, key); the tools of ``commands``."""
+    reason = XFAIL.get((arm, key))
+    marks = [pytest.mark.xfail(strict=False, reason=reason)] if reason else []
+    return marks + [pytest.mark.needs_tool(tool) for c in commands for tool in TOOLS.get(c, ())]
+
+
+def _cell_cases(kind: str, commands: tuple[str, ...]) -> list:
+    """pytest params (arm, command) of the quick cells among ``commands``, key "kind:command"."""
+    return [
+        pytest.param(arm, c, marks=_marks(arm, f"{kind}:{c}", (c,)), id=f"{arm}-{c}")
+        for arm, cells in QUICK_CELLS.items()
+        for c in cells
+        if c in commands
+    ]
+
+
+def _arm_cases(check: str, needs: tuple[str, ...]) -> list:
+    """pytest params (arm) of a check that reads the logs of ``needs``."""
+    return [
+        pytest.param(arm, marks=_marks(arm, check, needs), id=arm)
+        for arm, cells in QUICK_CELLS.items()
+        if set(needs) <= set(cells)
+    ]
+
+
+@pytest.fixture(scope="session")
+def zoo(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str, str], Cell]:
+    """cell(arm, command): the command run once per session in the arm's scratch folder (a
+    check's logs are run first: simulate before simulate-c)."""
+    root = tmp_path_factory.mktemp("zoo")
+    done: dict[tuple[str, str], Cell] = {}
+
+    def cell(arm: str, command: str) -> Cell:
+        if robot_source(arm) is None:
+            pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+        if command == "mujoco" and importlib.util.find_spec("mujoco") is None:
+            pytest.skip("mujoco is not installed (pip install mujoco)")
+        if command != "simulate" and command.startswith("simulate"):
+            cell(arm, "simulate")
+        if (arm, command) not in done:
+            done[arm, command] = run_cell(arm, command, root / arm, QUICK)
+        return done[arm, command]
+
+    return cell
+
+
+def _explain(cell: Cell) -> str:
+    """What a failing cell's assertion prints: the command and its last stderr line."""
+    return f"{' '.join(cell.argv[2:])}\n  -> exit {cell.returncode}: {cell.message}"
+
+
+@pytest.mark.parametrize(("arm", "command"), _cell_cases("run", COMMANDS))
+def test_command_runs(zoo, arm: str, command: str) -> None:
+    """The README's command on the arm, from a scratch folder with relative output paths, exits
+    with 0 within its time limit and prints no traceback."""
+    cell = zoo(arm, command)
+    assert cell.ran, _explain(cell)
+
+
+@pytest.mark.parametrize(("arm", "command"), _cell_cases("json", JSON_COMMANDS))
+def test_json_is_strict(zoo, arm: str, command: str) -> None:
+    """Every JSON file the command wrote parses with a strict parser (no NaN or Infinity), and it
+    wrote at least one."""
+    cell = zoo(arm, command)
+    assert cell.json_files, f"no JSON written; {_explain(cell)}"
+    assert not cell.json_errors, cell.json_errors
+
+
+@pytest.mark.parametrize("arm", _arm_cases("c≡python", ("simulate", "simulate-c")))
+def test_c_equals_python(zoo, arm: str) -> None:
+    """The generated C closed loop (double, host) gives the Python sampled loop's τ and e1 on the
+    same stamps, ≤ C_DOUBLE_REL relative to each signal's largest magnitude (SPEC §7)."""
+    cell = zoo(arm, "simulate-c")
+    assert cell.ran, _explain(cell)
+    assert cell.figure is not None and cell.figure <= C_DOUBLE_REL, cell.figure
+
+
+@pytest.mark.parametrize("arm", _arm_cases("qemu≈python", ("simulate", "simulate-qemu")))
+def test_firmware_close_to_python(zoo, arm: str) -> None:
+    """The Cortex-M4F firmware (float) under QEMU gives the Python run's τ within QEMU_TAU_REL
+    relative (float rounding amplified by the loop gain)."""
+    cell = zoo(arm, "simulate-qemu")
+    assert cell.ran, _explain(cell)
+    assert cell.figure is not None and cell.figure <= QEMU_TAU_REL, cell.figure
+
+
+@pytest.mark.parametrize("arm", _arm_cases("tracking", ("simulate",)))
+def test_tracks_to_half_a_percent_of_reach(zoo, arm: str) -> None:
+    """With the derived defaults the arm tracks its default trajectory: max ‖e1‖ for t ≥ 2 s is
+    at most TRACKING_GOAL_PERCENT of its reach (issue 18's goal)."""
+    cell = zoo(arm, "simulate")
+    assert cell.ran, _explain(cell)
+    assert cell.figure is not None and cell.figure <= TRACKING_GOAL_PERCENT, cell.figure
+
+
+def test_table_names_every_cell() -> None:
+    """The markdown table has a row per arm and a column per command, and says what failed."""
+    from tests.zoo.runner import table_markdown
+
+    ok = Cell("planar2", "verify", [], returncode=0, seconds=1.2)
+    failed = Cell("planar2", "build-m4", [], returncode=2, seconds=0.4, message="annsym: error: x | y")
+    text = table_markdown({"planar2": {"verify": ok, "build-m4": failed}}, ("verify", "build-m4"))
+    lines = text.splitlines()
+    assert lines[0].startswith("| arm | verify | build-m4 |") and len(lines) == 3
+    assert "ok 1 s" in lines[2] and "**FAIL**" in lines[2] and "x / y" in lines[2]
