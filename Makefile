@@ -2,7 +2,7 @@
 PYTHON ?= python3
 OUT ?= out
 
-.PHONY: run test setup lint bench
+.PHONY: run test setup lint bench zoo
 
 run: setup            ## generate the C, simulate Section 5, check C against Python, write figures and a summary
 	annsym run --out $(OUT)
@@ -18,3 +18,7 @@ lint:
 
 bench: setup
 	annsym bench
+
+ZOO ?= zoo
+zoo: setup            ## every arm of tests/arms.py through every command of the README; table in $(ZOO)/zoo.md
+	$(PYTHON) -m tests.zoo.runner --out $(ZOO)

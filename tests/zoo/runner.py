@@ -30,7 +30,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -372,53 +372,62 @@ def run_arm(
 
 
 # --- the table -----------------------------------------------------------------------------
-def cell_text(cell: Cell | None) -> str:
-    """One table cell: ``ok 3.1 s`` with the check's figure, or what failed."""
+def cell_text(cell: Cell | None, notes: list[str] | None = None) -> str:
+    """One table cell: ``ok 3 s`` (with the check's figure), or what failed; a failing
+    command's message goes into ``notes`` (numbered once each) and the cell names its number."""
     if cell is None:
         return "–"
-    figure = "" if cell.figure is None else f", {cell.figure_label} {_number(cell.figure)}"
+    shown = cell.figure is not None and cell.command != "simulate"  # its figure has a column
+    figure = f" · {_number(cell.figure)}" if shown else ""
     if cell.ok:
         return f"ok {cell.seconds:.0f} s{figure}"
     if cell.timed_out:
-        why = f"timed out after {cell.seconds:.0f} s"
+        why = "timed out"
     elif not cell.ran:
-        why = f"exit {cell.returncode}{', traceback' if cell.traceback else ''}: {_short(cell.message)}"
+        why = f"exit {cell.returncode}{' (traceback)' if cell.traceback else ''}"
+        if notes is not None and cell.message:
+            message = _short(cell.message)
+            if message not in notes:
+                notes.append(message)
+            why += f" [{notes.index(message) + 1}]"
     elif cell.json_errors:
-        why = f"not strict JSON ({len(cell.json_errors)} file{'s' * (len(cell.json_errors) > 1)})"
+        why = "JSON"
     else:
-        why = "check failed"
-    return f"**FAIL** {cell.seconds:.0f} s{figure}: {why}"
+        why = cell.figure_label.replace("≡", "≠").replace("≈", "≉")
+    return f"✗ {why}, {cell.seconds:.0f} s{figure}"
 
 
 def _number(value: float) -> str:
-    """A figure for the table: 3 significant digits, or 'nan'/'inf'."""
-    return f"{value:.3g}" if math.isfinite(value) else str(value)
+    """A figure for the table: 2 significant digits, or 'nan'/'inf'."""
+    return f"{value:.2g}" if math.isfinite(value) else str(value)
 
 
-def _short(message: str, width: int = 90) -> str:
-    """``message`` on one line of at most ``width`` characters, safe inside a markdown table."""
+def _short(message: str, width: int = 160) -> str:
+    """``message`` on one line of at most ``width`` characters, safe inside markdown."""
     text = message.replace("|", "/").replace("`", "'").strip()
     return text if len(text) <= width else text[: width - 1] + "…"
 
 
 def table_markdown(results: dict[str, dict[str, Cell]], commands: Sequence[str] = COMMANDS) -> str:
-    """The zoo as a markdown table: one row per arm, one column per command, then the tracking
-    figure against its goal."""
-    head = ["arm", *commands, f"max ‖e1‖, t ≥ {TRACKING_FROM:g} s [% reach]"]
+    """The zoo as markdown: one row per arm, one column per command, then the tracking figure
+    against its goal; below, the messages of the failing commands, numbered."""
+    head = ["arm", *commands, f"max ‖e1‖, t ≥ {TRACKING_FROM:g} s [% of reach]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    notes: list[str] = []
     for arm, cells in results.items():
         sim = cells.get("simulate")
         tracked = "–"
         if sim is not None and sim.figure is not None:
-            goal = "≤" if sim.figure <= TRACKING_GOAL_PERCENT else "**>**"
-            tracked = f"{_number(sim.figure)} ({goal} {TRACKING_GOAL_PERCENT:g})"
-        lines.append("| " + " | ".join([arm, *(cell_text(cells.get(c)) for c in commands), tracked]) + " |")
-    return "\n".join(lines) + "\n"
+            tracked = f"{sim.figure:.2f}" + (" ✗" if not sim.figure <= TRACKING_GOAL_PERCENT else "")
+        lines.append("| " + " | ".join([arm, *(cell_text(cells.get(c), notes) for c in commands), tracked]) + " |")
+    lines += [""] + [f"[{k}] `{note}`  " for k, note in enumerate(notes, 1)]
+    return "\n".join(lines).rstrip() + "\n"
 
 
 def summary_line(cell: Cell) -> str:
     """One progress line per cell."""
-    return f"{cell.arm:16s} {cell.command:14s} {cell_text(cell)}"
+    message = "" if cell.ran else f": {_short(cell.message)}"
+    return f"{cell.arm:16s} {cell.command:14s} {cell_text(cell)}{message}"
 
 
 # --- the command ---------------------------------------------------------------------------
@@ -431,7 +440,24 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     p.add_argument("--commands", default="all", help=f"comma-separated of {', '.join(COMMANDS)} (default all)")
     p.add_argument("--quick", action="store_true", help="the test suite's short runs")
     p.add_argument("--timeout", type=float, default=None, metavar="S", help="per command [s]")
+    p.add_argument("--render", type=Path, default=None, metavar="ZOO.json", help="only rewrite the table of a run")
     return p.parse_args(argv)
+
+
+def save_results(results: dict[str, dict[str, Cell]], path: Path) -> None:
+    """Every cell of a run as JSON (what --render reads back); non-finite figures as null."""
+    data = {arm: [asdict(c) for c in cells.values()] for arm, cells in results.items()}
+    for cells in data.values():
+        for c in cells:
+            c["figure"] = c["figure"] if c["figure"] is None or math.isfinite(c["figure"]) else None
+    path.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+
+
+def load_results(path: Path) -> dict[str, dict[str, Cell]]:
+    """The cells that :func:`save_results` wrote."""
+    data = strict_json(path.read_text())
+    assert isinstance(data, dict)
+    return {arm: {c["command"]: Cell(**c) for c in cells} for arm, cells in data.items()}
 
 
 def _choose(value: str, known: Sequence[str], what: str) -> list[str]:
@@ -447,6 +473,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the chosen arms and commands, print a line per cell, write the table; exit 1 if a
     cell failed."""
     args = parse_args(argv)
+    if args.render is not None:
+        results = load_results(args.render)
+        ran = [c for c in COMMANDS if any(c in cells for cells in results.values())]
+        (args.table or args.render.with_suffix(".md")).write_text(table_markdown(results, ran))
+        return 0
     arms = _choose(args.arms, list(ARMS), "arm")
     commands = _choose(args.commands, COMMANDS, "command")
     settings = QUICK if args.quick else Settings()
@@ -463,6 +494,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         results[arm] = run_arm(arm, out / arm, settings, commands, lambda c: print(summary_line(c), flush=True))
         table.parent.mkdir(parents=True, exist_ok=True)
         table.write_text(table_markdown(results, commands))  # after each arm: a partial table survives
+        save_results(results, table.with_suffix(".json"))
     failed = sum(not c.ok for cells in results.values() for c in cells.values())
     total = sum(len(cells) for cells in results.values())
     print(f"zoo: {total - failed}/{total} cells ok in {time.perf_counter() - started:.0f} s; table in {table}")

@@ -168,5 +168,5 @@ def test_table_names_every_cell() -> None:
     failed = Cell("planar2", "build-m4", [], returncode=2, seconds=0.4, message="annsym: error: x | y")
     text = table_markdown({"planar2": {"verify": ok, "build-m4": failed}}, ("verify", "build-m4"))
     lines = text.splitlines()
-    assert lines[0].startswith("| arm | verify | build-m4 |") and len(lines) == 3
-    assert "ok 1 s" in lines[2] and "**FAIL**" in lines[2] and "x / y" in lines[2]
+    assert lines[0].startswith("| arm | verify | build-m4 |") and lines[3] == ""
+    assert "ok 1 s" in lines[2] and "✗ exit 2 [1]" in lines[2] and lines[4].startswith("[1] `annsym: error: x / y`")
