@@ -24,10 +24,12 @@ import itertools
 import json
 import math
 import os
+import re
 import resource
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -384,17 +386,23 @@ def cell_text(cell: Cell | None, notes: list[str] | None = None) -> str:
     if cell.timed_out:
         why = "timed out"
     elif not cell.ran:
-        why = f"exit {cell.returncode}{' (traceback)' if cell.traceback else ''}"
-        if notes is not None and cell.message:
-            message = _short(cell.message)
-            if message not in notes:
-                notes.append(message)
-            why += f" [{notes.index(message) + 1}]"
+        why = f"exit {cell.returncode}{' (traceback)' if cell.traceback else ''}" + _note(cell.message, notes)
     elif cell.json_errors:
-        why = "JSON"
+        # the file's name only: the same defect in every folder is one note
+        why = "JSON" + "".join(sorted({_note(Path(e).name, notes) for e in cell.json_errors}))
     else:
         why = cell.figure_label.replace("≡", "≠").replace("≈", "≉")
     return f"✗ {why}, {cell.seconds:.0f} s{figure}"
+
+
+def _note(message: str, notes: list[str] | None) -> str:
+    """`` [k]``, the number of ``message`` in ``notes`` (added if new); "" without notes."""
+    if notes is None or not message:
+        return ""
+    message = _short(message)
+    if message not in notes:
+        notes.append(message)
+    return f" [{notes.index(message) + 1}]"
 
 
 def _number(value: float) -> str:
@@ -403,8 +411,11 @@ def _number(value: float) -> str:
 
 
 def _short(message: str, width: int = 160) -> str:
-    """``message`` on one line of at most ``width`` characters, safe inside markdown."""
-    text = message.replace("|", "/").replace("`", "'").strip()
+    """``message`` on one line of at most ``width`` characters, safe inside markdown, with
+    temporary folders named ``$TMP``."""
+    # the same failure in another temporary folder is the same note
+    text = re.sub(re.escape(tempfile.gettempdir()) + r"[/\\]" + tempfile.gettempprefix() + r"\w+", "$TMP", message)
+    text = text.replace("|", "/").replace("`", "'").strip()
     return text if len(text) <= width else text[: width - 1] + "…"
 
 
