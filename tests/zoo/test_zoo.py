@@ -6,8 +6,12 @@ and the derived defaults' tracking figure. ``make zoo`` runs every arm and comma
 from __future__ import annotations
 
 import importlib.util
+import json
+import math
 from collections.abc import Callable
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.arms import robot_source
@@ -170,3 +174,53 @@ def test_table_names_every_cell() -> None:
     lines = text.splitlines()
     assert lines[0].startswith("| arm | verify | build-m4 |") and lines[3] == ""
     assert "ok 1 s" in lines[2] and "✗ exit 2 [1]" in lines[2] and lines[4].startswith("[1] `annsym: error: x / y`")
+
+
+def test_reach_sums_the_chain() -> None:
+    """zoo_reach: the two-link planar arm reaches a1 + a2 = 1.8 m; the PUMA's three joints
+    a2 + ‖(a3, d3, d4)‖ (the shoulder at the base origin); the SCARA's prismatic travel adds in."""
+    from tests.zoo.runner import zoo_reach
+
+    assert zoo_reach("planar2") == pytest.approx(1.8, rel=1e-12)
+    assert zoo_reach("puma560") == pytest.approx(0.4318 + float(np.linalg.norm([0.0203, 0.15005, 0.4318])), rel=1e-12)
+    assert zoo_reach("puma560_dh") == pytest.approx(zoo_reach("puma560"), rel=1e-12)
+
+
+def test_strict_json_refuses_what_python_writes(tmp_path: Path) -> None:
+    """json.dumps writes Infinity and NaN by default; the zoo's parser refuses both, and
+    json_problems names the file."""
+    from tests.zoo.runner import json_problems, strict_json
+
+    assert strict_json('{"a": [1, null]}') == {"a": [1, None]}
+    for text in (json.dumps({"a": math.inf}), json.dumps([math.nan])):
+        with pytest.raises(ValueError, match="not JSON"):
+            strict_json(text)
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "summary.json").write_text(json.dumps({"tau_max": math.inf}))
+    files, errors = json_problems(tmp_path, ("out", "missing"))
+    assert files == ["out/summary.json"] and errors == ["out/summary.json: not JSON: Infinity"]
+
+
+def _log(path: Path, t: np.ndarray, e1: np.ndarray, tau: np.ndarray) -> Path:
+    """A trajectory.csv with columns t, e1_1, e1_2, tau_1."""
+    np.savetxt(path, np.column_stack([t, e1, tau]), delimiter=",", header="t,e1_1,e1_2,tau_1", comments="")
+    return path
+
+
+def test_log_checks(tmp_path: Path) -> None:
+    """tracking_percent reads max ‖e1‖ over t ≥ 2 s against the reach; log_deviation compares two
+    logs per column relative to the reference's largest magnitude, and refuses other stamps."""
+    from tests.zoo.runner import log_deviation, tracking_percent
+
+    t = np.arange(0, 4.001, 0.5)
+    e1 = np.zeros((len(t), 2))
+    e1[t >= 2, :] = [0.003, 0.004]  # ‖e1‖ = 5 mm from t = 2 s on
+    e1[0] = [1.0, 0.0]  # the transient does not count
+    tau = np.linspace(1.0, 2.0, len(t))
+    ref = _log(tmp_path / "a.csv", t, e1, tau)
+    assert tracking_percent(ref, reach=1.0) == pytest.approx(0.5)
+    assert math.isnan(tracking_percent(ref, reach=1.0, start=5.0))
+    other = _log(tmp_path / "b.csv", t, e1, tau * (1 + 1e-6))
+    assert log_deviation(other, ref, ("tau",)) == pytest.approx(1e-6, rel=1e-6)
+    assert log_deviation(other, ref, ("e1",)) == 0.0
+    assert log_deviation(_log(tmp_path / "c.csv", t + 0.1, e1, tau), ref, ("tau",)) == math.inf
