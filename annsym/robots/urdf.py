@@ -30,7 +30,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from annsym.robots.chain import ACTUATED_TYPES, AXES, JOINT_TYPES, ChainDescription, ChainJoint, merge_inertias, snap
+from annsym.robots.chain import (
+    ACTUATED_TYPES,
+    AXES,
+    JOINT_TYPES,
+    ChainDescription,
+    ChainJoint,
+    merge_inertias,
+    rpy_matrix,
+    snap,
+)
 from annsym.robots.common import GRAVITY, PHI_ERROR, PHI_MARGIN, RobotFileError, parse_task_axes, phi_box
 from annsym.robots.description import JointDrive, LinkInertia
 
@@ -70,8 +79,24 @@ def _load(path: Path) -> yourdfpy.URDF:
         raise RobotFileError(f"{path}: not a readable URDF ({type(exc).__name__}: {exc})") from exc
 
 
+#: origin angles this close to a multiple of π/2 [rad] are that multiple: URDFs write π/2 and π
+#: with 11 or 12 digits (1.57079632679, 3.14159265359: UR, Kinova, TIAGo, Baxter, Talos,
+#: SO-101), whose cosines leave residues of 1e-12 that are the decimal's rounding, not
+#: geometry. Kept, products of a few of them end up in M(q) as constants no float can hold
+#: (6e-52 for the Kinova, which the float plant of its firmware refused). Far below any
+#: URDF's stated precision.
+RIGHT_ANGLE_ABS = 1e-9
+
+
+def _right_angle(angle: float) -> float:
+    """``angle`` [rad], or the multiple of π/2 within RIGHT_ANGLE_ABS of it."""
+    k = round(angle / (math.pi / 2))
+    return k * (math.pi / 2) if abs(angle - k * (math.pi / 2)) < RIGHT_ANGLE_ABS else angle
+
+
 def _origin(matrix: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float]]:
-    """(translation (3), rotation (3×3), rpy) of a URDF origin (yourdfpy gives a 4×4 matrix)."""
+    """(translation (3), rotation (3×3), rpy) of a URDF origin (yourdfpy gives a 4×4 matrix);
+    angles within RIGHT_ANGLE_ABS of a multiple of π/2 are snapped to it, R with them."""
     T = np.eye(4) if matrix is None else np.asarray(matrix, dtype=float)
     R = T[:3, :3]
     # R = Rz(yaw) Ry(pitch) Rx(roll). Roll and pitch are read from Rz(−yaw) R, whose entries
@@ -80,7 +105,11 @@ def _origin(matrix: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, tuple[fl
     A = np.array([[math.cos(yaw), math.sin(yaw), 0.0], [-math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]]) @ R
     pitch = math.atan2(-A[2, 0], A[0, 0])
     roll = math.atan2(-A[1, 2], A[1, 1])
-    return T[:3, 3].copy(), R.copy(), (roll, pitch, yaw)
+    rpy = (roll, pitch, yaw)
+    snapped = tuple(_right_angle(a) for a in rpy)
+    if snapped != rpy:
+        return T[:3, 3].copy(), rpy_matrix(snapped), snapped  # type: ignore[arg-type]
+    return T[:3, 3].copy(), R.copy(), rpy
 
 
 def _inertial(link: yourdfpy.Link) -> tuple[float, np.ndarray, np.ndarray]:

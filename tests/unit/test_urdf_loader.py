@@ -263,6 +263,23 @@ def test_rotations_are_snapped_to_exact_zeros_and_ones() -> None:
     np.testing.assert_array_equal(rpy_matrix((0.0, math.pi / 2, 0.0)), [[0, 0, 1], [0, 1, 0], [-1, 0, 0]])
 
 
+def test_decimal_right_angles_are_right_angles() -> None:
+    """URDFs write π/2 and π with 11 digits (the Kinova: rpy = "-1.57079632679 0 3.14159265359",
+    whose cosines leave 4.9e-12 and 2.1e-12): the loader reads them as right angles, so R has
+    exact entries 0, ±1 and the model holds no products of such residues (the Kinova's M(q) held
+    a 6e-52 constant, which the float plant of its firmware refused as outside the range of
+    float). A genuinely small angle (1e-6 rad) is kept."""
+    from annsym.robots.urdf import _origin
+
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("xyz", (-1.57079632679, 0.0, 3.14159265359)).as_matrix()
+    _, R, rpy = _origin(T)
+    assert all(a == round(a / (math.pi / 2)) * (math.pi / 2) for a in rpy)
+    np.testing.assert_array_equal(R, [[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
+    T[:3, :3] = Rotation.from_euler("xyz", (1e-6, 0.0, 0.0)).as_matrix()
+    assert _origin(T)[2][0] == pytest.approx(1e-6, rel=1e-9)
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
