@@ -219,7 +219,9 @@ def _port(port: Port, sizes: dict[str, int]) -> dict[str, Any]:
         "rows": rows,
         "cols": cols,
         "numel": rows * cols,
-        "scalar": rows * cols == 1,
+        # declared 1×1, not sized by n, m, p: a robot with p = 1 (one uncertain length) keeps
+        # phi_lo[1] an array, as the code that indexes it expects
+        "scalar": port.rows == 1 and port.cols == 1,
         "doc": port.doc,
     }
 

@@ -77,3 +77,21 @@ def test_generated_c_compiles_strict_and_passes_nm(arm, tmp_path):
                 assert not undefined & MATH_DOUBLE
             globals_ = [sym for kind, sym in nm(obj, "--defined-only") if kind.isupper()]
             assert globals_ and all(sym.startswith("annsym_") for sym in globals_)
+
+
+@pytest.mark.needs_tool("gcc")
+def test_one_uncertain_parameter_compiles_and_runs(tmp_path):
+    """A robot with p = 1 (one uncertain length, as example-robot-data's double pendulum has):
+    φ_lo, φ_hi stay arrays of ANNSYM_P entries in annsym.h (they were declared scalars, and
+    annsym.c, which indexes them, did not compile), and the C closed loop gives the Python
+    sampled loop's τ ≤ CODEGEN_CLOSED_LOOP_REL."""
+    desc = load_robot(urdf_path("scara"), tip="tool0", uncertain="elbow.origin.x").description
+    scenario = Scenario(robot=desc)
+    assert desc.p == 1
+    header = (scenario_tree(scenario) / "speed_double" / "annsym.h").read_text()
+    assert "phi_lo[ANNSYM_P]" in header or "phi_lo[1]" in header
+    py = simulate(scenario, SimulationConfig(mode="sampled", duration=0.2), quiet=True)
+    cols, rows = run_closed_loop_c(0.2, scenario.sample_rate, "double", tmp_path, 1e-3, scenario=scenario)
+    idx = [cols.index(c) for c in cols if c.startswith("tau_")]
+    scale = np.max(np.abs(py.rows[:, idx]), axis=0)
+    assert np.all(np.max(np.abs(rows[:, idx] - py.rows[:, idx]), axis=0) <= CODEGEN_CLOSED_LOOP_REL * scale)
