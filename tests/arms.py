@@ -56,7 +56,9 @@ ARMS: dict[str, Arm] = {
     "talos_left": Arm("talos_data/robots/talos_reduced.urdf", "wrist_left_ft_tool_link", "torso_2_link"),
     "romeo_left": Arm("romeo_description/urdf/romeo.urdf", "l_gripper", "torso"),
     # example-robot-data: planar arms (every joint axis parallel), with their plane's task axes
-    "double_pendulum": Arm("double_pendulum_description/urdf/double_pendulum.urdf", "link2", task_axes="yz"),
+    # (double_pendulum.urdf ends at link2, whose origin lies on joint2's axis: joint2 would not
+    # move the tip; the _simple variant carries the tip link3 at the end of link 2)
+    "double_pendulum": Arm("double_pendulum_description/urdf/double_pendulum_simple.urdf", "link3", task_axes="yz"),
     "twodof": Arm("asr_twodof_description/urdf/TwoDofs.urdf", "Tip", task_axes="xy"),
 }
 
