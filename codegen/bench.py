@@ -339,6 +339,7 @@ def run(args: argparse.Namespace) -> int:
         "not included; MCU rate: 1 instruction per cycle assumed (an estimate)" + note
     )
     if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
         strict_json.write(args.json, rows, sort_keys=False)
     return 0
 
