@@ -301,6 +301,7 @@ def chain_from_urdf(
     chain_joint_names = {j.name for j in chain}
 
     def subtree(link_name: str) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        _check_link(path, links[link_name])  # a link that moves with the chain, as written
         parts = [_inertial(links[link_name])]
         for joint in child_joints[link_name]:
             if joint.name in chain_joint_names:
@@ -309,8 +310,8 @@ def chain_from_urdf(
             parts += [_transform_part(part, R, t) for part in subtree(joint.child)]
         return parts
 
-    for name in below:  # every link that moves with the chain, as written
-        _check_link(path, links[name])
+    # only the links that move with the chain are checked: a body riding on the base (a head's
+    # sensor mount beside the arm) is not part of the model
     inertias = []
     for joint in chain:
         mass, com, tensor = merge_inertias(subtree(joint.child))

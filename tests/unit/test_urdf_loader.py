@@ -390,3 +390,25 @@ def test_missing_and_broken_files(tmp_path: Path) -> None:
     broken.write_text("<robot name='x'><link name='a'></robot", encoding="utf-8")
     with pytest.raises(RobotFileError, match=r"broken\.urdf: not well-formed XML"):
         chain_from_urdf(broken)
+
+
+def _bad_body(name: str) -> str:
+    """A link whose principal moments break the triangle inequality (0.001 + 0.001 < 0.01)."""
+    return (
+        f'<link name="{name}"><inertial><mass value="0.5"/>'
+        '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/></inertial></link>'
+    )
+
+
+def test_only_bodies_that_move_with_the_chain_are_checked(tmp_path: Path) -> None:
+    """A non-rigid-body inertia (triangle inequality broken) is refused, naming the link, when the
+    body moves with the chain (here fixed to l2); the same body fixed to the base, on a branch
+    beside the arm (PR2's head sensor mount beside its arm), is not part of the model and does
+    not stop the arm from loading."""
+    mount = '<joint name="m" type="fixed"><parent link="{p}"/><child link="{c}"/><origin xyz="0 0 0.1"/></joint>'
+    on_base = TWO_LINK + _bad_body("sensor") + mount.format(p="base", c="sensor")
+    desc = chain_from_urdf(write_urdf(tmp_path, on_base), tip="l2", task_axes="xz")
+    assert [j.name for j in desc.joints] == ["j1", "j2"]
+    on_arm = TWO_LINK + _bad_body("sensor") + mount.format(p="l2", c="sensor")
+    with pytest.raises(RobotFileError, match=r"link 'sensor'.*triangle inequality"):
+        chain_from_urdf(write_urdf(tmp_path, on_arm, "arm2.urdf"), tip="l2", task_axes="xz")
