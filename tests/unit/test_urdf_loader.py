@@ -263,6 +263,23 @@ def test_rotations_are_snapped_to_exact_zeros_and_ones() -> None:
     np.testing.assert_array_equal(rpy_matrix((0.0, math.pi / 2, 0.0)), [[0, 0, 1], [0, 1, 0], [-1, 0, 0]])
 
 
+def test_decimal_right_angles_are_right_angles() -> None:
+    """URDFs write π/2 and π with 11 digits (the Kinova: rpy = "-1.57079632679 0 3.14159265359",
+    whose cosines leave 4.9e-12 and 2.1e-12): the loader reads them as right angles, so R has
+    exact entries 0, ±1 and the model holds no products of such residues (the Kinova's M(q) held
+    a 6e-52 constant, which the float plant of its firmware refused as outside the range of
+    float). A genuinely small angle (1e-6 rad) is kept."""
+    from annsym.robots.urdf import _origin
+
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("xyz", (-1.57079632679, 0.0, 3.14159265359)).as_matrix()
+    _, R, rpy = _origin(T)
+    assert all(a == round(a / (math.pi / 2)) * (math.pi / 2) for a in rpy)
+    np.testing.assert_array_equal(R, [[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
+    T[:3, :3] = Rotation.from_euler("xyz", (1e-6, 0.0, 0.0)).as_matrix()
+    assert _origin(T)[2][0] == pytest.approx(1e-6, rel=1e-9)
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
@@ -373,3 +390,25 @@ def test_missing_and_broken_files(tmp_path: Path) -> None:
     broken.write_text("<robot name='x'><link name='a'></robot", encoding="utf-8")
     with pytest.raises(RobotFileError, match=r"broken\.urdf: not well-formed XML"):
         chain_from_urdf(broken)
+
+
+def _bad_body(name: str) -> str:
+    """A link whose principal moments break the triangle inequality (0.001 + 0.001 < 0.01)."""
+    return (
+        f'<link name="{name}"><inertial><mass value="0.5"/>'
+        '<inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.01"/></inertial></link>'
+    )
+
+
+def test_only_bodies_that_move_with_the_chain_are_checked(tmp_path: Path) -> None:
+    """A non-rigid-body inertia (triangle inequality broken) is refused, naming the link, when the
+    body moves with the chain (here fixed to l2); the same body fixed to the base, on a branch
+    beside the arm (PR2's head sensor mount beside its arm), is not part of the model and does
+    not stop the arm from loading."""
+    mount = '<joint name="m" type="fixed"><parent link="{p}"/><child link="{c}"/><origin xyz="0 0 0.1"/></joint>'
+    on_base = TWO_LINK + _bad_body("sensor") + mount.format(p="base", c="sensor")
+    desc = chain_from_urdf(write_urdf(tmp_path, on_base), tip="l2", task_axes="xz")
+    assert [j.name for j in desc.joints] == ["j1", "j2"]
+    on_arm = TWO_LINK + _bad_body("sensor") + mount.format(p="l2", c="sensor")
+    with pytest.raises(RobotFileError, match=r"link 'sensor'.*triangle inequality"):
+        chain_from_urdf(write_urdf(tmp_path, on_arm, "arm2.urdf"), tip="l2", task_axes="xz")
