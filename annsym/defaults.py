@@ -7,8 +7,8 @@ where neither the user nor the robot's preset (:mod:`annsym.robots.presets`) giv
   is well conditioned there (and, with effort limits, gravity takes at most half of each),
   else the nearest such configuration of a seeded sample of the ranges;
 - :func:`reach` — the largest ‖x(q) − x_base‖ over a seeded sample [m] (sizes the trajectories);
-- :func:`chain_reach` — the reach the tracking goal is measured against (issue 18): the tip's
-  offset plus every joint-to-joint distance after the first moving joint plus prismatic travel;
+- :func:`chain_reach` — the reach the tracking goal is measured against (issue 18): the
+  distances from the first moving joint to the next and so on to the tip, plus prismatic travel;
 - :func:`derived_trajectories` — a circle around x(q0) (the default) and a line from x(q0),
   both sized from the reach as the paper's line is for the PUMA (5 cm off x(0) for a reach of
   about 0.9 m; 3.7 cm/s);
@@ -18,6 +18,8 @@ where neither the user nor the robot's preset (:mod:`annsym.robots.presets`) giv
 """
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 
@@ -98,50 +100,41 @@ def reach(robot: RobotModel) -> float:
     return float(np.max(np.linalg.norm(xs, axis=1)))
 
 
-def _length(value: float | str, desc: object) -> float:
-    """A length [m] of a description: a number, or the true value of the uncertain parameter
-    it names (φ_J)."""
-    if isinstance(value, str):
-        return float(desc.phi_true[desc.phi_names.index(value)])
-    return float(value)
-
-
-def _travel(desc: object, k: int) -> float:
+def _travel(ranges: tuple, k: int) -> float:
     """The travel hi − lo [m] of actuated joint ``k`` from its range (0 without a range)."""
-    ranges = desc.joint_ranges
     return float(ranges[k][1] - ranges[k][0]) if ranges else 0.0
 
 
 def chain_reach(robot: RobotModel) -> float:
-    """The reach of the tracking goal [m]: the tip's offset plus every joint-to-joint distance
-    along the chain after the first moving joint, plus the travel of every prismatic joint
-    (hi − lo of its range). Uncertain lengths take their true values φ_J.
+    """The reach of the tracking goal [m] (issue 18): the distance from the first moving joint to
+    the next, and so on to the tip, plus the travel of every prismatic joint (hi − lo of its
+    range); uncertain lengths at their true values φ_J.
 
-    - a chain (URDF): Σ ‖t_k‖ over the origins t_k of the joints after the first actuated one
-      (fixed ones included; the last is the tip's offset), + Σ travel;
-    - a DH table: Σ √(d_i² + a_i²) over every row (frame i−1's origin lies on joint i's axis,
-      so row 1 already starts at the first moving joint; locked rows included), the constant
-      part d of a prismatic row counted with it, + Σ travel.
-
-    An upper bound of max_q ‖x(q) − x(joint 1)‖ (triangle inequality), reached by an arm that
-    can stretch out straight: planar2 1.8 m (l1 + l2), the PUMA a2 + √(a3² + d3²) + d4 =
-    1.015 m.
+    The joints' origins are taken at q = 0 (the distance between two consecutive moving joints,
+    or from the last one to the tip, rides on one rigid body: it does not depend on q): a chain
+    (URDF) uses each actuated joint's origin, a DH table the origin of frame i−1, which lies on
+    joint i's axis; fixed joints and locked DH rows only carry the next origin. An upper bound of
+    max_q ‖x(q) − x(joint 1)‖ (triangle inequality): planar2 1.8 m (l1 + l2), the PUMA
+    a2 + ‖(a3, d3, d4)‖ = 0.889 m (its wrist locked), the SCARA's DH file 1.122 m.
     """
+    import casadi as ca
+
+    from annsym.kinematics import link_frames
+
     desc = robot.description
-    total = 0.0
-    if hasattr(desc, "dh"):
-        for i, row in enumerate(desc.dh):
-            total += float(np.hypot(_length(row.d, desc), _length(row.a, desc)))
-            if row.prismatic and i < desc.n:
-                total += _travel(desc, i)
-        return total
-    actuated = [k for k, joint in enumerate(desc.joints) if joint.actuated]
-    for k in range(actuated[0] + 1, len(desc.joints)):
-        total += float(np.linalg.norm([_length(v, desc) for v in desc.joints[k].xyz]))
-    for index, k in enumerate(actuated):
-        if desc.joints[k].type == "prismatic":
-            total += _travel(desc, index)
-    return total
+    q, phi = ca.SX.sym("q", robot.n), ca.SX.sym("phi", desc.p)
+    frames = ca.Function("reach_frames", [q, phi], [T[0:3, 3] for T in link_frames(desc, q, phi)])
+    origins = [np.ravel(v.full()) for v in frames(np.zeros(robot.n), np.array(desc.phi_true))]
+    if hasattr(desc, "dh"):  # joint i turns about z_{i-1}: the origin of frame i − 1
+        joints = [np.zeros(3), *origins[: desc.n_actuated - 1]]
+        prismatic = [row.prismatic for row in desc.dh[: desc.n_actuated]]
+    else:  # joint k's child frame sits at joint k's origin
+        moving = [k for k, joint in enumerate(desc.joints) if joint.actuated]
+        joints = [origins[k] for k in moving]
+        prismatic = [desc.joints[k].type == "prismatic" for k in moving]
+    points = [*joints, origins[-1]]
+    length = sum(float(np.linalg.norm(b - a)) for a, b in itertools.pairwise(points))
+    return length + sum(_travel(desc.joint_ranges, k) for k, moves in enumerate(prismatic) if moves)
 
 
 def derived_trajectories(robot: RobotModel, q0: tuple[float, ...]) -> tuple[tuple[str, Trajectory], ...]:

@@ -1,11 +1,11 @@
 """How well the derived defaults track, arm by arm: the table of the README's "Defaults derived
 from the model".
 
-For every arm: its :func:`annsym.defaults.chain_reach`, a 4 s sampled run of its derived default
-scenario (``annsym.Scenario(robot=...)``, nothing overridden) through ``annsym.simulate``, and
-the goal of issue 18 — max ‖e1‖ for t ≥ 2 s ≤ 0.5 % of the reach, at most 1 % of the samples
-saturated, the rate at least :data:`annsym.defaults.RATE_MARGIN` times the sampled-stability
-limit (SPEC §8)::
+For every arm of :data:`tests.arms.ARMS` (the zoo's): its :func:`annsym.defaults.chain_reach`,
+a 4 s sampled run of its derived default scenario (``annsym.Scenario(robot=...)``, nothing
+overridden) through ``annsym.simulate``, and the goal of issue 18 — max ‖e1‖ for t ≥ 2 s ≤
+0.5 % of the reach, at most 1 % of the samples saturated, the rate at least
+:data:`annsym.defaults.RATE_MARGIN` times the coupled sampled-stability limit (SPEC §8)::
 
     python scripts/defaults_table.py                 # every arm found
     python scripts/defaults_table.py ur5 planar2     # some of them
@@ -18,11 +18,9 @@ Arms of example-robot-data are skipped (with a line saying so) where it is not i
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import math
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,8 +30,8 @@ sys.path.insert(0, str(ROOT))
 
 import annsym  # noqa: E402
 from annsym import defaults  # noqa: E402
+from tests.arms import ARMS, robot_source  # noqa: E402
 
-DATA = ROOT / "tests" / "data" / "robots"
 #: the goal (issue 18): max ‖e1‖ after SETTLE_S of a DURATION_S sampled run, relative to the reach
 GOAL_REACH_FRACTION = 0.005
 DURATION_S = 4.0
@@ -42,68 +40,13 @@ SETTLE_S = 2.0
 MAX_SATURATED_FRACTION = 0.01
 
 
-@dataclass(frozen=True)
-class Arm:
-    """One arm: a built-in name, a robot data file or a URDF (relative to example-robot-data's
-    robots/ folder when ``erd``), its tip and base links and task axes (None: the loader's)."""
-
-    label: str
-    source: str
-    tip: str | None = None
-    base: str | None = None
-    task_axes: str | None = None
-    erd: bool = False
-
-
-ARMS = (
-    Arm("planar2", "planar2"),
-    Arm("planar3", "planar3"),
-    Arm("scara", str(DATA / "scara.urdf"), tip="tool0"),
-    Arm("scara_dh", str(DATA / "scara_dh.toml")),
-    Arm("ur3", "ur_description/urdf/ur3_robot.urdf", tip="tool0", erd=True),
-    Arm("ur5", "ur_description/urdf/ur5_robot.urdf", tip="tool0", erd=True),
-    Arm("ur10", "ur_description/urdf/ur10_robot.urdf", tip="tool0", erd=True),
-    Arm("panda", "panda_description/urdf/panda.urdf", tip="panda_hand_tcp", erd=True),
-    Arm("kinova", "kinova_description/robots/kinova.urdf", tip="j2s6s200_end_effector", erd=True),
-    Arm("z1", "z1_description/urdf/z1.urdf", tip="gripperStator", erd=True),
-    Arm("xarm7", "xarm_description/urdf/xarm7.urdf", tip="link_eef", erd=True),
-    Arm("so101", "so_arm_description/urdf/so101.urdf", tip="gripper_frame_link", erd=True),
-    Arm("tiago", "tiago_description/robots/tiago.urdf", tip="arm_tool_link", base="torso_lift_link", erd=True),
-    Arm("baxter_left", "baxter_description/urdf/baxter.urdf", tip="left_gripper", erd=True),
-    Arm(
-        "talos_left",
-        "talos_data/robots/talos_reduced.urdf",
-        tip="gripper_left_base_link",
-        base="torso_2_link",
-        erd=True,
-    ),
-    Arm(
-        "double_pendulum",
-        "double_pendulum_description/urdf/double_pendulum.urdf",
-        tip="link2",
-        task_axes="yz",
-        erd=True,
-    ),
-)
-
-
-def erd_robots() -> Path | None:
-    """example-robot-data's robots/ folder, or None when it is not installed."""
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
+def load(label: str) -> annsym.RobotModel | None:
+    """The model of arm ``label`` of :data:`tests.arms.ARMS` (the zoo's list; None: its URDF is in
+    example-robot-data, which is not installed)."""
+    source = robot_source(label)
+    if source is None:
         return None
-    return Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
-
-
-def load(arm: Arm) -> annsym.RobotModel | None:
-    """The arm's model (None: its URDF is not installed)."""
-    source = arm.source
-    if arm.erd:
-        folder = erd_robots()
-        if folder is None:
-            return None
-        source = str(folder / arm.source)
+    arm = ARMS[label]
     return annsym.load_robot(source, tip=arm.tip, base=arm.base, task_axes=arm.task_axes)
 
 
@@ -158,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
         help="controller parameters over the derived ones (e.g. annsym tune's output; one arm)",
     )
     args = parser.parse_args(argv)
-    known = {a.label: a for a in ARMS}
+    known = {label: label for label in ARMS}
     if args.list:
         print("\n".join(known))
         return 0
@@ -177,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     for arm in chosen:
         model = load(arm)
         if model is None:
-            print(f"| {arm.label} | | | skipped: example-robot-data not installed | | | | | |")
+            print(f"| {arm} | | | skipped: example-robot-data not installed | | | | | |")
             continue
         scenario = annsym.Scenario(robot=model.description)
         if args.config:
@@ -188,12 +131,12 @@ def main(argv: list[str] | None = None) -> int:
         ok = verdict(reach, row)
         failed += not ok
         print(
-            f"| {arm.label} | {model.n} | {reach:.3f} | {1e3 * row['e1_late']:.2f} | "
+            f"| {arm} | {model.n} | {reach:.3f} | {1e3 * row['e1_late']:.2f} | "
             f"{100 * row['e1_late'] / reach:.3f} | {100 * row['saturated']:.2f} % | {row['tau']:.1f} | "
             f"{row['rate']:.0f} / {row['limit']:.0f} | {'pass' if ok else 'FAIL'} |",
             flush=True,
         )
-        print(f"  ({arm.label}: {row['wall']:.1f} s)", file=sys.stderr)
+        print(f"  ({arm}: {row['wall']:.1f} s)", file=sys.stderr)
     return 1 if failed else 0
 
 

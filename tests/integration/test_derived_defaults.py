@@ -32,30 +32,29 @@ def _strict(text: str) -> dict:
 
 
 def test_chain_reach_of_hand_checkable_arms():
-    """The reach is the tip's offset plus every joint-to-joint distance after the first moving
-    joint plus prismatic travel: planar2 l1 + l2; the PUMA a2 + √(a3² + d3²) + d4 (SPEC §1); the
-    SCARA's DH file √(d1² + a1²) + a2 + (d3 + travel 0.2 m) + √(d4² + a4²)."""
+    """The reach is the distance from the first moving joint to the next and so on to the tip,
+    plus prismatic travel: planar2 l1 + l2; the PUMA a2 + ‖(a3, d3, d4)‖ (SPEC §1, wrist locked);
+    the SCARA's DH file √(d1² + a1²) + a2 + d3 + √(d4² + a4²) + the quill's travel 0.2 m."""
     assert defaults.chain_reach(annsym.load_robot("planar2")) == pytest.approx(1.0 + 0.8, abs=REACH_ABS)
-    puma = 0.4318 + math.hypot(0.0203, 0.15005) + 0.4318
+    puma = 0.4318 + math.sqrt(0.0203**2 + 0.15005**2 + 0.4318**2)
     assert defaults.chain_reach(annsym.load_robot("puma560")) == pytest.approx(puma, abs=REACH_ABS)
-    scara = math.hypot(0.4, 0.325) + 0.275 + (0.02 + 0.2) + math.hypot(0.1, 0.05)
+    scara = math.hypot(0.4, 0.325) + 0.275 + 0.02 + math.hypot(0.1, 0.05) + 0.2
     assert defaults.chain_reach(annsym.load_robot(str(DATA / "scara_dh.toml"))) == pytest.approx(scara, abs=REACH_ABS)
 
 
-def test_chain_reach_of_a_urdf_sums_the_joint_origins_after_the_first_moving_joint():
-    """For a chain the reach is Σ ‖t_k‖ over the joint origins after the first actuated joint
-    (the base-to-joint-1 offset excluded), + prismatic travel; it bounds max ‖x(q) − x(joint 1)‖."""
+def test_chain_reach_of_a_urdf_joins_the_moving_joints_origins():
+    """For a chain the reach joins the actuated joints' origins and the tip, + prismatic travel:
+    the SCARA URDF's elbow, quill, wrist and tool-flange origins (tests/data/robots/scara.urdf)
+    and the quill's travel 0.25 m; it bounds ‖x(q) − x(joint 1)‖ over a sample (the triangle
+    inequality)."""
     robot = annsym.load_robot(str(DATA / "scara.urdf"), tip="tool0")
-    desc = robot.description
-    joints = desc.joints
-    first = next(k for k, j in enumerate(joints) if j.actuated)
-    by_name = dict(zip(desc.phi_names, desc.phi_true, strict=True))
-    lengths = [np.linalg.norm([by_name.get(v, v) if isinstance(v, str) else v for v in j.xyz]) for j in joints]
-    travel = sum(
-        hi - lo for (lo, hi), j in zip(desc.joint_ranges, desc.actuated_joints, strict=True) if j.type == "prismatic"
-    )
-    assert defaults.chain_reach(robot) == pytest.approx(sum(lengths[first + 1 :]) + travel, abs=REACH_ABS)
-    assert travel > 0  # the SCARA's quill is counted
+    reach = defaults.chain_reach(robot)
+    lengths = ((0.325, 0.01, -0.03), (0.275, 0.0, 0.02), (0.0, 0.003, 0.18), (0.02, 0.0, 0.08))
+    assert reach == pytest.approx(sum(math.hypot(*v) for v in lengths) + 0.25, abs=REACH_ABS)
+    qs = robot.sample_joints(np.random.default_rng(0), 64)
+    first = np.array([0.0, 0.0, 0.4])  # the SCARA URDF's shoulder origin above the base
+    for q in qs:
+        assert np.linalg.norm(np.ravel(robot.fk(q, robot.phi_true).full()) - first) <= reach
 
 
 def test_derived_gains_follow_the_stated_rule():
@@ -108,7 +107,7 @@ def test_summary_json_reports_the_rule_and_its_numbers():
     result = annsym.simulate(s, annsym.SimulationConfig(mode="sampled", duration=0.05), quiet=True, warn=False)
     report = _strict(json.dumps(summary(result)["derived_defaults"], allow_nan=False))
     assert "K2" in report["fields"] and "kappa" in report["rule"]
-    assert report["reach_m"] == pytest.approx(1.8, abs=REACH_ABS)
+    assert report["reach_m"] == pytest.approx(1.8, abs=REACH_ABS)  # l1 + l2
     assert report["K2"] == pytest.approx(list(s.params.K2), rel=DERIVED_RULE_REL)
     assert report["rate_over_limit"] >= defaults.RATE_MARGIN
     puma = annsym.simulate(annsym.Scenario(), annsym.SimulationConfig(mode="sampled", duration=0.01), quiet=True)
