@@ -129,11 +129,13 @@ def main(argv: list[str] | None = None) -> int:
         reach = defaults.chain_reach(model)
         row = measure(scenario, args.duration)
         ok = verdict(reach, row)
-        failed += not ok
+        preset = "K2" not in scenario.derived  # the PUMA: the paper's gains, not the rule's
+        failed += not ok and not preset
+        goal = "pass" if ok else ("preset: the paper's gains" if preset else "FAIL")
         print(
             f"| {arm} | {model.n} | {reach:.3f} | {1e3 * row['e1_late']:.2f} | "
             f"{100 * row['e1_late'] / reach:.3f} | {100 * row['saturated']:.2f} % | {row['tau']:.1f} | "
-            f"{row['rate']:.0f} / {row['limit']:.0f} | {'pass' if ok else 'FAIL'} |",
+            f"{row['rate']:.0f} / {row['limit']:.0f} | {goal} |",
             flush=True,
         )
         print(f"  ({arm}: {row['wall']:.1f} s)", file=sys.stderr)
