@@ -37,7 +37,6 @@ QUICK_CELLS: dict[str, tuple[str, ...]] = {
 TASK_AXES = "issue 18 item 3: no --task-axes option yet"
 STRICT_JSON = "issue 18 item 4: Infinity written for 'no limit' (tau_max, dtau_max)"
 RELATIVE_OUT = "issue 18 item 1: build with a relative --out"
-DEFAULTS = "issue 18: the derived defaults do not track to 0.5 % of the reach yet"
 
 
 def _keys(arm: str, keys: tuple[str, ...], reason: str) -> dict[tuple[str, str], str]:
@@ -52,7 +51,6 @@ XFAIL: dict[tuple[str, str], str] = {
     **_keys("planar2", ("json:mujoco",), STRICT_JSON),
     **_keys("planar2", ("run:build-m4", "json:build-m4"), RELATIVE_OUT),
     **_keys("ur5", ("json:simulate", "json:simulate-c"), STRICT_JSON),
-    **_keys("ur5", ("tracking",), DEFAULTS),
     **_keys("double_pendulum", ("run:verify", "run:simulate", "run:simulate-c"), TASK_AXES),
     **_keys("double_pendulum", ("json:simulate", "json:simulate-c", "c≡python", "tracking"), TASK_AXES),
 }
