@@ -8,10 +8,11 @@ sampled-stability limit of SPEC §8 (:func:`annsym.defaults.coupled_stability_ra
 b exactly and the rate constraint is a bound: b ≤ rate / (RATE_MARGIN · limit).
 
 Cost (to minimise) of a candidate: the 95th percentile over the samples of max ‖e1‖ for t ≥ the
-set's settle time [m], times (1 + SATURATION_PENALTY · excess) when more than
-MAX_SATURATED_FRACTION of a sample's logged rows were changed by an actuator limit (the torque
-limits are those of the scenario: ``tau_max``, e.g. the derived effort limits), and DIVERGED_COST
-for a sample that diverged; the result is the best candidate that meets the constraints. The
+set's settle time [m]; INFEASIBLE_COST · (1 + excess) when more than MAX_SATURATED_FRACTION of a
+sample's logged rows were changed by an actuator limit (the torque limits are those of the
+scenario: ``tau_max``, e.g. the derived effort limits), so that the search first meets the
+constraint; DIVERGED_COST for a sample that diverged. The result is the best candidate that meets
+the constraints; when none does within the budget nothing is written (exit status 2). The
 optimiser is :func:`scipy.optimize.differential_evolution`: maintained, bounded, derivative free
 and global — the cost is a percentile of simulated runs, with steps where a sample starts to
 saturate or diverges, which gradient methods handle badly; with two variables a generation is a
@@ -46,10 +47,11 @@ MAX_SAMPLES = 64
 #: the search box of the log2-factors on K1 (a) and on the inner-loop gain (b)
 LOG2_K1_BOUNDS = (-1.0, 3.0)
 LOG2_GAIN_BOUNDS = (-3.0, 1.0)
-#: the constraints: at most this fraction of a sample's logged rows changed by a limit, the
-#: penalty factor per unit of excess, and the cost [m] of a diverged sample
+#: the constraints: at most this fraction of a sample's logged rows changed by a limit; the
+#: cost [m] of a candidate that saturates more (INFEASIBLE_COST · (1 + excess): worse than any
+#: candidate that meets it, and less excess better) and of one with a diverged sample
 MAX_SATURATED_FRACTION = 0.01
-SATURATION_PENALTY = 1000.0
+INFEASIBLE_COST = 1.0
 DIVERGED_COST = 1e3
 #: candidates of the shortest search: the start, the initial population (popsize 4 × 2
 #: variables) and one generation; their work is checked against annsym.budget's limits first
@@ -184,7 +186,7 @@ class Objective:
         saturated = max(float(r["saturated_rows"]) / max(n, 1.0) for r, n in zip(rows, n_rows, strict=True))
         p95 = float(np.percentile(e1, PERCENTILE))
         excess = max(0.0, saturated - MAX_SATURATED_FRACTION)
-        cost = p95 * (1.0 + SATURATION_PENALTY * excess) if not diverged else DIVERGED_COST
+        cost = DIVERGED_COST if diverged else (INFEASIBLE_COST * (1.0 + excess) if excess > 0 else p95)
         return Evaluation(x, cost, p95, float(np.max(e1)), saturated, diverged)
 
     def __call__(self, xs: np.ndarray) -> np.ndarray:
@@ -346,6 +348,14 @@ def run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         engine.stop_all()  # the running engines end now; nothing is written
         raise
+    if not feasible(after):
+        if not args.quiet:
+            print(table(before, after, reach, base, candidate(base, after.x)))
+        raise UserError(
+            f"no candidate met the constraints within {budget:g} s (at most {100 * MAX_SATURATED_FRACTION:g} % of "
+            f"the rows saturated, none diverged): the best saturated {100 * after.saturated:.2f} %; nothing written "
+            "(raise --budget-s, or start from other gains with --config)"
+        )
     tuned = candidate(base, after.x)
     write_config(args.out, tuned, before, after, reach)
     if not args.quiet:
