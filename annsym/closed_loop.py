@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -31,6 +32,9 @@ from annsym.layout import MEASUREMENT_INPUTS, MEMORY_PORTS, STATE_PORTS, param_i
 from annsym.robot import RobotModel
 from annsym.robots.description import RobotDescription
 from annsym.sensing import SensingModel, measure, param_size, sensing_columns, state_size
+
+if TYPE_CHECKING:
+    from annsym.scenario import Scenario
 
 
 def log_columns(n: int, m: int, p: int) -> list[str]:
@@ -53,9 +57,24 @@ PLANT_STEP = 1e-4
 
 
 def plant_substeps(sample_period: float, plant_step: float = PLANT_STEP) -> int:
-    """Plant RK4 steps per sample: the fewest of at most ``plant_step`` [s] each. One rule
-    for the Python simulation, the generated C harness, the soak and the firmware."""
+    """Plant RK4 steps per sample: the fewest of at most ``plant_step`` [s] each (inf: one).
+    One rule for the Python simulation, the generated C harness, the soak and the firmware."""
     return max(1, math.ceil(sample_period / plant_step - 1e-9))
+
+
+def plant_step_for(scenario: Scenario, largest: float = PLANT_STEP) -> float:
+    """The plant RK4 step [s] of ``scenario`` (SPEC §7): the smaller of ``largest`` and the
+    stiffness bound of its friction (:meth:`annsym.scenario.Scenario.plant_step_rule`:
+    h <= c / max_q λ_max(M⁻¹K)). The one place every backend takes its plant step from: the
+    Python rollout, the host C plant, the firmware, the study engine, the MuJoCo plant and the
+    budget (the PUMA's bound, 0.81 ms, leaves 0.1 ms as it was)."""
+    return min(largest, scenario.plant_step_rule()["bound_s"])
+
+
+def scenario_substeps(scenario: Scenario, sample_period: float, largest: float = PLANT_STEP) -> int:
+    """Plant RK4 steps per sample of ``sample_period`` [s] for ``scenario``:
+    :func:`plant_substeps` of :func:`plant_step_for`."""
+    return plant_substeps(sample_period, plant_step_for(scenario, largest))
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,8 @@ where neither the user nor the robot's preset (:mod:`annsym.robots.presets`) giv
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from annsym.batch import evaluate
@@ -164,6 +166,55 @@ def stability_rate(robot: RobotModel, K2: np.ndarray, delta_M: float, epsilon: f
     _, _, m_ii = inertia_bounds(robot)
     slope = 2 * k_u * delta_M**2 / epsilon
     return float(np.max((np.asarray(K2, dtype=float) + slope) / (2 * np.maximum(m_ii, 1e-12))))
+
+
+# --- plant step -------------------------------------------------------------------------------
+#: Safety factor c of the plant step rule h <= c min_i m_ii / k_i **(choice)**: RK4 on
+#: ẋ = −λx is stable for hλ <= 2.785; c = 1 keeps the stiffest friction mode well inside it.
+PLANT_STEP_SAFETY = 1.0
+
+
+def friction_slopes(robot: RobotModel) -> np.ndarray:
+    """Per joint the largest slope ∂F_i/∂q̇_i of the plant's friction (SPEC §2, the model's
+    :attr:`annsym.robot.RobotModel.friction_model`) [N m s/rad]:
+    B G² (viscous) plus |G| max(|Tc+|, |Tc−|) / v_s (the smoothed Coulomb term |G| Tc(q̇) has
+    slope |G| (1 − s²)(a + 2bs) / v_s, s = tanh(q̇/v_s), a, b the odd and even halves of Tc;
+    its largest magnitude is at most max(|Tc+|, |Tc−|) / v_s, reached at q̇ = 0 when Tc is odd)."""
+    friction = robot.friction_model
+    slopes = []
+    for drive in robot.description.drives:
+        k = drive.viscous * drive.gear_ratio**2 if friction.viscous else 0.0
+        if friction.coulomb:
+            k += abs(drive.gear_ratio) * max(abs(drive.coulomb_pos), abs(drive.coulomb_neg)) / friction.v_s
+        slopes.append(abs(k))
+    return np.array(slopes, dtype=float)
+
+
+def plant_step_rule(robot: RobotModel) -> dict:
+    """The plant's stiffness bound on its RK4 step (SPEC §7): h <= c / λ [s], λ [1/s] the
+    largest eigenvalue of M(q)⁻¹ K over the seeded sample of the joint ranges, K = diag(k_i)
+    the friction slopes (:func:`friction_slopes`), c = :data:`PLANT_STEP_SAFETY`. λ is at least
+    max_i k_i / min_q M_ii (the joint alone) and at most max_i k_i / m1 (Property 2): the
+    joint-by-joint ratio is not enough where the inertia couples, as on an arm whose light
+    wrist rides on heavier joints (the eigenvalue counts the inertia the wrist sees).
+
+    Returns ``bound_s`` (inf without friction), ``stiffness_per_s`` (λ), ``safety``, the
+    largest ``slope`` k_i [N m s/rad] and the ``joint`` (1-based) of the largest k_i / M_ii
+    with that ratio ``joint_stiffness_per_s`` [1/s] (None and 0 without friction)."""
+    k = friction_slopes(robot)
+    out = {"bound_s": math.inf, "stiffness_per_s": 0.0, "safety": PLANT_STEP_SAFETY, "slope": float(k.max())}
+    out |= {"joint": None, "joint_stiffness_per_s": 0.0}
+    if not np.any(k > 0):
+        return out
+    Ms = _mass_matrices(robot)
+    root = np.sqrt(k)
+    scaled = root[:, None] * np.linalg.inv(Ms) * root[None, :]  # K^½ M⁻¹ K^½: the eigenvalues of M⁻¹ K
+    lam = float(np.linalg.eigvalsh(scaled).max())
+    ratio = k / np.diagonal(Ms, axis1=1, axis2=2).min(axis=0)
+    i = int(np.argmax(ratio))
+    out |= {"bound_s": PLANT_STEP_SAFETY / lam, "stiffness_per_s": lam, "joint": i + 1}
+    out["joint_stiffness_per_s"] = float(ratio[i])
+    return out
 
 
 def derived_params(robot: RobotModel, base: dict) -> tuple[dict, tuple[str, ...]]:

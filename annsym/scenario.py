@@ -250,6 +250,11 @@ class Scenario:
         p = self.params
         return defaults.stability_rate(self.model, vec["K2"], p.delta_M, p.epsilon, p.k_u)
 
+    def plant_step_rule(self) -> dict:
+        """The stiffness bound of the plant's friction on its RK4 step and its numbers (SPEC §7;
+        :func:`annsym.defaults.plant_step_rule`); ``bound_s`` [s] is inf without friction."""
+        return dict(_plant_step_rule(self.robot, self.friction))
+
     @property
     def description(self) -> str:
         """One line: robot, trajectory, disturbance, initial configuration."""
@@ -304,6 +309,11 @@ def _derived_trajectories(desc: Any, friction: FrictionModel, q0: tuple[float, .
 def _derived_params(desc: Any, friction: FrictionModel, paper: ControllerParams) -> tuple[ControllerParams, list[str]]:
     values, names = defaults.derived_params(robot_model(desc, friction), paper.to_dict())
     return paper.with_values(**{k: values[k] for k in names}), list(names)
+
+
+@cache
+def _plant_step_rule(desc: Any, friction: FrictionModel) -> dict:
+    return defaults.plant_step_rule(robot_model(desc, friction))
 
 
 @cache

@@ -110,9 +110,10 @@ RECORD_SECONDS = 10.0
 RECORD_COUNT = 1200
 
 
-def _driver_source(work: Path, manifest: dict) -> Path:
+def _driver_source(work: Path, manifest: dict, n_sub: int | None = None) -> Path:
     """The driver of the tree ``manifest`` describes: its scenario's q(0), disturbance gain
-    and default rate (its trajectory and plant are the tree's host/ code)."""
+    and default rate (its trajectory and plant are the tree's host/ code); ``n_sub`` plant
+    RK4 steps per sample (None: :func:`codegen.host.plant_substeps` of the PUMA's plant step)."""
     rate = manifest["defaults"]["sample_rate"]
     scenario = manifest["scenario"]
     env = jinja2.Environment(undefined=jinja2.StrictUndefined, keep_trailing_newline=True, autoescape=False)  # noqa: S701
@@ -121,7 +122,7 @@ def _driver_source(work: Path, manifest: dict) -> Path:
         banner="/* annsym bench driver (codegen/templates/bench_main.c.j2) */",
         nrec=round(RECORD_SECONDS * rate),
         nrec_count=RECORD_COUNT,
-        n_sub=plant_substeps(rate),
+        n_sub=plant_substeps(rate) if n_sub is None else n_sub,
         q0=", ".join(c_real(v, "double") for v in scenario["q0"]),
         gain=c_real(scenario["disturbance_gain"], "double"),
     )
@@ -130,10 +131,12 @@ def _driver_source(work: Path, manifest: dict) -> Path:
     return path
 
 
-def build_bench(tree: Path, build: str, work: Path, manifest: dict) -> tuple[Path, list[Path], list[Path]]:
-    """The bench executable of ``build`` of ``tree`` (``manifest``: the tree's), its
-    controller objects and stack-usage files (``.su``; the call-graph files ``.ci`` lie
-    beside them)."""
+def build_bench(
+    tree: Path, build: str, work: Path, manifest: dict, n_sub: int | None = None
+) -> tuple[Path, list[Path], list[Path]]:
+    """The bench executable of ``build`` of ``tree`` (``manifest``: the tree's; ``n_sub`` as
+    :func:`_driver_source`), its controller objects and stack-usage files (``.su``; the
+    call-graph files ``.ci`` lie beside them)."""
     ctl, host = tree / build, tree / "host"
     out = work / build
     out.mkdir(parents=True, exist_ok=True)
@@ -144,7 +147,7 @@ def build_bench(tree: Path, build: str, work: Path, manifest: dict) -> tuple[Pat
         for n in ("annsym_plant.c", "annsym_plant_casadi.c")
     ]
     driver_flags = (*BENCH_FLAGS, "-DANNSYM_BENCH_CALLGRIND") if Path(CALLGRIND_HEADER).is_file() else BENCH_FLAGS
-    main_obj = compile_object(_driver_source(out, manifest), out, [ctl, host], driver_flags)
+    main_obj = compile_object(_driver_source(out, manifest, n_sub), out, [ctl, host], driver_flags)
     exe = link([main_obj, *ctl_objs, *host_objs], out / "bench", ("-O2",))
     # -fstack-usage names its file after the object being written (compile_object's temporary)
     return exe, ctl_objs, sorted(p for obj in ctl_objs for p in obj.parent.glob(f"{obj.stem}*.su"))
@@ -227,9 +230,16 @@ def stack_depth(su_files: Sequence[Path]) -> int:
 
 
 def host_rows(
-    tree: Path, builds: Sequence[str], steps: int, runs: int, callgrind: bool = True, work: Path | None = None
+    tree: Path,
+    builds: Sequence[str],
+    steps: int,
+    runs: int,
+    callgrind: bool = True,
+    work: Path | None = None,
+    n_sub: int | None = None,
 ) -> list[dict[str, Any]]:
-    """One row per build with the host figures (see the module docstring)."""
+    """One row per build with the host figures (see the module docstring; ``n_sub`` as
+    :func:`_driver_source`)."""
     manifest = json.loads((tree / "manifest.json").read_text())
     info = {b["name"]: b for b in manifest["builds"]}
     from codegen.progress import progress
@@ -239,7 +249,7 @@ def host_rows(
         base = Path(work) if work is not None else Path(tmp)
         for build in builds:
             bar.set_postfix_str(build)
-            exe, objs, sus = build_bench(tree, build, base, manifest)
+            exe, objs, sus = build_bench(tree, build, base, manifest, n_sub)
             median, _ = time_per_step(exe, steps, runs)
             row: dict[str, Any] = {
                 "target": HOST_TARGET if compiler() == "gcc" else f"host {compiler()} -O2",
@@ -314,7 +324,8 @@ def run(args: argparse.Namespace) -> int:
     builds = [b.strip() for b in args.builds.split(",") if b.strip()]
     scenario, tree = scenario_and_tree(args)
     manifest = json.loads((tree / "manifest.json").read_text())
-    rows = host_rows(tree, builds, args.steps, args.runs, callgrind=not args.no_callgrind)
+    n_sub = plant_substeps(manifest["defaults"]["sample_rate"], scenario)  # type: ignore[arg-type]
+    rows = host_rows(tree, builds, args.steps, args.runs, callgrind=not args.no_callgrind, n_sub=n_sub)
     columns = dict(COLUMNS)
     note = ""
     if not args.no_m4:

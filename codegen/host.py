@@ -79,9 +79,11 @@ def write_noise_file(scenario: Scenario, path: Path, n_samples: int) -> None:
     np.ascontiguousarray(noise, dtype=np.float64).tofile(path)
 
 
-def plant_substeps(rate: float) -> int:
-    """RK4 plant steps per sample at ``rate`` [Hz]: :func:`annsym.closed_loop.plant_substeps`."""
-    return closed_loop.plant_substeps(1.0 / rate)
+def plant_substeps(rate: float, scenario: Scenario | None = None) -> int:
+    """RK4 plant steps per sample at ``rate`` [Hz] for ``scenario`` (None: the paper's):
+    :func:`annsym.closed_loop.scenario_substeps`, the plant step bounded by the friction's
+    stiffness as in the Python simulation."""
+    return closed_loop.scenario_substeps(scenario if scenario is not None else Scenario(), 1.0 / rate)
 
 
 def tree_key(scenario: Scenario) -> dict:
@@ -193,7 +195,7 @@ def run_closed_loop_c(
         "--log-period",
         repr(per_log * Ts),
         "--substeps",
-        str(n_sub if n_sub is not None else plant_substeps(rate)),
+        str(n_sub if n_sub is not None else plant_substeps(rate, scenario)),
         "--disturbance",
         repr(float(gain)),
         "--params",

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from annsym.closed_loop import log_columns, plant_substeps
+from annsym.closed_loop import log_columns, scenario_substeps
 from annsym.params import ControllerParams
 from annsym.scenario import Scenario
 from codegen.embedded.build import BuildResult, build_cached
@@ -182,11 +182,16 @@ def _bits(value: float, real_bytes: int) -> str:
 
 
 def closed_loop_args(
-    duration: float, rate: float, log_period: float, disturbance: bool | float = True
+    duration: float,
+    rate: float,
+    log_period: float,
+    disturbance: bool | float = True,
+    scenario: Scenario | None = None,
 ) -> ClosedLoopArgs:
     """Rows at t = 0, Δ, …, duration as the simulation logs them (sim.simulate): Δ rounded
-    to whole samples, plant sub-steps by :func:`annsym.closed_loop.plant_substeps`;
-    ``disturbance`` the gain of τ_ed (True = 1, False = 0, or a number ≥ 0)."""
+    to whole samples, plant sub-steps by :func:`annsym.closed_loop.scenario_substeps` of
+    ``scenario`` (None: the paper's); ``disturbance`` the gain of τ_ed (True = 1, False = 0,
+    or a number ≥ 0)."""
     for name, value in (("duration", duration), ("rate", rate), ("log_period", log_period)):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
@@ -195,7 +200,7 @@ def closed_loop_args(
         raise ValueError(f"disturbance gain must be a finite number >= 0, got {disturbance!r}")
     Ts = 1.0 / rate
     per_log = max(1, round(log_period / Ts))
-    n_sub = plant_substeps(Ts)
+    n_sub = scenario_substeps(scenario if scenario is not None else Scenario(), Ts)
     n_rows = max(1, round(duration / (per_log * Ts))) + 1
     return ClosedLoopArgs(n_rows, per_log, n_sub, Ts, gain)
 
@@ -453,7 +458,7 @@ def scenario_args(
     scenario = scenario if scenario is not None else Scenario()
     params = params if params is not None else scenario.params
     gain = scenario.disturbance_gain if disturbance else 0.0
-    args = closed_loop_args(duration, rate, log_period, gain)
+    args = closed_loop_args(duration, rate, log_period, gain, scenario)
     if params == build_scenario(scenario).params:
         return args
     return args.with_params(params, Path(workdir), real_bytes, scenario)

@@ -303,7 +303,8 @@ def run_soak(
 ) -> SoakResult:
     """Build and run the soak of ``scenario`` (None: the paper's) for ``seconds`` of simulated
     time at ``rate`` [Hz] (None: the scenario's sample rate), plant RK4 steps of at most
-    1e-4 s (:func:`codegen.host.plant_substeps`, as the Python simulation), one row per
+    1e-4 s or the friction's stiffness bound (:func:`codegen.host.plant_substeps`, as the
+    Python simulation), one row per
     ``report_period`` [s], τ_ed times ``disturbance_gain`` (None: the scenario's); ``tree``:
     a generated tree of the scenario (None: :func:`codegen.host.scenario_tree`); ``on_line``
     gets every CSV line as it is printed."""
@@ -323,7 +324,7 @@ def run_soak(
         "--report-period",
         repr(float(report_period)),
         "--substeps",
-        str(plant_substeps(rate)),
+        str(plant_substeps(rate, scenario)),
         "--disturbance",
         repr(float(gain)),
     ]

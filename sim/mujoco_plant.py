@@ -173,7 +173,7 @@ def simulate_mujoco(
     if note and not quiet:
         print(f"annsym: note: {note}; the MuJoCo model takes it as given", file=sys.stderr)
     started = time.perf_counter()
-    timing = config.timing(scenario.params)
+    timing = config.timing(scenario)
     Ts, n_sub, per_log = timing.dt, timing.n_sub, timing.steps_per_log
     n_rows = max(1, round(config.duration / timing.log_period)) + 1  # rows at 0, Δ, ..., T
     n_samples = (n_rows - 1) * per_log + 1

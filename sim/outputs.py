@@ -10,6 +10,8 @@ import numpy as np
 
 import annsym
 from annsym import strict_json
+from annsym.closed_loop import PLANT_STEP
+from annsym.scenario import Scenario
 from sim.simulate import SimulationResult
 
 __all__ = ["metrics_window", "read_csv", "summary", "tracking_line", "write_csv", "write_summary"]
@@ -44,6 +46,16 @@ def metrics_window(t: np.ndarray) -> dict[str, Any]:
     return out
 
 
+def plant_step_facts(scenario: Scenario) -> dict[str, Any]:
+    """The plant step rule's numbers (SPEC §7, :func:`annsym.defaults.plant_step_rule`):
+    ``bound_s`` [s] (None without friction), ``stiffness_per_s`` λ [1/s], ``safety``, the
+    largest friction ``slope`` [N m s/rad], the stiffest ``joint`` alone and its
+    ``joint_stiffness_per_s`` [1/s], and ``largest_step_s``, the plant step it bounds [s]."""
+    rule = scenario.plant_step_rule()
+    bound = rule["bound_s"]
+    return rule | {"bound_s": bound if math.isfinite(bound) else None, "largest_step_s": PLANT_STEP}
+
+
 def summary(result: SimulationResult) -> dict[str, Any]:
     """Scalar facts of one run (SI units). Tracking over the window ``metrics_window`` (t ≥ 1 s,
     :func:`metrics_window`): ``max_abs_e1_after_1s`` the largest |e1_i| over the window and all
@@ -66,6 +78,7 @@ def summary(result: SimulationResult) -> dict[str, Any]:
         "mode": timing.mode,
         "controller_rate_hz": 1.0 / timing.dt if timing.mode == "sampled" else None,
         "integration_step_s": timing.dt / timing.n_sub,
+        "plant_step_rule": plant_step_facts(result.scenario),
         "duration_s": float(t[-1]) if len(t) else 0.0,
         "samples_logged": len(t),
         "e1_initial": e1[0].tolist() if len(t) else None,

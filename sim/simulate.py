@@ -19,7 +19,7 @@ import numpy as np
 
 from annsym import budget
 from annsym.budget import Limits
-from annsym.closed_loop import PLANT_STEP, ClosedLoop, Timing, log_columns, plant_substeps
+from annsym.closed_loop import PLANT_STEP, ClosedLoop, Timing, log_columns, plant_step_for, plant_substeps
 from annsym.params import ControllerParams
 from annsym.registry import registry
 from annsym.scenario import Scenario
@@ -45,8 +45,10 @@ class SimulationConfig:
     """How to simulate a scenario. Defaults reproduce Section 5 (continuous, 10 s).
 
     ``rate`` [Hz]: controller rate in sampled mode (None = the scenario's ``sample_rate``);
-    ``continuous_step`` [s]: RK4 step of the continuous form **(choice)**; ``plant_step``
-    [s]: largest plant RK4 sub-step between samples **(choice)**; ``log_period`` [s];
+    ``continuous_step`` [s]: largest RK4 step of the continuous form **(choice)**;
+    ``plant_step`` [s]: largest plant RK4 sub-step between samples **(choice)**; both are
+    divided further where the plant's friction is stiffer (:func:`annsym.closed_loop.plant_step_for`);
+    ``log_period`` [s];
     ``chunk`` [s]: simulated time per compiled call (progress granularity).
     """
 
@@ -66,13 +68,22 @@ class SimulationConfig:
         if self.rate is not None:
             check_positive("rate", self.rate, "Hz")
 
-    def timing(self, params: ControllerParams) -> Timing:
-        """The time discretisation: steps per log row rounded so rows fall on steps."""
+    def plant_step_for(self, scenario: Scenario) -> float:
+        """The largest plant RK4 step [s] of ``scenario`` in this mode: ``plant_step`` (sampled)
+        or ``continuous_step`` (continuous), bounded by the stiffness of its friction
+        (:func:`annsym.closed_loop.plant_step_for`)."""
+        largest = self.continuous_step if self.mode == "continuous" else self.plant_step
+        return plant_step_for(scenario, largest)
+
+    def timing(self, scenario: Scenario) -> Timing:
+        """The time discretisation of ``scenario``: steps per log row rounded so rows fall on
+        steps; the continuous step is ``continuous_step`` divided into the fewest equal steps
+        within the plant's stiffness bound (so the log grid stays that of ``continuous_step``)."""
         if self.mode == "continuous":
-            dt, n_sub = self.continuous_step, 1
+            dt, n_sub = self.continuous_step / plant_substeps(self.continuous_step, self.plant_step_for(scenario)), 1
         else:
-            dt = 1.0 / (self.rate if self.rate is not None else params.sample_rate)
-            n_sub = plant_substeps(dt, self.plant_step)
+            dt = 1.0 / (self.rate if self.rate is not None else scenario.params.sample_rate)
+            n_sub = plant_substeps(dt, self.plant_step_for(scenario))
         steps_per_log = max(1, round(self.log_period / dt))
         return Timing(self.mode, dt, n_sub, steps_per_log)
 
@@ -108,7 +119,7 @@ class SimulationResult:
         backend: str,
     ) -> SimulationResult:
         """Rows logged by another backend (the C or QEMU closed loop) on ``config``'s grid."""
-        timing = config.timing(scenario.params)
+        timing = config.timing(scenario)
         return cls(list(columns), np.asarray(rows), config, scenario, timing, wall_time_s, False, backend=backend)
 
     @property
@@ -203,7 +214,7 @@ def simulate(
         return simulate_mujoco(scenario, config, quiet=quiet)
     params = scenario.params
     started = time.perf_counter()
-    timing = config.timing(params)
+    timing = config.timing(scenario)
     n_total = max(1, round(config.duration / timing.log_period)) + 1  # rows at 0, Δ, ..., T
     sensing = scenario.sensing
     # the chunk does not depend on the duration: one compiled unit serves every duration (a
@@ -278,7 +289,7 @@ def run_size(scenario: Scenario, config: SimulationConfig) -> budget.RunSize:
     """What sizes the run of ``scenario`` with ``config`` (:class:`annsym.budget.RunSize`),
     from the settings alone: nothing is built."""
     desc = scenario.robot
-    timing = config.timing(scenario.params)
+    timing = config.timing(scenario)
     columns = len(log_columns(desc.n, desc.m, desc.p))
     columns += len(sensing_columns(desc.n, desc.m)) if scenario.sensing.active else 0
     return budget.RunSize(
@@ -303,7 +314,7 @@ def check_rate(scenario: Scenario, config: SimulationConfig) -> None:
     if config.mode != "sampled":
         return
     rate, setting = (config.rate, "rate") if config.rate is not None else (scenario.sample_rate, "sample_rate")
-    budget.check_rate(rate, scenario.stability_rate(), config.plant_step, setting, scenario.robot.name)
+    budget.check_rate(rate, scenario.stability_rate(), config.plant_step_for(scenario), setting, scenario.robot.name)
     budget.check_trajectory_rate(rate, scenario.trajectory, setting)
 
 
@@ -393,7 +404,7 @@ def check_log_size(scenario: Scenario, config: SimulationConfig) -> None:
     desc = scenario.robot
     n_cols = len(log_columns(desc.n, desc.m, desc.p))
     n_cols += len(sensing_columns(desc.n, desc.m)) if scenario.sensing.active else 0
-    log_period = config.timing(scenario.params).log_period
+    log_period = config.timing(scenario).log_period
     rows = config.duration / log_period + 1
     budget = max_log_bytes()
     if rows * n_cols * 8 > budget:

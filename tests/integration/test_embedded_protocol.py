@@ -9,6 +9,7 @@ import pytest
 
 from annsym.closed_loop import log_columns
 from annsym.params import ControllerParams
+from annsym.scenario import Scenario
 from codegen import qemu
 from codegen.embedded.toolchain import CallGraph, ToolchainError
 from sim.simulate import SimulationConfig
@@ -22,9 +23,7 @@ COLUMNS = log_columns(3, 3, 4)
 def test_timing_matches_simulation(duration, rate, log_period):
     """Rows, samples per row and plant sub-steps as sim.simulate has them (SPEC §7)."""
     args = qemu.closed_loop_args(duration, rate, log_period)
-    timing = SimulationConfig(mode="sampled", duration=duration, rate=rate, log_period=log_period).timing(
-        ControllerParams()
-    )
+    timing = SimulationConfig(mode="sampled", duration=duration, rate=rate, log_period=log_period).timing(Scenario())
     assert args.samples_per_log == timing.steps_per_log
     assert args.n_sub == timing.n_sub
     assert args.Ts == timing.dt
