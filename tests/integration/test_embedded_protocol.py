@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from annsym.closed_loop import log_columns
-from annsym.params import ControllerParams
 from annsym.scenario import Scenario
 from codegen import qemu
 from codegen.embedded.toolchain import CallGraph, ToolchainError
