@@ -62,13 +62,14 @@ def plant_substeps(sample_period: float, plant_step: float = PLANT_STEP) -> int:
     return max(1, math.ceil(sample_period / plant_step - 1e-9))
 
 
-def plant_step_for(scenario: Scenario, largest: float = PLANT_STEP) -> float:
+def plant_step_for(scenario: Scenario, largest: float = PLANT_STEP, friction_scale: float = 1.0) -> float:
     """The plant RK4 step [s] of ``scenario`` (SPEC §7): the smaller of ``largest`` and the
     stiffness bound of its friction (:meth:`annsym.scenario.Scenario.plant_step_rule`:
-    h <= c / max_q λ_max(M⁻¹K)). The one place every backend takes its plant step from: the
-    Python rollout, the host C plant, the firmware, the study engine, the MuJoCo plant and the
-    budget (the PUMA's bound, 0.81 ms, leaves 0.1 ms as it was)."""
-    return min(largest, scenario.plant_step_rule()["bound_s"])
+    h <= c / max_q λ_max(M⁻¹K)), with K times ``friction_scale`` (a study's sample on the
+    base's model: λ scales with K). The one place every backend takes its plant step from:
+    the Python rollout, the host C plant, the firmware, the study engine, the MuJoCo plant and
+    the budget (the PUMA's bound, 0.81 ms, leaves 0.1 ms as it was)."""
+    return min(largest, scenario.plant_step_rule()["bound_s"] / max(friction_scale, 1e-300))
 
 
 def scenario_substeps(scenario: Scenario, sample_period: float, largest: float = PLANT_STEP) -> int:

@@ -68,22 +68,28 @@ class SimulationConfig:
         if self.rate is not None:
             check_positive("rate", self.rate, "Hz")
 
-    def plant_step_for(self, scenario: Scenario) -> float:
+    def plant_step_for(self, scenario: Scenario, friction_scale: float = 1.0) -> float:
         """The largest plant RK4 step [s] of ``scenario`` in this mode: ``plant_step`` (sampled)
         or ``continuous_step`` (continuous), bounded by the stiffness of its friction
-        (:func:`annsym.closed_loop.plant_step_for`)."""
+        (:func:`annsym.closed_loop.plant_step_for`, ``friction_scale`` as there)."""
         largest = self.continuous_step if self.mode == "continuous" else self.plant_step
-        return plant_step_for(scenario, largest)
+        return plant_step_for(scenario, largest, friction_scale)
 
-    def timing(self, scenario: Scenario) -> Timing:
+    def timing(self, scenario: Scenario, friction_scale: float = 1.0) -> Timing:
         """The time discretisation of ``scenario``: steps per log row rounded so rows fall on
         steps; the continuous step is ``continuous_step`` divided into the fewest equal steps
-        within the plant's stiffness bound (so the log grid stays that of ``continuous_step``)."""
+        within the plant's stiffness bound (so the log grid stays that of ``continuous_step``;
+        ``friction_scale`` as :func:`annsym.closed_loop.plant_step_for`)."""
+        return self.timing_of(scenario.params.sample_rate, self.plant_step_for(scenario, friction_scale))
+
+    def timing_of(self, sample_rate: float, step: float) -> Timing:
+        """:meth:`timing` of a scenario whose ``sample_rate`` [Hz] and plant step ``step`` [s]
+        (:meth:`plant_step_for`) are known."""
         if self.mode == "continuous":
-            dt, n_sub = self.continuous_step / plant_substeps(self.continuous_step, self.plant_step_for(scenario)), 1
+            dt, n_sub = self.continuous_step / plant_substeps(self.continuous_step, step), 1
         else:
-            dt = 1.0 / (self.rate if self.rate is not None else scenario.params.sample_rate)
-            n_sub = plant_substeps(dt, self.plant_step_for(scenario))
+            dt = 1.0 / (self.rate if self.rate is not None else sample_rate)
+            n_sub = plant_substeps(dt, step)
         steps_per_log = max(1, round(self.log_period / dt))
         return Timing(self.mode, dt, n_sub, steps_per_log)
 

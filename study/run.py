@@ -69,8 +69,11 @@ def record(base: Scenario, sample: Sample, settings: StudySettings) -> tuple[np.
     except ValueError as exc:  # a drawn value the scenario refuses (e.g. a gain scaled below 0)
         raise ValueError(f"sample {sample.index} of the set (keys {', '.join(sorted(sample.values))}): {exc}") from exc
     config = settings.config()
-    _check_rate(base, scenario, sample.index, config.plant_step_for(scenario))
-    timing = config.timing(scenario)
+    # the plant step of the base's model with the sample's friction (a payload only adds
+    # inertia; the model of every sample is not built)
+    step = config.plant_step_for(base, float(np.max(changes.friction_scale)))
+    _check_rate(base, scenario, sample.index, step)
+    timing = config.timing_of(scenario.sample_rate, step)
     n_rows = max(1, round(config.duration / timing.log_period)) + 1  # as sim.simulate.simulate
     head = [sample.index, n_rows, timing.steps_per_log, timing.n_sub, timing.dt, changes.disturbance_gain]
     head.append(settings.settle_time)
