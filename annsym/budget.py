@@ -36,7 +36,8 @@ MAX_RATE_HZ = 1e6
 #: and the limit a run is warned about (``ScenarioWarning``), below it refused.
 MIN_RATE_FRACTION = 0.01
 #: Most plant RK4 sub-steps per controller sample (they are unrolled in the compiled sample):
-#: with the default plant step of 0.1 ms, rates below 10 Hz.
+#: with the default plant step of 0.1 ms, rates below 10 Hz; with a stiffer plant's step
+#: (:func:`annsym.closed_loop.plant_step_for`, e.g. the Z1's 6.0 µs) higher rates.
 MAX_PLANT_SUBSTEPS = 1000
 #: Largest input file [bytes] by kind: TOML (parameters, robot data, uncertainty sets), URDF, CSV.
 MAX_INPUT_BYTES = {"toml": 4 << 20, "urdf": 64 << 20, "csv": 256 << 20}
@@ -176,7 +177,9 @@ def chain(n: int) -> Estimate:
 # --- rates ------------------------------------------------------------------------------------
 def min_rate(stability_rate: float, plant_step: float) -> float:
     """The lowest controller rate [Hz] accepted: :data:`MIN_RATE_FRACTION` of the
-    sampled-stability limit, and at most :data:`MAX_PLANT_SUBSTEPS` plant steps per sample."""
+    sampled-stability limit, and at most :data:`MAX_PLANT_SUBSTEPS` plant steps per sample of
+    ``plant_step`` [s], the scenario's (:func:`annsym.closed_loop.plant_step_for`: bounded by
+    its friction's stiffness)."""
     return max(MIN_RATE_FRACTION * stability_rate, 1.0 / (MAX_PLANT_SUBSTEPS * plant_step))
 
 
