@@ -169,8 +169,9 @@ def stability_rate(robot: RobotModel, K2: np.ndarray, delta_M: float, epsilon: f
 
 
 # --- plant step -------------------------------------------------------------------------------
-#: Safety factor c of the plant step rule h <= c min_i m_ii / k_i **(choice)**: RK4 on
-#: ẋ = −λx is stable for hλ <= 2.785; c = 1 keeps the stiffest friction mode well inside it.
+#: Safety factor c of the plant step rule h <= c / λ (:func:`plant_step_rule`) **(choice)**:
+#: RK4 on ẋ = −λx is stable for hλ <= 2.785; c = 1 keeps the stiffest friction mode well
+#: inside it (and covers a study's φ_J changing M by a little).
 PLANT_STEP_SAFETY = 1.0
 
 
