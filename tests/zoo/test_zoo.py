@@ -33,28 +33,6 @@ QUICK_CELLS: dict[str, tuple[str, ...]] = {
     "double_pendulum": ("verify", "simulate", "simulate-c"),
 }
 
-#: what the other branches of issue 18 fix, by reason
-TASK_AXES = "issue 18 item 3: no --task-axes option yet"
-STRICT_JSON = "issue 18 item 4: Infinity written for 'no limit' (tau_max, dtau_max)"
-RELATIVE_OUT = "issue 18 item 1: build with a relative --out"
-
-
-def _keys(arm: str, keys: tuple[str, ...], reason: str) -> dict[tuple[str, str], str]:
-    """{(arm, key): reason} for each of ``keys``."""
-    return {(arm, key): reason for key in keys}
-
-
-#: (arm, "run:COMMAND" | "json:COMMAND" | check) -> why it fails today (the fix is on another
-#: branch of issue 18); un-mark once it is merged
-XFAIL: dict[tuple[str, str], str] = {
-    **_keys("planar2", ("json:simulate", "json:simulate-c", "json:simulate-qemu", "json:generate"), STRICT_JSON),
-    **_keys("planar2", ("json:mujoco",), STRICT_JSON),
-    **_keys("planar2", ("run:build-m4", "json:build-m4"), RELATIVE_OUT),
-    **_keys("ur5", ("json:simulate", "json:simulate-c"), STRICT_JSON),
-    **_keys("double_pendulum", ("run:verify", "run:simulate", "run:simulate-c"), TASK_AXES),
-    **_keys("double_pendulum", ("json:simulate", "json:simulate-c", "c≡python", "tracking"), TASK_AXES),
-}
-
 #: the tools each command needs beyond Python (skipped with the install command without them)
 TOOLS: dict[str, tuple[str, ...]] = {
     "simulate-c": ("gcc",),
@@ -66,17 +44,15 @@ TOOLS: dict[str, tuple[str, ...]] = {
 JSON_COMMANDS = tuple(c for c in COMMANDS if c != "verify")
 
 
-def _marks(arm: str, key: str, commands: tuple[str, ...]) -> list[pytest.MarkDecorator]:
-    """xfail where XFAIL names (arm, key); the tools of ``commands``."""
-    reason = XFAIL.get((arm, key))
-    marks = [pytest.mark.xfail(strict=False, reason=reason)] if reason else []
-    return marks + [pytest.mark.needs_tool(tool) for c in commands for tool in TOOLS.get(c, ())]
+def _marks(commands: tuple[str, ...]) -> list[pytest.MarkDecorator]:
+    """The tools of ``commands`` (skipped with the install command without them)."""
+    return [pytest.mark.needs_tool(tool) for c in commands for tool in TOOLS.get(c, ())]
 
 
 def _cell_cases(kind: str, commands: tuple[str, ...]) -> list:
     """pytest params (arm, command) of the quick cells among ``commands``, key "kind:command"."""
     return [
-        pytest.param(arm, c, marks=_marks(arm, f"{kind}:{c}", (c,)), id=f"{arm}-{c}")
+        pytest.param(arm, c, marks=_marks((c,)), id=f"{arm}-{c}")
         for arm, cells in QUICK_CELLS.items()
         for c in cells
         if c in commands
@@ -86,9 +62,7 @@ def _cell_cases(kind: str, commands: tuple[str, ...]) -> list:
 def _arm_cases(check: str, needs: tuple[str, ...]) -> list:
     """pytest params (arm) of a check that reads the logs of ``needs``."""
     return [
-        pytest.param(arm, marks=_marks(arm, check, needs), id=arm)
-        for arm, cells in QUICK_CELLS.items()
-        if set(needs) <= set(cells)
+        pytest.param(arm, marks=_marks(needs), id=arm) for arm, cells in QUICK_CELLS.items() if set(needs) <= set(cells)
     ]
 
 
