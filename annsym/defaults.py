@@ -35,6 +35,9 @@ SAMPLES = 512
 #: normalised manipulability √det(JJᵀ)/s^m (as in the controller's singularity policy) that
 #: the initial configuration must exceed to be kept [-]
 MIN_MANIPULABILITY = 0.5
+#: below this normalised manipulability at every sampled configuration, J is taken to have rank
+#: < m everywhere: the tip cannot move along every task axis, and no q(0) can be derived [-]
+SINGULAR_EVERYWHERE = 1e-6
 #: the largest share of a joint's effort limit that gravity may take at q(0) [-]
 GRAVITY_SHARE = 0.5
 #: the paper's line relative to the PUMA's reach (0.86 m): x_d(0) − x(0) ≈ 0.058 reach per
@@ -87,6 +90,14 @@ def initial_configuration(robot: RobotModel) -> tuple[float, ...]:
     if not np.any(good):
         good = scores >= MIN_MANIPULABILITY
     if not np.any(good):
+        best = float(scores.max())
+        if not best > SINGULAR_EVERYWHERE:
+            raise ValueError(
+                f"robot {robot.description.name!r}: the tip cannot move along every task axis: J(q) has rank < "
+                f"{robot.m} at all {len(candidates)} sampled configurations (largest normalised manipulability "
+                f"{best:.1e}); a tip on the last joint's axis does not move with it: choose another tip link "
+                "(--tip) or fewer task axes (--task-axes)"
+            )
         return tuple(float(v) for v in candidates[int(np.argmax(scores))])
     # the well-conditioned sample nearest the middle of the ranges (relative to their widths)
     width = np.array([hi - lo for lo, hi in ranges])

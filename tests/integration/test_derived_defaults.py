@@ -165,3 +165,25 @@ def test_a_given_disturbance_scale_is_kept_and_checked():
     for bad in ((1.0,), (1.0, -1.0), (1.0, math.nan)):
         with pytest.raises(annsym.ScenarioError, match="disturbance"):
             annsym.Scenario(robot=desc, disturbance=bad)
+
+
+def test_a_tip_on_the_last_joint_axis_is_refused(tmp_path):
+    """A chain whose tip lies on its last joint's axis (example-robot-data's double pendulum
+    with tip link2) has J(q) of rank < m at every configuration: the last joint never moves the
+    tip, (15) has no solution, and no q(0) can be derived. The scenario is refused with a message
+    naming the way out, instead of running from a configuration of manipulability 1e-8."""
+    link = (
+        '<link name="{}"><inertial><origin xyz="0 0 0.2"/><mass value="1"/>'
+        '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
+    )
+    joint = (
+        '<joint name="{}" type="revolute"><parent link="{}"/><child link="{}"/><origin xyz="{}"/>'
+        '<axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="50" velocity="5"/></joint>'
+    )
+    body = "".join(link.format(n) for n in ("base", "l1", "l2"))
+    body += joint.format("j1", "base", "l1", "0 0 0") + joint.format("j2", "l1", "l2", "0 0 0.4")
+    path = tmp_path / "pendulum.urdf"
+    path.write_text(f'<?xml version="1.0"?><robot name="pendulum">{body}</robot>', encoding="utf-8")
+    robot = annsym.load_robot(path, tip="l2", task_axes="yz")
+    with pytest.raises(ValueError, match=r"rank < 2 at all .*\(--tip\)"):
+        annsym.Scenario(robot=robot.description)
