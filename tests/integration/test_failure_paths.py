@@ -1,10 +1,10 @@
 """Issue 17, part 3: failure paths that ended in a traceback or a wrong verdict.
 
-The command-line cases are the hostile corpus ``tests/data/hostile/cases.toml`` (format in its
-README), each run as a subprocess: a refused case exits non-zero with exactly one line on stderr
-naming what is wrong and no traceback, an accepted one exits 0. The Python API cases check the
-documented ValueError naming the field; the compile cache is checked to key a trajectory on its
-Function, not on its repr.
+The command lines of this part are cases of the hostile corpus ``tests/data/hostile/cases.toml``,
+run by ``tests/integration/test_hostile_corpus.py``; here are the checks a command line cannot
+express: a read-only cache, the compiler's message, ``--debug``'s traceback, the rules shared by
+DH files and URDFs, the Python API's documented ValueError naming the field, and the compile
+cache keying a trajectory on its Function, not on its repr.
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ import importlib.util
 import os
 import subprocess
 import sys
-import tomllib
 import warnings
 from pathlib import Path
 
@@ -31,8 +30,7 @@ from annsym.verify import _rel, check_gravity_fd, workspace_samples
 
 ROOT = Path(__file__).resolve().parents[2]
 HOSTILE = ROOT / "tests" / "data" / "hostile"
-CASES = tomllib.loads((HOSTILE / "cases.toml").read_text(encoding="utf-8"))["case"]
-#: seconds one command may take (a refused one takes about 2 s; the BOM case compiles a rollout)
+#: seconds one command may take (a refused one takes about 2 s)
 TIMEOUT = 300
 
 
@@ -50,11 +48,6 @@ def run_cli(args: list[str], env: dict[str, str] | None = None) -> subprocess.Co
     )
 
 
-def expand(value: str, tmp: Path) -> str:
-    """A ``cases.toml`` string with ``{dir}`` (the hostile folder) and ``{tmp}`` filled in."""
-    return value.replace("{dir}", str(HOSTILE)).replace("{tmp}", str(tmp))
-
-
 def assert_one_error_line(proc: subprocess.CompletedProcess[str], *words: str) -> str:
     """A refused command: non-zero exit, one stderr line ``annsym: error: ...`` naming ``words``."""
     assert proc.returncode != 0, proc.stdout
@@ -65,35 +58,6 @@ def assert_one_error_line(proc: subprocess.CompletedProcess[str], *words: str) -
     for word in words:
         assert word in lines[0], (word, lines[0])
     return lines[0]
-
-
-@pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
-def test_hostile_case(case: dict, tmp_path: Path) -> None:
-    """Each command line of the hostile corpus ends as ``cases.toml`` says (issue 17, part 3):
-    refused with one line naming the problem (a failing compiler, M(q) not positive definite,
-    a URDF value with its link or joint, an inertia breaking the triangle inequality, a zero gear
-    ratio, an empty box), or accepted (an arm that gravity does not load, the PUMA's published
-    inertias with a note, ``--debug`` after the command, a CSV with a byte-order mark)."""
-    args = [expand(a, tmp_path) for a in case["args"]]
-    env = {k: expand(v, tmp_path) for k, v in case.get("env", {}).items()}
-    proc = run_cli(args, env)
-    if case["expect"] == "refused":
-        assert_one_error_line(proc, *case.get("stderr", []))
-    else:
-        assert case["expect"] == "accepted", case
-        assert proc.returncode == 0, proc.stderr
-        assert "Traceback" not in proc.stderr, proc.stderr
-    for word in case.get("stdout", []):
-        assert word in proc.stdout, (word, proc.stdout[-2000:])
-
-
-def test_corpus_files_are_all_used() -> None:
-    """Every file of the hostile folder is named by a case (or is its documentation)."""
-    named = " ".join(" ".join(c["args"]) + " " + " ".join(c.get("env", {}).values()) for c in CASES)
-    unused = [p.name for p in HOSTILE.iterdir() if p.name not in ("README.md", "cases.toml") and p.name not in named]
-    assert not unused, unused
-    assert len({c["name"] for c in CASES}) == len(CASES)
-    assert os.access(HOSTILE / "cc_disk_full.sh", os.X_OK)
 
 
 # --- 3a: the compiler -------------------------------------------------------------------------
