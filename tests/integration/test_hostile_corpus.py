@@ -190,10 +190,10 @@ def environment(box: Sandbox, cache: Path, case: dict[str, Any]) -> dict[str, st
     return env
 
 
-def run_bounded(args: list[str], cwd: Path, env: dict[str, str], timeout: float) -> Run:
-    """``python -m annsym.cli ARGS`` under :data:`ADDRESS_SPACE`, in a process group of its
-    own; past ``timeout`` the group is killed and the case fails as a hang."""
-    argv = [sys.executable, "-c", LAUNCH, str(ADDRESS_SPACE), "-m", "annsym.cli", *args]
+def run_bounded(python_args: list[str], cwd: Path, env: dict[str, str], timeout: float) -> Run:
+    """``python PYTHON_ARGS`` (``-m annsym.cli ARGS``) under :data:`ADDRESS_SPACE`, in a
+    process group of its own; past ``timeout`` the group is killed and the case fails as a hang."""
+    argv = [sys.executable, "-c", LAUNCH, str(ADDRESS_SPACE), *python_args]
     started = time.monotonic()
     proc = subprocess.Popen(
         argv, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
@@ -326,7 +326,7 @@ def test_hostile_case(case: dict[str, Any], tmp_path: Path, corpus_cache: Path) 
     before, corpus_before = snapshot(box.scope), snapshot(HOSTILE)
     listed_before = listed(box.scope, before)
     timeout = float(case.get("timeout", DEFAULT_TIMEOUT))
-    run = run_bounded(args, box.cwd, environment(box, corpus_cache, case), timeout)
+    run = run_bounded(["-m", "annsym.cli", *args], box.cwd, environment(box, corpus_cache, case), timeout)
     after = snapshot(box.scope)
     check_stderr(case, run)
     assert snapshot(HOSTILE) == corpus_before, "a file of the corpus changed"
@@ -347,3 +347,47 @@ def test_corpus_is_well_formed() -> None:
     assert not unused, unused
     assert all(c.get("issue", "").startswith("17.") for c in CASES), [c["name"] for c in CASES if "issue" not in c]
     assert os.access(HOSTILE / "cc_disk_full.sh", os.X_OK)
+
+
+def test_the_runner_bounds_memory_and_time(tmp_path: Path) -> None:
+    """The launcher's limits hold: the address space is :data:`ADDRESS_SPACE` (an allocation
+    above it fails), and a command past its timeout is killed and fails the case."""
+    env = dict(os.environ)
+    show = ["-c", "import resource; print(resource.getrlimit(resource.RLIMIT_AS))"]
+    assert run_bounded(show, tmp_path, env, 30).stdout.strip() == f"({ADDRESS_SPACE}, {ADDRESS_SPACE})"
+    assert "MemoryError" in run_bounded(["-c", "bytearray(5 << 30)"], tmp_path, env, 30).stderr
+    started = time.monotonic()
+    with pytest.raises(pytest.fail.Exception, match="a hang"):
+        run_bounded(["-c", "import time; time.sleep(60)"], tmp_path, env, 1)
+    assert time.monotonic() - started < 10
+
+
+def test_the_checks_catch_what_they_must() -> None:
+    """The file rules flag a user's file changed, vanished or added to, inside or outside an
+    output folder, and a file no marker lists; they allow what annsym's markers list, a file
+    of annsym's name with ``--force``, and the marker itself. The stderr rules flag a second
+    line and a raw warning."""
+    before = {"case": "dir", "case/notes.txt": "1", "case/o": "dir", "case/o/mine.c": "2", "case/o/old.csv": "3"}
+    ours = ({"case/o/old.csv"}, {"case/o/new.csv", "case/o/mine.c"})
+    allowed = before | {"case/o/old.csv": "4", "case/o/new.csv": "5", "case/o/.annsym-output": "6"}
+    assert file_changes(before, allowed, ["case/o"], ours, force=False) == []
+    for after in (
+        {k: v for k, v in before.items() if k != "case/notes.txt"},
+        before | {"case/notes.txt": "9"},
+        before | {"case/.o.x.partial": "dir"},
+        before | {"case/o/mine.c": "9"},
+        {k: v for k, v in before.items() if k != "case/o/mine.c"},
+        before | {"case/o/extra.txt": "9"},
+    ):
+        assert file_changes(before, after, ["case/o"], ours, force=False), after
+    assert file_changes(before, before | {"case/o/mine.c": "9"}, ["case/o"], ours, force=True) == []
+    assert refused_changes(before, before | {"case/st": "dir", "case/st/.annsym-output": "1"}) == []
+    assert refused_changes(before, allowed) == ["case/o/new.csv", "case/o/old.csv"]
+    refused = {"name": "x", "expect": "refused"}
+    bad = ("annsym: warning: w\nannsym: error: e\n", "annsym: error: e\nmore\n", "Traceback\nannsym: error: e\n")
+    for stderr in bad:
+        with pytest.raises(AssertionError):
+            check_stderr(refused, Run(2, "", stderr, 0.1))
+    check_stderr(refused, Run(2, "", "annsym: error: e\n", 0.1))
+    with pytest.raises(AssertionError):
+        check_stderr({"name": "x", "expect": "accepted"}, Run(0, "", "x.py:1: RuntimeWarning: invalid value\n", 0.1))
