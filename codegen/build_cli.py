@@ -18,7 +18,7 @@ from pathlib import Path
 from annsym.cli import UserError, add_force_argument, add_scenario_arguments, scenario_from_args
 from codegen.embedded.build import PRECISIONS, VARIANTS, build
 from codegen.embedded.toolchain import EMBEDDED_OPT_FLAGS, OPT_FLAGS, TARGETS, ToolchainError
-from codegen.outdir import claim
+from codegen.outdir import claim, out_path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--out",
-        type=Path,
+        type=out_path,
         default=None,
         metavar="DIR",
         help="output directory (default build/TARGET-PRECISION-VARIANT): a new or empty folder, or one of an earlier "

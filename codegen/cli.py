@@ -21,7 +21,7 @@ from annsym.registry import VARIANTS
 from annsym.robots import DEFAULT_ROBOT
 from annsym.scenario import Scenario
 from codegen.generator import COMMAND, DEFAULT_OUT, PRECISIONS, TREE_BUILDS, generate_tree
-from codegen.outdir import MARKER, claim
+from codegen.outdir import MARKER, claim, out_path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--variant", choices=VARIANTS, help="only the builds of this variant (default: all)")
     parser.add_argument(
         "--out",
-        type=Path,
+        type=out_path,
         default=None,
         metavar="DIR",
         help=f"output directory: a new or empty folder, or one annsym generated (default for the paper's scenario: "

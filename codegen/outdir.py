@@ -215,6 +215,27 @@ def _marked_subfolder(path: Path) -> bool:
     return path.is_dir() and not path.is_symlink() and (path / MARKER).is_file()
 
 
+def absolute(path: Path | str) -> Path:
+    """``path`` made absolute, its ``..`` taken as the system takes them where the folders
+    exist (through links) and dropped with the name before them where they do not: a folder
+    is never created only to be left (``--out new/../out`` made an empty ``new/``). A path
+    without ``..`` is kept as written (its links are not resolved)."""
+    path = Path(path).expanduser().absolute()
+    if ".." not in path.parts:
+        return path
+    if path.name == "..":
+        return Path(os.path.realpath(path))
+    return Path(os.path.realpath(path.parent)) / path.name
+
+
+def out_path(text: str) -> Path:
+    """The ``type`` of every ``--out`` option: the path as written, save one with ``..``, which
+    is made :func:`absolute` (so that every later use of it names the folder :func:`claim`
+    checked, and no folder on its way is created)."""
+    path = Path(text)
+    return absolute(path) if ".." in path.parts else path
+
+
 def _refused_always(path: Path) -> bool:
     """The file system root and the home folder are never output folders."""
     home = Path.home().absolute()
@@ -346,7 +367,7 @@ def claim(
     ``identity`` names what the folder holds (e.g. which study): a folder of another identity
     is refused unless ``force``. Errors are :class:`OutputFolderError` starting with ``label``
     (e.g. ``--out``)."""
-    path = Path(path).expanduser().absolute()
+    path = absolute(path)
     if _refused_always(path):
         raise OutputFolderError(f"{label}: refusing to write into {path}; choose a folder of its own")
     if path.is_symlink() and not path.exists():
@@ -490,10 +511,12 @@ __all__ = [
     "Marker",
     "OutputFolder",
     "OutputFolderError",
+    "absolute",
     "claim",
     "clean_stale_staging",
     "inside",
     "kind",
+    "out_path",
     "read_marker",
     "relative_parts",
     "staged",

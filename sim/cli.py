@@ -21,6 +21,7 @@ from annsym.cli import (
 from annsym.scenario import Scenario
 from codegen.embedded.targets import DEFAULT_TARGET
 from codegen.embedded.targets import TARGETS as EMBEDDED_TARGETS
+from codegen.outdir import out_path
 from sim.outputs import summary, tracking_line, write_csv, write_summary
 from sim.simulate import (
     SimulationConfig,
@@ -97,7 +98,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--out",
-        type=Path,
+        type=out_path,
         default=Path("out/simulate"),
         metavar="DIR",
         help="output folder: trajectory.csv, summary.json, figures (default out/simulate); a new or empty folder, "

@@ -29,6 +29,7 @@ from annsym.cli import (
     scenario_from_args,
     staged_dir,
 )
+from codegen.outdir import out_path
 from sim.cli import write_outputs
 from sim.outputs import SETTLE_TIME_S
 from sim.simulate import (
@@ -54,7 +55,7 @@ QEMU_TAU_REL = 3e-4
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--out",
-        type=Path,
+        type=out_path,
         default=Path("out"),
         metavar="DIR",
         help="output folder (default out/): a new or empty folder, or one of an earlier run, whose files this run "

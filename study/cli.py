@@ -22,6 +22,7 @@ from annsym.cli import (
     scenario_from_args,
     staged_dir,
 )
+from codegen.outdir import out_path
 from sim.plots import figures_enabled
 
 if TYPE_CHECKING:
@@ -58,7 +59,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--out",
-        type=Path,
+        type=out_path,
         default=Path("out/study"),
         metavar="DIR",
         help="output folder: study.csv (resumed by a rerun of the same study; a folder of another study is refused), "
