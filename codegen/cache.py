@@ -52,7 +52,10 @@ def cache_root() -> Path:
 
 
 def cache_dir(*parts: str) -> Path:
-    """``$ANNSYM_CACHE/<parts...>``, created if missing (raises :class:`CacheError` naming it)."""
+    """``$ANNSYM_CACHE/<parts...>``, created if missing (raises :class:`CacheError` naming it).
+    The cache's size limit (:func:`limit_bytes`) is checked first, so that a bad
+    ``$ANNSYM_CACHE_MAX_MB`` is refused before any work, whether the artefact is cached or not."""
+    limit_bytes()
     path = cache_root().joinpath(*parts)
     try:
         path.mkdir(parents=True, exist_ok=True)
