@@ -233,7 +233,7 @@ def listed(scope: Path, state: dict[str, str]) -> set[str]:
     plain relative one lists nothing): what annsym says it wrote."""
     found = set()
     for rel in state:
-        if PurePosixPath(rel).name != MARKER or state[rel] in ("dir",) or state[rel].startswith("link:"):
+        if PurePosixPath(rel).name != MARKER or state[rel] == "dir" or state[rel].startswith("link:"):
             continue
         try:
             files = json.loads((scope / rel).read_text(encoding="utf-8")).get("files", [])
