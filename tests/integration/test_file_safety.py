@@ -489,3 +489,19 @@ def test_the_marker_is_written_first_and_versioned(tmp_path: Path) -> None:
     (tmp_path / "out" / MARKER).write_text(json.dumps(data | {"format": 99}))
     with pytest.raises(outdir.OutputFolderError, match="format 99"):
         outdir.claim(tmp_path / "out", "annsym generate")
+
+
+def test_an_out_with_dotdot_creates_no_folder_on_its_way(tmp_path: Path) -> None:
+    """``--out missing/../o`` left an empty ``missing/`` (the hostile corpus's cases): ``..`` is
+    taken as the system takes it where the folders exist (through a link) and dropped with the
+    name before it where they do not; a path without ``..`` is kept as written."""
+    real = Path(os.path.realpath(tmp_path))
+    (real / "real" / "sub").mkdir(parents=True)
+    (real / "link").symlink_to(real / "real" / "sub")
+    assert outdir.absolute(real / "link" / ".." / "o") == real / "real" / "o"
+    assert outdir.absolute(real / "missing" / ".." / "o") == real / "o"
+    assert outdir.absolute(real / "link") == real / "link"
+    assert outdir.out_path("gen") == Path("gen") and outdir.out_path("a/../gen") == Path(os.path.realpath(".")) / "gen"
+    folder = outdir.claim(real / "missing" / ".." / "o", "annsym test")
+    folder.finish(["a.txt"])
+    assert folder.path == real / "o" and not (real / "missing").exists()
