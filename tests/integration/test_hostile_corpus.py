@@ -51,6 +51,10 @@ ADDRESS_SPACE = 4 << 30
 MARKER = ".annsym-output"
 #: the keys a case may have (a typo'd key is an error of the corpus, not a silent no-op)
 CASE_KEYS = {"name", "issue", "args", "env", "expect", "stderr", "stdout", "notes", "setup", "timeout"}
+#: stderr lines of an accepted run that tell the cache's state, not the case's outcome (present
+#: on a cold cache only, so not counted: sim.compiled's "compiling NAME (once; cached in ...)");
+#: a refused run has its one line and no other
+STATUS = ("annsym: compiling ",)
 #: the kinds of a ``setup`` entry and the keys each takes
 SETUP_KEYS = {"text": {"path", "text"}, "copy": {"path", "copy"}, "link": {"path", "link"}, "dir": {"path", "dir"}}
 
@@ -291,6 +295,8 @@ def check_stderr(case: dict[str, Any], run: Run) -> None:
     ``notes`` (warning or note lines); accepted: only ``annsym:`` warning or note lines."""
     assert "Traceback" not in run.stderr and "Traceback" not in run.stdout, run.stderr
     lines = run.stderr.splitlines()
+    if case["expect"] == "accepted":
+        lines = [ln for ln in lines if not ln.startswith(STATUS)]
     notes = [ln for ln in lines if ln.startswith(("annsym: warning: ", "annsym: note: "))]
     if case["expect"] == "refused":
         assert run.returncode != 0, f"exit 0, expected a refusal; stdout: {run.stdout[-2000:]}"
@@ -389,5 +395,6 @@ def test_the_checks_catch_what_they_must() -> None:
         with pytest.raises(AssertionError):
             check_stderr(refused, Run(2, "", stderr, 0.1))
     check_stderr(refused, Run(2, "", "annsym: error: e\n", 0.1))
+    check_stderr({"name": "x", "expect": "accepted"}, Run(0, "", "annsym: compiling x (once; cached in /c)\n", 0.1))
     with pytest.raises(AssertionError):
         check_stderr({"name": "x", "expect": "accepted"}, Run(0, "", "x.py:1: RuntimeWarning: invalid value\n", 0.1))
