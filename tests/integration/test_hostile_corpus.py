@@ -15,8 +15,8 @@ before and after the command. What every case must show:
   the case's ``timeout`` (else its process group is killed and the case fails as a hang);
 - no ``Traceback``; ``refused``: exit status other than 0 and exactly one line on stderr,
   ``annsym: error: ...`` naming the case's words (warning or note lines before it only as many
-  as the case's ``notes`` says); ``accepted``: exit status 0 and stderr only ``annsym:``
-  warning or note lines;
+  as the case's ``notes`` says); ``accepted``: exit status 0 and stderr only the case's
+  ``notes`` (``annsym:`` warning or note lines; a cold cache's "compiling" line aside);
 - nothing outside the case's output folders (the values of ``--out``) changed, appeared or
   vanished; inside them, a file that was there before changed or vanished only when annsym's
   marker listed it (or, with ``--force``, when the run wrote a file of that name), and every
