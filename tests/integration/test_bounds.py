@@ -30,7 +30,11 @@ ADDRESS_SPACE = 4 << 30
 
 
 def _limit() -> None:
+    """In the child: the address-space limit, and SIGINT at its default disposition (a suite run
+    in the background of a non-interactive shell inherits SIGINT ignored, and a Python started
+    with SIGINT ignored never raises KeyboardInterrupt: Ctrl-C would not reach the study)."""
     resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 #: one compile cache for the module's commands (the study engine is built once)

@@ -15,7 +15,7 @@ from annsym.cli import SUBCOMMANDS, main, scenario_from_args
 from annsym.robots import load_robot
 from annsym.scenario import Scenario
 from annsym.strict_json import read_limits
-from tests.arms import DATA, urdf_path
+from tests.arms import ARMS, DATA, urdf_path
 
 pytestmark = pytest.mark.needs_tool("gcc")
 
@@ -122,7 +122,11 @@ def test_planar_chain_gets_its_plane():
     A SCARA (parallel z axes and a prismatic z joint) is not planar and keeps x, y, z."""
     pendulum = load_robot(double_pendulum(), tip=DOUBLE_PENDULUM[1]).description
     assert pendulum.task_axes == (1, 2) and "parallel to x" in pendulum.task_axes_rule
-    assert Scenario(robot=pendulum).derived[0] == "task_axes"
+    # link2 lies on joint 2's axis (its scenario is refused: J has rank 1); the simple variant's
+    # tip link3 moves with both joints and gets the same plane, listed among the derived defaults
+    simple = load_robot(urdf_path("double_pendulum"), tip=ARMS["double_pendulum"].tip).description
+    assert simple.task_axes == (1, 2)
+    assert Scenario(robot=simple).derived[0] == "task_axes"
     scara = load_robot(DATA / "scara.urdf", tip="tool0").description
     assert scara.task_axes == (0, 1, 2) and scara.task_axes_rule == ""
     explicit = load_robot(double_pendulum(), tip=DOUBLE_PENDULUM[1], task_axes="yz").description
