@@ -646,9 +646,9 @@ def _write(folder: outdir.OutputFolder, files: dict[str, str], manifest: dict[st
     ``folder`` (:mod:`codegen.outdir`'s rules: marked, never another's folder); remove the
     files that an earlier generation listed in its marker and this one no longer writes."""
     written = [*files, "manifest.json"]
+    for rel in written:  # every path checked (no link on its way) before anything is written
+        folder.check_target(rel)
     folder.begin(written)
-    for rel in written:  # every path checked (no link on its way) before the first is written
-        folder.target(rel)
     for rel, text in files.items():
         folder.write_text(rel, text)
     folder.write_text("manifest.json", _manifest_text(manifest))

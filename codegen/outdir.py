@@ -269,16 +269,13 @@ class OutputFolder:
         write_marker(self.path, Marker(self.command, tuple(self.listed), self.identity))
         self._begun = True
 
-    def target(self, rel: str) -> Path:
-        """Where ``rel`` is written: inside the folder, its folders created, never through a link
-        (:class:`OutputFolderError` otherwise). Lists ``rel`` in the marker first if need be."""
-        if not self._begun or rel not in self.listed:
-            self.begin([rel])
+    def check_target(self, rel: str) -> Path:
+        """Where ``rel`` would be written, checked without writing anything: inside the folder,
+        no link or file on its way, itself absent or a regular file (:class:`OutputFolderError`
+        otherwise)."""
         path = inside(self.path, rel)
         if path is None:
             raise OutputFolderError(f"{self.label}: {self.path / rel} leads out of {self.path} (a link on its way)")
-        parts = relative_parts(rel) or ()
-        _mkdirs(self.path, parts[:-1], self.label)
         try:
             st = path.lstat()
         except FileNotFoundError:
@@ -287,6 +284,16 @@ class OutputFolder:
             kind = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "not a regular file"
             raise OutputFolderError(f"{self.label}: {path} is {kind}; annsym does not write through it: remove it")
         return path
+
+    def target(self, rel: str) -> Path:
+        """Where ``rel`` is written (:meth:`check_target`), its folders created. Lists ``rel`` in
+        the marker first if need be."""
+        self.check_target(rel)
+        if not self._begun or rel not in self.listed:
+            self.begin([rel])
+        parts = relative_parts(rel) or ()
+        _mkdirs(self.path, parts[:-1], self.label)
+        return self.check_target(rel)
 
     def write_text(self, rel: str, text: str, *, if_changed: bool = True) -> Path:
         """Write ``text`` to ``rel`` (unchanged files are not rewritten when ``if_changed``)."""
@@ -460,8 +467,10 @@ def _move_in(folder: OutputFolder, tmp: Path, files: list[str], force: bool) -> 
                 raise
         # another run created the folder meanwhile: its rules again
         folder = claim(folder.path, folder.command, force=force, label=folder.label, identity=folder.identity)
+    for rel in files:  # every path checked before the marker changes or the first file moves
+        folder.check_target(rel)
     folder.begin(files)
-    targets = {rel: folder.target(rel) for rel in files}  # every path checked before the first moves
+    targets = {rel: folder.target(rel) for rel in files}
     for rel, target in targets.items():
         os.replace(tmp / rel, target)
     folder.finish(files)

@@ -89,15 +89,20 @@ def study_identity(mode: str, seed: int | None, keys: dict, context: dict) -> st
 
 def _check_out(out: Path, identity: str, force: bool) -> OutputFolder:
     """The study's output folder (:mod:`codegen.outdir`): new, empty or holding the same study
-    (resumed), else refused unless ``force``; its files are listed in the marker before the
-    study writes them, and none of them may be a link."""
+    (resumed), else refused unless ``force``. Nothing is written yet (:func:`_open_out`)."""
     from codegen.outdir import claim
 
-    folder = claim(out, "annsym study", force=force, label="--out", identity=identity)
+    return claim(out, "annsym study", force=force, label="--out", identity=identity)
+
+
+def _open_out(folder: OutputFolder) -> None:
+    """Create and mark the study's folder: its files are listed in the marker before the study
+    writes them, and none of them may be a link."""
+    for name in STUDY_OUTPUTS:
+        folder.check_target(name)
     folder.begin(STUDY_OUTPUTS)
     for name in STUDY_OUTPUTS:
         folder.target(name)
-    return folder
 
 
 def run(args: argparse.Namespace) -> int:
@@ -155,6 +160,7 @@ def run(args: argparse.Namespace) -> int:
             quiet=args.quiet,
             limits=limits,
             timings=timings,
+            before_writing=lambda: _open_out(folder),
         )
     except (CompileError, engine.EngineError) as exc:
         raise UserError(f"the study engine failed: {exc}") from exc

@@ -162,13 +162,16 @@ def run_study(
     quiet: bool = False,
     limits: Limits | None = None,
     timings: dict[str, float] | None = None,
+    before_writing: Callable[[], object] | None = None,
 ) -> dict[str, int]:
     """Run every sample not yet in ``table`` (same index and input hash) and append its row;
     returns counts {"samples", "skipped", "run"}. ``workers``: local engine processes (default:
     the CPUs); ``scheduler``: a Dask scheduler address (then the cluster's workers run them).
     Before any work every sample's rate is checked and (locally) the study's time estimated
     against ``limits`` (:mod:`annsym.budget`): a :class:`annsym.budget.BudgetError`. ``timings``
-    receives ``build_s``, the seconds spent building the engine."""
+    receives ``build_s``, the seconds spent building the engine. ``before_writing`` is called once
+    every check has passed and the engine is built, before the table is first written (the CLI
+    creates and marks its output folder there, so that a refused study leaves no folder)."""
     cols = columns(samples)
     existing = read_rows(table, cols)
     digests = {s.index: s.digest for s in samples}
@@ -186,6 +189,8 @@ def run_study(
         started = time.perf_counter()
         engine.build(base, quiet=quiet)  # before the clock of simulations per minute
         build_s = time.perf_counter() - started
+    if before_writing is not None:
+        before_writing()
     writer = TableWriter(table, cols, kept.items())
     lay = engine.layout(base)
     try:

@@ -20,8 +20,8 @@ before and after the command. What every case must show:
 - nothing outside the case's output folders (the values of ``--out``) changed, appeared or
   vanished; inside them, a file that was there before changed or vanished only when annsym's
   marker listed it (or, with ``--force``, when the run wrote a file of that name), and every
-  new file is listed by annsym's marker of its folder; a refused run leaves no file but an
-  output folder's marker.
+  new file is listed by annsym's marker of its folder; a refused run leaves everything as it
+  was (no folder or marker either).
 """
 
 from __future__ import annotations
@@ -280,14 +280,9 @@ def file_changes(
 
 
 def refused_changes(before: dict[str, str], after: dict[str, str]) -> list[str]:
-    """A refused run leaves everything as it was, save output folders and their markers."""
-    return [
-        rel
-        for rel in sorted(before.keys() | after.keys())
-        if before.get(rel) != after.get(rel)
-        and not (before.get(rel) is None and after[rel] == "dir")
-        and PurePosixPath(rel).name != MARKER
-    ]
+    """A refused run leaves everything as it was: no file, folder or marker appears, changes
+    or vanishes (every check runs before an output folder is created)."""
+    return [rel for rel in sorted(before.keys() | after.keys()) if before.get(rel) != after.get(rel)]
 
 
 def check_stderr(case: dict[str, Any], run: Run) -> None:
@@ -387,8 +382,11 @@ def test_the_checks_catch_what_they_must() -> None:
     ):
         assert file_changes(before, after, ["case/o"], ours, force=False), after
     assert file_changes(before, before | {"case/o/mine.c": "9"}, ["case/o"], ours, force=True) == []
-    assert refused_changes(before, before | {"case/st": "dir", "case/st/.annsym-output": "1"}) == []
-    assert refused_changes(before, allowed) == ["case/o/new.csv", "case/o/old.csv"]
+    assert refused_changes(before, before | {"case/st": "dir", "case/st/.annsym-output": "1"}) == [
+        "case/st",
+        "case/st/.annsym-output",
+    ]
+    assert refused_changes(before, allowed) == ["case/o/.annsym-output", "case/o/new.csv", "case/o/old.csv"]
     refused = {"name": "x", "expect": "refused"}
     bad = ("annsym: warning: w\nannsym: error: e\n", "annsym: error: e\nmore\n", "Traceback\nannsym: error: e\n")
     for stderr in bad:
