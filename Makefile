@@ -8,7 +8,7 @@ run: setup            ## generate the C, simulate Section 5, check C against Pyt
 	annsym run --out $(OUT)
 
 test: setup           ## the whole test suite (what CI runs)
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n 2 --dist loadfile
 
 setup:
 	@bash scripts/setup.sh
