@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from annsym import budget
+from tests.cli_checks import assert_one_error_line
 
 ROOT = Path(__file__).resolve().parents[2]
 #: every refused command must be done within this [s] (its own start-up is about 1–5 s)
@@ -64,15 +65,6 @@ def annsym(tmp_path: Path, *argv: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def assert_refused(proc: subprocess.CompletedProcess[str], *words: str) -> None:
-    """Non-zero exit, exactly one line on stderr naming ``words``, no traceback."""
-    assert proc.returncode != 0, proc.stdout
-    assert "Traceback" not in proc.stderr, proc.stderr
-    assert proc.stderr.count("\n") == 1, proc.stderr
-    for word in words:
-        assert word in proc.stderr, proc.stderr
-
-
 SIMULATE = ("simulate", "--robot", "planar2", "--duration", "0.5", "--no-figures")
 
 
@@ -80,19 +72,19 @@ def test_a_config_rate_of_1e9_is_refused(tmp_path):
     """Row a: ``sample_rate = 1e9`` in --config (was OOM-killed at 23.7 GB)."""
     (tmp_path / "fast.toml").write_text("sample_rate = 1e9\n")
     proc = annsym(tmp_path, *SIMULATE, "--mode", "sampled", "--config", "fast.toml", "--out", "o")
-    assert_refused(proc, "sample_rate", "1e+06 Hz")
+    assert_one_error_line(proc, "sample_rate", "1e+06 Hz")
 
 
 def test_a_million_hidden_neurons_are_refused(tmp_path):
     """Row b: ``--n-hidden 1000000`` (was std::bad_alloc after 32 s): the estimate and the limit."""
     proc = annsym(tmp_path, *SIMULATE, "--n-hidden", "1000000", "--out", "o")
-    assert_refused(proc, "--n-hidden", "GB of memory (estimate)", "--max-memory-gb")
+    assert_one_error_line(proc, "--n-hidden", "GB of memory (estimate)", "--max-memory-gb")
 
 
 def test_a_rate_far_below_the_stability_limit_is_refused(tmp_path):
     """Row c: ``--rate 1e-3`` (hung past 60 s): below a hundredth of the sampled-stability limit."""
     proc = annsym(tmp_path, *SIMULATE, "--mode", "sampled", "--rate", "1e-3", "--out", "o")
-    assert_refused(proc, "--rate", "sampled-stability limit")
+    assert_one_error_line(proc, "--rate", "sampled-stability limit")
 
 
 def test_a_csv_of_a_million_rows_is_refused_at_once(tmp_path):
@@ -103,7 +95,7 @@ def test_a_csv_of_a_million_rows_is_refused_at_once(tmp_path):
     (tmp_path / "long.csv").write_text("t,xd_1,xd_2\n" + lines + "\n")
     started = time.perf_counter()
     proc = annsym(tmp_path, *SIMULATE, "--trajectory", "long.csv", "--out", "o")
-    assert_refused(proc, "1000000 rows", str(budget.DEFAULT_MAX_TRAJECTORY_ROWS), "ANNSYM_MAX_TRAJECTORY_ROWS")
+    assert_one_error_line(proc, "1000000 rows", str(budget.DEFAULT_MAX_TRAJECTORY_ROWS), "ANNSYM_MAX_TRAJECTORY_ROWS")
     assert time.perf_counter() - started < 20
 
 
@@ -118,13 +110,13 @@ def test_a_study_set_rate_of_1e9_is_refused(tmp_path):
     sample, before the engine is built."""
     _set(tmp_path, 'samples = 2\nduration = 0.5\n[keys.sample_rate]\ndist = "choice"\nvalues = [1e9]\n')
     proc = annsym(tmp_path, "study", "--robot", "planar2", "--set", "set.toml", "--no-figures", "--out", "st")
-    assert_refused(proc, "sample 0", "sample_rate")
+    assert_one_error_line(proc, "sample 0", "sample_rate")
 
 
 def test_a_study_of_a_billion_samples_is_refused_before_the_draws(tmp_path):
     """Row e (the count): --samples 10^9 is estimated before a sample is drawn."""
     proc = annsym(tmp_path, "study", "--robot", "planar2", "--samples", "1000000000", "--no-figures", "--out", "st")
-    assert_refused(proc, "samples", "(estimate)")
+    assert_one_error_line(proc, "samples", "(estimate)")
 
 
 @pytest.mark.parametrize("option", ["--config", "--set"])
@@ -132,7 +124,7 @@ def test_dev_zero_as_an_input_file_is_one_line(tmp_path, option):
     """Row g: ``--config /dev/zero``, ``--set /dev/zero`` (MemoryError): read with a size limit."""
     command = "simulate" if option == "--config" else "study"
     proc = annsym(tmp_path, command, "--robot", "planar2", option, "/dev/zero", "--out", "o")
-    assert_refused(proc, "/dev/zero", "limit")
+    assert_one_error_line(proc, "/dev/zero", "limit")
 
 
 def test_read_limited_refuses_a_large_file(tmp_path, monkeypatch):
@@ -169,7 +161,7 @@ def test_verify_of_a_30_joint_chain_is_refused(tmp_path):
     """Row h: verify of a 30-joint chain (320 s, 6 GB, no warning): estimated and refused."""
     (tmp_path / "chain30.urdf").write_text(_chain_urdf(30))
     proc = annsym(tmp_path, "verify", "--robot", "chain30.urdf")
-    assert_refused(proc, "30 joints", "(estimate)", "--max-memory-gb")
+    assert_one_error_line(proc, "30 joints", "(estimate)", "--max-memory-gb")
 
 
 def test_the_api_applies_the_same_bounds():

@@ -27,6 +27,7 @@ from annsym.robots.common import check_phi_box, inertia_note
 from annsym.robots.description import JointDrive, LinkInertia
 from annsym.scenario import Scenario, ScenarioError
 from annsym.verify import _rel, check_gravity_fd, workspace_samples
+from tests.cli_checks import assert_one_error_line
 
 ROOT = Path(__file__).resolve().parents[2]
 HOSTILE = ROOT / "tests" / "data" / "hostile"
@@ -46,18 +47,6 @@ def run_cli(args: list[str], env: dict[str, str] | None = None) -> subprocess.Co
         cwd=ROOT,
         check=False,
     )
-
-
-def assert_one_error_line(proc: subprocess.CompletedProcess[str], *words: str) -> str:
-    """A refused command: non-zero exit, one stderr line ``annsym: error: ...`` naming ``words``."""
-    assert proc.returncode != 0, proc.stdout
-    assert "Traceback" not in proc.stderr, proc.stderr
-    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, lines
-    assert lines[0].startswith("annsym: error: "), lines[0]
-    for word in words:
-        assert word in lines[0], (word, lines[0])
-    return lines[0]
 
 
 # --- 3a: the compiler -------------------------------------------------------------------------
